@@ -1,0 +1,419 @@
+"""Sequence synthesis: a config and a seed in, a sequence folder in the E-VLC layout out.
+
+:class:`SequenceGenerator` runs window by window (``step``), so a live environment can drive it; the whole
+sequence is a pure function of the resolved config and its seed, whatever the window length.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from . import __version__
+from .calibration import Calibration, CalibrationConfig, default_calibration
+from .config import from_dict, load_yaml, merge, parse_override, preset, to_dict, write_yaml
+from .emission import LedOpticsConfig, footprint, footprint_box, image_leds
+from .errors import EvlcError
+from .events import EVENT_DTYPE
+from .geometry import invert
+from .io import layout
+from .io.atomic import atomic_dir, atomic_write_text
+from .io.cvat import Annotations, write_cvat
+from .io.events_h5 import EventsWriter
+from .io.sequence import write_led_map, write_poses
+from .kernels.rng import derive_key
+from .protocol import ProtocolConfig, Transmitter
+from .scene import StaticSceneConfig, StaticWallScene
+from .sensor import LedInput, SensorConfig, SensorModel, check_sensor_config
+from .trajectory import StaticTrajectory
+
+Scenario = Literal["static"]
+Sensitivity = Literal["low", "medium", "high", "custom"]
+
+
+@dataclass(frozen=True)
+class TransmitterConfig:
+    """Microcontroller timing of the LED transmitters.
+
+    Attributes:
+        phase_spread_us: MCU start phases are drawn uniformly in ``[0, phase_spread_us)``.
+        drift_ppm_sigma: spread of the MCU clock rate errors (ppm, 1 sigma).
+        jitter_us: per-edge timing jitter (1 sigma, us).
+    """
+
+    phase_spread_us: float = 20000.0
+    drift_ppm_sigma: float = 20.0
+    jitter_us: float = 0.5
+
+
+@dataclass(frozen=True)
+class SequenceConfig:
+    """Everything that defines one synthetic sequence (with the seed, it defines every byte).
+
+    Attributes:
+        scenario: motion scenario.
+        sensitivity: name of the bias preset the sensor biases came from (a label; biases are in ``sensor``).
+        lux: scene illuminance in lux.
+        duration_s: length of the sequence in seconds.
+        seed: seed of every random draw.
+        window_us: synthesis window (memory and progress granularity; does not change the output).
+        footprint_update_us: how often LED images are re-projected (a grid independent of ``window_us``).
+        trigger_rate_hz: hardware trigger rate (120 Hz in E-VLC).
+        trigger_offset_us: time of the first ON trigger edge.
+        pose_rate_hz: motion-capture rate of the GT poses.
+        pose_noise_m: motion-capture position noise (1 sigma, metres).
+        frame_every_n_triggers: a frame at the first of every n ON triggers.
+    """
+
+    scenario: Scenario = "static"
+    sensitivity: Sensitivity = "medium"
+    lux: float = 1200.0
+    duration_s: float = 2.0
+    seed: int = 0
+    window_us: int = 10000
+    footprint_update_us: int = 1000
+    trigger_rate_hz: float = 120.0
+    trigger_offset_us: int = 1000
+    pose_rate_hz: float = 100.0
+    pose_noise_m: float = 0.0002
+    frame_every_n_triggers: int = 3
+    protocol: ProtocolConfig = field(default_factory=ProtocolConfig)
+    transmitters: TransmitterConfig = field(default_factory=TransmitterConfig)
+    optics: LedOpticsConfig = field(default_factory=LedOpticsConfig)
+    sensor: SensorConfig = field(default_factory=SensorConfig)
+    calibration: CalibrationConfig = field(default_factory=CalibrationConfig)
+    static: StaticSceneConfig = field(default_factory=StaticSceneConfig)
+
+    def __post_init__(self) -> None:
+        if self.duration_s <= 0:
+            raise ValueError(f"duration_s must be positive, got {self.duration_s}")
+        if self.lux <= 0:
+            raise ValueError(f"lux must be positive, got {self.lux}")
+        if self.window_us <= 0 or self.footprint_update_us <= 0 or self.window_us % self.footprint_update_us:
+            raise ValueError(
+                f"window_us ({self.window_us}) must be a positive multiple of footprint_update_us "
+                f"({self.footprint_update_us})"
+            )
+
+
+def resolve_config(
+    scenario: str | None = None, sensitivity: str | None = None, lux: float | None = None,
+    duration_s: float | None = None, seed: int | None = None, config_file: str | Path | None = None,
+    overrides: list[str] | None = None,
+) -> SequenceConfig:
+    """Layer presets and user settings into one :class:`SequenceConfig`.
+
+    Order (later wins): defaults, ``configs/scenarios/<scenario>.yaml``,
+    ``configs/sensitivity/<sensitivity>.yaml``, ``config_file``, the explicit arguments, ``overrides``
+    (``key.sub=value`` strings).
+    """
+    user = load_yaml(config_file) if config_file else {}
+    scen = scenario or user.get("scenario") or "static"
+    sens = sensitivity or user.get("sensitivity") or "medium"
+    layers: list[dict[str, Any]] = [preset("scenarios", scen)]
+    if sens != "custom":
+        layers.append(preset("sensitivity", sens))
+    layers.append(user)
+    cli: dict[str, Any] = {"scenario": scen, "sensitivity": sens}
+    for k, v in (("lux", lux), ("duration_s", duration_s), ("seed", seed)):
+        if v is not None:
+            cli[k] = v
+    layers.append(cli)
+    for o in overrides or []:
+        layers.append(parse_override(o))
+    return from_dict(SequenceConfig, merge({}, *layers))
+
+
+@dataclass
+class WindowOutput:
+    """Events of one synthesis window ``[t0_us, t1_us)`` and their ground-truth sources."""
+
+    t0_us: int
+    t1_us: int
+    events: np.ndarray
+    source: np.ndarray
+
+
+class SequenceGenerator:
+    """Window-by-window synthesis of one sequence.
+
+    Args:
+        cfg: the resolved config.
+    """
+
+    def __init__(self, cfg: SequenceConfig) -> None:
+        check_sensor_config(cfg.sensor)
+        self.cfg = cfg
+        seeds = np.random.SeedSequence(cfg.seed).spawn(4)
+        rng_sensor, rng_tx, rng_pose, _ = (np.random.default_rng(s) for s in seeds)
+        self.calibration: Calibration = default_calibration(cfg.calibration)
+        cam = self.calibration.event
+        if (cam.width, cam.height) != (cfg.sensor.width, cfg.sensor.height):
+            raise EvlcError(
+                f"sensor resolution {cfg.sensor.width}x{cfg.sensor.height} differs from the event camera "
+                f"{cam.width}x{cam.height}"
+            )
+        if cfg.scenario != "static":
+            raise EvlcError(f"scenario {cfg.scenario!r} is not available yet; available: static")
+        self.scene = StaticWallScene(cfg.static, cfg.lux, cfg.protocol.num_bits)
+        T_world_cam = self.scene.camera_pose()
+        self.trajectory = StaticTrajectory(T_world_cam @ invert(cam.body_from_cam))
+        n_mcu = max(l.mcu for l in self.scene.leds) + 1
+        tc = cfg.transmitters
+        phase = rng_tx.uniform(0.0, tc.phase_spread_us, n_mcu)
+        drift = rng_tx.normal(0.0, tc.drift_ppm_sigma, n_mcu)
+        jitter_key = derive_key(rng_tx)
+        self.transmitters = [
+            Transmitter(l.led_id, l.mcu, float(phase[l.mcu]), float(drift[l.mcu]), tc.jitter_us, jitter_key)
+            for l in self.scene.leds
+        ]
+        self.led_ids = np.array([l.led_id for l in self.scene.leds], dtype=np.int32)
+        self._rng_pose = rng_pose
+        self.sensor = SensorModel(cfg.sensor, rng_sensor)
+        self.t_us = 0
+        self.t_end_us = int(round(cfg.duration_s * 1e6))
+        self._fp_cache: tuple | None = None
+
+    # -- geometry -----------------------------------------------------------------------------------------
+    def camera_pose(self, t_us: float) -> np.ndarray:
+        """(4, 4) world-from-event-camera pose at ``t_us``."""
+        return self.trajectory.pose(np.array([t_us]))[0] @ self.calibration.event.body_from_cam
+
+    def _footprints(self, t_us: float, cutoff_log: float | None = None):
+        """LED pixels and their added illuminance at ``t_us``, plus the scene illuminance image."""
+        cam = self.calibration.event
+        T = self.camera_pose(t_us)
+        scene_lux = self.scene.scene_lux(T, cam.width, cam.height)
+        imgs = image_leds(self.scene.positions, self.scene.normals, T, cam, self.cfg.optics,
+                          self.scene.occluded(self.scene.positions, T))
+        fps = [footprint(imgs.uv[j], imgs.total_lux[j], scene_lux, cam.width, cam.height, self.cfg.optics,
+                         cutoff_log) for j in range(len(self.transmitters))]
+        return fps, scene_lux, imgs
+
+    def _led_input_geometry(self, t_us: float):
+        if self.trajectory.is_static and self._fp_cache is not None:
+            return self._fp_cache
+        fps, scene_lux, _ = self._footprints(t_us)
+        pix_all = np.concatenate([p for p, _ in fps]) if fps else np.zeros(0, np.int64)
+        led_all = np.concatenate([np.full(len(p), j, np.int64) for j, (p, _) in enumerate(fps)])
+        w_all = np.concatenate([w for _, w in fps]) if fps else np.zeros(0)
+        order = np.lexsort((led_all, pix_all))
+        pix_all, led_all, w_all = pix_all[order], led_all[order], w_all[order]
+        upix, start = np.unique(pix_all, return_index=True)
+        cptr = np.append(start, len(pix_all)).astype(np.int64)
+        out = (upix.astype(np.int64), cptr, led_all, w_all, scene_lux)
+        if self.trajectory.is_static:
+            self._fp_cache = out
+        return out
+
+    # -- synthesis ----------------------------------------------------------------------------------------
+    def step(self, t1_us: int | None = None) -> WindowOutput:
+        """Synthesise ``[t, t1_us)`` (default: one ``window_us``) and advance.
+
+        ``t1_us`` is rounded down to the footprint-update grid and clipped to the sequence end.
+        """
+        cfg = self.cfg
+        if t1_us is None:
+            t1_us = self.t_us + cfg.window_us
+        g = cfg.footprint_update_us
+        t1_us = min(max((int(t1_us) // g) * g, self.t_us), self.t_end_us)
+        evs, srcs = [], []
+        a = self.t_us
+        while a < t1_us:
+            b = min(a + g, t1_us)
+            pix, cptr, cled, cw, scene_lux = self._led_input_geometry(a)
+            edges = [tx.edges(cfg.protocol, a, b) for tx in self.transmitters]
+            eptr = np.zeros(len(edges) + 1, np.int64)
+            eptr[1:] = np.cumsum([len(e[0]) for e in edges])
+            et = np.concatenate([e[0] for e in edges]) if edges else np.zeros(0)
+            elev = np.concatenate([e[1] for e in edges]).astype(np.uint8) if edges else np.zeros(0, np.uint8)
+            level0 = np.array([tx.level_at(cfg.protocol, a - 1e-6) for tx in self.transmitters], np.uint8)
+            inp = LedInput(pix, cptr, cled, cw, eptr, et, elev, level0, self.led_ids)
+            ev, src = self.sensor.process(inp, scene_lux, a, b)
+            evs.append(ev)
+            srcs.append(src)
+            a = b
+        t0 = self.t_us
+        self.t_us = t1_us
+        if self.t_us >= self.t_end_us:
+            ev, src = self.sensor.flush()
+            keep = ev["t"] < self.t_end_us  # the sequence ends at its duration
+            evs.append(ev[keep])
+            srcs.append(src[keep])
+        ev = np.concatenate(evs) if evs else np.zeros(0, EVENT_DTYPE)
+        src = np.concatenate(srcs) if srcs else np.zeros(0, np.int32)
+        return WindowOutput(t0, t1_us, ev, src)
+
+    @property
+    def done(self) -> bool:
+        return self.t_us >= self.t_end_us
+
+    # -- ground truth -------------------------------------------------------------------------------------
+    def trigger_edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """Trigger edges over the sequence: ON at ``offset + k / rate``, OFF half a period later."""
+        period = 1e6 / self.cfg.trigger_rate_hz
+        n = int(np.floor((self.t_end_us - self.cfg.trigger_offset_us) / period)) + 1
+        on = np.round(self.cfg.trigger_offset_us + np.arange(n) * period).astype(np.int64)
+        off = np.round(on + period / 2).astype(np.int64)
+        t = np.stack([on, off], axis=1).ravel()
+        kind = np.tile(np.array([1, 0], np.uint8), n)
+        keep = t < self.t_end_us
+        return t[keep], kind[keep]
+
+    def gt_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """Motion-capture poses at ``pose_rate_hz`` with position noise: (P,) t_us, (P, 4, 4)."""
+        t = np.arange(0, self.t_end_us, 1e6 / self.cfg.pose_rate_hz).round().astype(np.int64)
+        T = self.trajectory.pose(t).copy()
+        T[:, :3, 3] += self._rng_pose.normal(0.0, self.cfg.pose_noise_m, (len(t), 3))
+        return t, T
+
+    def annotations(self, on_triggers_us: np.ndarray) -> Annotations:
+        """One box per visible LED per ON trigger, around the pixels it changes by ``box_cutoff_log``."""
+        ids, frames, boxes = [], [], []
+        cam = self.calibration.event
+        cache = None
+        for k, t in enumerate(on_triggers_us):
+            if cache is None or not self.trajectory.is_static:
+                fps, _, imgs = self._footprints(float(t), self.cfg.optics.box_cutoff_log)
+                cache = (fps, imgs)
+            fps, imgs = cache
+            for j, (pix, _) in enumerate(fps):
+                box = footprint_box(pix, cam.width)
+                if box is None or not imgs.visible[j]:
+                    continue
+                ids.append(self.transmitters[j].led_id)
+                frames.append(k)
+                boxes.append(box)
+        if not ids:
+            return Annotations.empty()
+        return Annotations(np.asarray(ids, np.int64), np.asarray(frames, np.int64), np.asarray(boxes))
+
+
+def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = False,
+                   progress: bool = False) -> dict[str, Any]:
+    """Generate ``cfg`` into the folder ``out`` (built under a temporary name, renamed when complete).
+
+    Returns:
+        Summary statistics (also stored in ``sequence.yaml``).
+    """
+    out = Path(out)
+    gen = SequenceGenerator(cfg)
+    cam = gen.calibration.event
+    wall0 = time.perf_counter()
+    stats = {"events": 0, "events_on": 0, "events_by_source": {}}
+    with atomic_dir(out, overwrite=overwrite) as tmp:
+        for sub in ("prophesee0", "basler0", "references", "gt"):
+            (tmp / sub).mkdir()
+        import h5py
+
+        src_path = tmp / layout.GT_EVENT_SOURCE
+        with EventsWriter(tmp / layout.EVENTS, cam.width, cam.height, writer=f"evlc-sim {__version__}") as w, \
+                h5py.File(src_path, "w") as fs:
+            src_ds = fs.create_dataset("source", shape=(0,), maxshape=(None,), dtype=np.int32,
+                                       chunks=(1 << 16,), compression="gzip", shuffle=True)
+            fs.attrs["meaning"] = "per event of /raw_events: LED id (>= 0), -1 scene edge, -2 noise, -3 hot pixel"
+            bar = _Progress(gen.t_end_us, enabled=progress)
+            while not gen.done:
+                win = gen.step()
+                w.append(win.events)
+                n0 = src_ds.shape[0]
+                src_ds.resize((n0 + len(win.source),))
+                src_ds[n0:] = win.source
+                stats["events"] += len(win.events)
+                stats["events_on"] += int(np.sum(win.events["p"]))
+                ids, counts = np.unique(win.source, return_counts=True)
+                for i, c in zip(ids.tolist(), counts.tolist()):
+                    stats["events_by_source"][i] = stats["events_by_source"].get(i, 0) + c
+                bar.update(win.t1_us, stats["events"])
+            bar.close()
+            trig_t, trig_k = gen.trigger_edges()
+            w.append_triggers(trig_t, trig_k)
+            w.close(gen.t_end_us)
+        on = trig_t[trig_k == 1]
+        frames = on[:: cfg.frame_every_n_triggers]
+        atomic_write_text(tmp / layout.FRAME_TIMES, "".join(f"{int(t)}\n" for t in frames))
+        ann = gen.annotations(on)
+        write_cvat(tmp / layout.ANNOTATION, ann, n_frames=len(on), width=cam.width, height=cam.height,
+                   name=out.name)
+        t_pose, T_pose = gen.gt_poses()
+        write_poses(tmp / layout.GT_POSE, t_pose, T_pose, gen.calibration)
+        write_led_map(tmp / layout.LEDS, {l.led_id: np.asarray(l.position) for l in gen.scene.leds})
+        write_yaml(tmp / layout.CALIBRATION, gen.calibration.to_dict())
+        _write_transmitter_gt(tmp, gen)
+        wall = time.perf_counter() - wall0
+        summary = {
+            "duration_s": cfg.duration_s,
+            "events": stats["events"],
+            "events_on": stats["events_on"],
+            "event_rate_mev_s": stats["events"] / cfg.duration_s / 1e6,
+            "events_by_source": {str(k): v for k, v in sorted(stats["events_by_source"].items())},
+            "triggers_on": int(len(on)),
+            "frames": int(len(frames)),
+            "annotation_boxes": len(ann),
+            "sensor_model": cfg.sensor.summary(),
+            "wall_time_s": round(wall, 3),
+        }
+        write_yaml(tmp / layout.SEQUENCE, {
+            "format": "evlc-sim sequence", "format_version": layout.FORMAT_VERSION,
+            "evlc_sim_version": __version__, "seed": cfg.seed, "config": to_dict(cfg), "summary": summary,
+        })
+    return summary
+
+
+def _write_transmitter_gt(tmp: Path, gen: SequenceGenerator) -> None:
+    """``gt/transmitters.json`` (timing of every LED) and ``gt/symbols.hdf5`` (symbol timeline per LED)."""
+    import h5py
+
+    cfg = gen.cfg
+    tx_info = [
+        {"led_id": tx.led_id, "mcu": tx.mcu, "phase_us": tx.phase_us, "drift_ppm": tx.drift_ppm,
+         "jitter_us": tx.jitter_us}
+        for tx in gen.transmitters
+    ]
+    atomic_write_text(tmp / layout.GT_TRANSMITTERS, json.dumps(
+        {"base_period_us": cfg.protocol.base_period_us, "num_bits": cfg.protocol.num_bits,
+         "transmitters": tx_info}, indent=1) + "\n")
+    with h5py.File(tmp / layout.GT_SYMBOLS, "w") as f:
+        f.attrs["meaning"] = "per LED: rising-edge times (us) and symbols (0, 1, 2 = start) sent in the sequence"
+        for tx in gen.transmitters:
+            t, sym = tx.symbol_timeline(cfg.protocol, 0.0, float(gen.t_end_us))
+            g = f.create_group(f"LED-{tx.led_id}")
+            g.create_dataset("t_rise_us", data=t, compression="gzip")
+            g.create_dataset("symbol", data=sym, compression="gzip")
+
+
+class _Progress:
+    """A one-line progress bar on stderr (simulated time, events, speed)."""
+
+    def __init__(self, total_us: int, enabled: bool) -> None:
+        self.total = total_us
+        self.enabled = enabled
+        self.t0 = time.perf_counter()
+        self._last = 0.0
+
+    def update(self, t_us: int, n_events: int) -> None:
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if now - self._last < 0.2 and t_us < self.total:
+            return
+        self._last = now
+        import sys
+
+        frac = t_us / self.total if self.total else 1.0
+        bar = "#" * int(30 * frac)
+        speed = (t_us / 1e6) / max(now - self.t0, 1e-9)
+        sys.stderr.write(f"\r[{bar:<30}] {100 * frac:5.1f}%  {t_us / 1e6:7.2f} s  {n_events / 1e6:8.2f} Mev  "
+                         f"{speed:5.2f}x real time")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            import sys
+
+            sys.stderr.write("\n")

@@ -1,0 +1,17 @@
+"""File names of the E-VLC sequence layout (documented in ``docs/format.md``)."""
+
+from __future__ import annotations
+
+EVENTS = "prophesee0/events.hdf5"
+FRAMES_MP4 = "basler0/frames.mp4"
+FRAME_TIMES = "basler0/timestamps.txt"
+ANNOTATION = "annotation.yaml"
+GT_POSE = "gt_pose.npz"
+LEDS = "references/leds.json"
+CALIBRATION = "calibration.yaml"
+SEQUENCE = "sequence.yaml"
+GT_DIR = "gt"
+GT_TRANSMITTERS = "gt/transmitters.json"
+GT_SYMBOLS = "gt/symbols.hdf5"
+GT_EVENT_SOURCE = "gt/event_source.hdf5"
+FORMAT_VERSION = 1

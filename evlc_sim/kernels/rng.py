@@ -1,0 +1,64 @@
+"""Counter-based random numbers: a pure function of (key, stream, counter).
+
+Draws that happen inside kernels (per-edge clock jitter, per-event threshold noise) must not depend on how
+a sequence is cut into windows or spread over workers, so they cannot come from a stateful generator.
+Each is ``hash(key, stream, counter)``, where ``key`` is a 64-bit value drawn once from the run's
+``numpy.random.Generator`` (seeded from the config), ``stream`` names what is drawn (a pixel, an LED) and
+``counter`` counts the draws of that stream. The hash is SplitMix64's finaliser, a bijection on 64-bit
+integers with good avalanche, applied to a mix of the three inputs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import njit
+
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_INV_2_53 = 1.0 / 9007199254740992.0
+
+
+@njit
+def mix64(z):
+    """SplitMix64 finaliser of a uint64."""
+    z = (z ^ (z >> np.uint64(30))) * _M1
+    z = (z ^ (z >> np.uint64(27))) * _M2
+    return z ^ (z >> np.uint64(31))
+
+
+@njit
+def uniform(key, stream, counter):
+    """Uniform float64 in [0, 1) from (key, stream, counter), all uint64-convertible integers."""
+    z = mix64(np.uint64(key) ^ mix64(np.uint64(stream) * _GOLDEN + np.uint64(counter)))
+    return float(z >> np.uint64(11)) * _INV_2_53
+
+
+@njit
+def normal(key, stream, counter):
+    """Standard normal float64 from (key, stream, counter) by Box-Muller on two hashed uniforms."""
+    u1 = uniform(key, stream, np.uint64(2) * np.uint64(counter))
+    u2 = uniform(key, stream, np.uint64(2) * np.uint64(counter) + np.uint64(1))
+    u1 = max(u1, 1e-300)
+    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+
+
+@njit
+def _normal_array(key, stream, counters, out):
+    for i in range(counters.shape[0]):
+        out[i] = normal(key, stream, counters[i])
+
+
+def normal_array(key: int, stream: int, counters: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`normal` for one stream over an array of counters (int64/uint64)."""
+    out = np.empty(len(counters), dtype=np.float64)
+    _normal_array(np.uint64(key), np.uint64(stream), counters.astype(np.uint64), out)
+    return out
+
+
+def derive_key(rng: np.random.Generator) -> int:
+    """Draw one 64-bit key for counter-based draws from a seeded Generator."""
+    return int(rng.integers(0, 2**63 - 1, dtype=np.int64))

@@ -1,0 +1,293 @@
+"""IMX636 event-sensor model: biases to pixel parameters, per-pixel state, windowed event synthesis.
+
+The mapping from the IMX636 bias offsets to model parameters is not public; :class:`BiasMapping` is one
+documented, parameterised guess that a sim-to-real fit can replace:
+
+* contrast thresholds (log units): ``theta = theta_at_zero * exp(bias / code_scale)`` separately for
+  ``bias_diff_on`` and ``bias_diff_off`` (a larger offset is a less sensitive pixel);
+* high-pass filter cut-off: ``f_hpf = hpf_hz_at_zero * exp(bias_hpf / hpf_code_scale)``, applied as a leak
+  of the detector's reference towards the photoreceptor with ``tau_hpf = 1 / (2 pi f_hpf)``;
+* refractory period: ``refractory_us_at_zero * exp(-bias_refr / refr_code_scale)``;
+* fastest photoreceptor time constant (bias_fo): ``tau_min_us_at_zero * exp(-bias_fo / fo_code_scale)``.
+
+The photoreceptor time constant depends on the pixel's current scene-referred illuminance ``E`` (lux for
+a white Lambertian surface): ``tau = tau_at_ref_us * (E_ref / (E + E_dark)) ** tau_exponent`` clipped to
+``[tau_min, tau_max]``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .calibration import EVENT_HEIGHT, EVENT_WIDTH
+from .errors import EvlcError
+from .events import EVENT_DTYPE
+from .kernels import pixel as kp
+
+
+@dataclass(frozen=True)
+class Biases:
+    """IMX636 bias offsets from the factory default (Metavision ``.bias`` values)."""
+
+    bias_diff_on: int = 0
+    bias_diff_off: int = 0
+    bias_hpf: int = 0
+    bias_fo: int = 0
+    bias_refr: int = 0
+
+    def __post_init__(self) -> None:
+        for name, lo, hi in (
+            ("bias_diff_on", -150, 200), ("bias_diff_off", -150, 200), ("bias_hpf", 0, 255),
+            ("bias_fo", -150, 200), ("bias_refr", -50, 255),
+        ):
+            v = getattr(self, name)
+            if not lo <= v <= hi:
+                raise ValueError(f"{name} = {v} is outside the IMX636's allowed range {lo}..{hi}")
+
+
+@dataclass(frozen=True)
+class BiasMapping:
+    """Parameters of the bias-to-model mapping (see the module docstring)."""
+
+    theta_on_at_zero_log: float = 0.13
+    theta_off_at_zero_log: float = 0.13
+    diff_code_scale: float = 90.0
+    hpf_hz_at_zero: float = 0.5
+    hpf_code_scale: float = 25.0
+    refractory_us_at_zero: float = 40.0
+    refr_code_scale: float = 80.0
+    tau_min_us_at_zero: float = 3.0
+    fo_code_scale: float = 60.0
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """The event sensor.
+
+    Attributes:
+        width, height: resolution in pixels.
+        biases: bias offsets (the sensitivity presets set diff_on, diff_off and hpf).
+        mapping: bias-to-model mapping.
+        threshold_mismatch_frac: per-pixel fixed-pattern spread of thresholds (fraction, 1 sigma).
+        threshold_noise_frac: per-crossing temporal threshold noise (fraction, 1 sigma).
+        tau_at_ref_us: photoreceptor time constant at ``e_ref_lux``.
+        e_ref_lux: reference illuminance of ``tau_at_ref_us``.
+        tau_exponent: how fast the time constant falls with illuminance (1 = tau proportional to 1/E).
+        tau_max_us: slowest photoreceptor time constant.
+        e_dark_lux: dark-current equivalent illuminance added to every pixel.
+        latency_us: fixed pixel and readout latency added to every timestamp.
+        latency_jitter_us: timestamp jitter (1 sigma).
+    """
+
+    width: int = EVENT_WIDTH
+    height: int = EVENT_HEIGHT
+    biases: Biases = field(default_factory=Biases)
+    mapping: BiasMapping = field(default_factory=BiasMapping)
+    threshold_mismatch_frac: float = 0.03
+    threshold_noise_frac: float = 0.02
+    tau_at_ref_us: float = 40.0
+    e_ref_lux: float = 1000.0
+    tau_exponent: float = 0.5
+    tau_max_us: float = 20000.0
+    e_dark_lux: float = 0.05
+    latency_us: float = 50.0
+    latency_jitter_us: float = 1.0
+
+    @property
+    def theta_on_log(self) -> float:
+        """Nominal ON threshold in log units."""
+        m = self.mapping
+        return m.theta_on_at_zero_log * math.exp(self.biases.bias_diff_on / m.diff_code_scale)
+
+    @property
+    def theta_off_log(self) -> float:
+        """Nominal OFF threshold in log units."""
+        m = self.mapping
+        return m.theta_off_at_zero_log * math.exp(self.biases.bias_diff_off / m.diff_code_scale)
+
+    @property
+    def hpf_hz(self) -> float:
+        """High-pass cut-off in Hz."""
+        m = self.mapping
+        return m.hpf_hz_at_zero * math.exp(self.biases.bias_hpf / m.hpf_code_scale)
+
+    @property
+    def refractory_us(self) -> float:
+        """Refractory period in microseconds."""
+        m = self.mapping
+        return m.refractory_us_at_zero * math.exp(-self.biases.bias_refr / m.refr_code_scale)
+
+    @property
+    def tau_min_us(self) -> float:
+        """Fastest photoreceptor time constant in microseconds."""
+        m = self.mapping
+        return m.tau_min_us_at_zero * math.exp(-self.biases.bias_fo / m.fo_code_scale)
+
+    def params(self) -> np.ndarray:
+        """The kernel's parameter vector (:mod:`evlc_sim.kernels.pixel` indices)."""
+        p = np.zeros(kp.N_PARAMS)
+        p[kp.P_E_DARK] = self.e_dark_lux
+        p[kp.P_TAU_REF] = self.tau_at_ref_us
+        p[kp.P_E_REF] = self.e_ref_lux
+        p[kp.P_TAU_EXP] = self.tau_exponent
+        p[kp.P_TAU_MIN] = self.tau_min_us
+        p[kp.P_TAU_MAX] = self.tau_max_us
+        p[kp.P_K2] = 2 * math.pi * self.hpf_hz * 1e-6 if self.hpf_hz > 0 else 0.0
+        p[kp.P_REFRACTORY] = self.refractory_us
+        p[kp.P_SIGMA_THETA] = self.threshold_noise_frac
+        p[kp.P_LATENCY] = self.latency_us
+        p[kp.P_LATENCY_JITTER] = self.latency_jitter_us
+        p[kp.P_MIN_THETA_FRAC] = 0.2
+        return p
+
+    def summary(self) -> dict[str, float]:
+        """Derived model parameters, for reports and ``sequence.yaml``."""
+        return {
+            "theta_on_log": self.theta_on_log, "theta_off_log": self.theta_off_log, "hpf_hz": self.hpf_hz,
+            "refractory_us": self.refractory_us, "tau_min_us": self.tau_min_us,
+        }
+
+
+@dataclass
+class LedInput:
+    """What the LEDs do to the sensor during one interval ``[t0_us, t1_us)``.
+
+    Attributes:
+        pix: (K,) int64 flat pixel indices (row * width + col), unique.
+        cptr, cled, cw: CSR of LED contributions per pixel ((K+1,), (nnz,) LED index, (nnz,) lux when on).
+        eptr, et_us, elev: CSR of LED edges per LED ((J+1,), (M,) float64 times, (M,) uint8 levels).
+        level0: (J,) uint8 LED levels at ``t0_us``.
+        led_ids: (J,) int32 LED IDs (ground-truth source tags).
+    """
+
+    pix: np.ndarray
+    cptr: np.ndarray
+    cled: np.ndarray
+    cw: np.ndarray
+    eptr: np.ndarray
+    et_us: np.ndarray
+    elev: np.ndarray
+    level0: np.ndarray
+    led_ids: np.ndarray
+
+
+class SensorModel:
+    """Stateful per-pixel sensor: feed it intervals in time order, get time-sorted events.
+
+    The state (photoreceptor, reference, last event, counters) persists across calls, so synthesising a
+    sequence in windows gives the same events as one call over the whole sequence.
+
+    Args:
+        cfg: sensor configuration.
+        rng: generator for the fixed-pattern threshold mismatch and the key of per-event draws.
+    """
+
+    def __init__(self, cfg: SensorConfig, rng: np.random.Generator) -> None:
+        self.cfg = cfg
+        n = cfg.width * cfg.height
+        mis = cfg.threshold_mismatch_frac
+        self.th_on_px = cfg.theta_on_log * np.clip(1 + mis * rng.standard_normal(n), 0.3, None)
+        self.th_off_px = cfg.theta_off_log * np.clip(1 + mis * rng.standard_normal(n), 0.3, None)
+        self.key = np.uint64(int(rng.integers(0, 2**63 - 1)))
+        self.params = cfg.params()
+        self.st_t = np.full(n, np.nan)
+        self.st_v = np.zeros(n)
+        self.st_r = np.zeros(n)
+        self.st_L = np.zeros(n)
+        self.st_k1 = np.zeros(n)
+        self.st_last = np.full(n, -1e300)
+        self.st_n = np.zeros(n, dtype=np.int64)
+        self.st_thon = np.zeros(n)
+        self.st_thoff = np.zeros(n)
+        self._live = np.zeros(0, dtype=np.int64)  # pixels with a crossing still pending
+        self._pending = np.zeros(0, dtype=EVENT_DTYPE)  # stamped at or after the last window end
+        self._pending_src = np.zeros(0, dtype=np.int32)
+        self._cap = 1 << 16
+
+    def process(
+        self, inp: LedInput, scene_lux: np.ndarray, t0_us: float, t1_us: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Synthesise the interval ``[t0_us, t1_us)``.
+
+        Args:
+            inp: the LEDs' contributions and edges in the interval.
+            scene_lux: (H*W,) float64 scene-referred illuminance of every pixel (row-major), constant
+                over the interval.
+            t0_us, t1_us: the interval in microseconds; intervals must follow each other without gaps.
+
+        Returns:
+            ``(events, source)``: events stamped in ``[t0_us, t1_us)`` (time-sorted, :data:`EVENT_DTYPE`) and
+            (N,) int32 ground-truth sources (LED ID, or a negative code from :mod:`evlc_sim.events`).
+            Events whose stamp (crossing time plus latency) falls later are returned by a later call.
+        """
+        pix, cptr, cled, cw = self._with_live(inp)
+        e_scene = np.ascontiguousarray(scene_lux[pix], dtype=np.float64)
+        settled = np.zeros(len(pix), dtype=np.bool_)
+        out_t = np.empty(self._cap, np.int64)
+        out_pix = np.empty(self._cap, np.int64)
+        out_p = np.empty(self._cap, np.uint8)
+        out_src = np.empty(self._cap, np.int32)
+        n_out, start = 0, 0
+        parts = []
+        while True:
+            n_out, start = kp.pixel_window_kernel(
+                pix, e_scene, cptr, cled, cw, inp.eptr, inp.et_us, inp.elev, inp.level0, inp.led_ids,
+                float(t0_us), float(t1_us),
+                self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1, self.st_last, self.st_n,
+                self.st_thon, self.st_thoff, self.th_on_px, self.th_off_px, self.params, self.key, start,
+                out_t, out_pix, out_p, out_src, 0, settled,
+            )
+            parts.append((out_t[:n_out].copy(), out_pix[:n_out].copy(), out_p[:n_out].copy(),
+                          out_src[:n_out].copy()))
+            if start >= len(pix):
+                break
+            if n_out == 0:  # one pixel alone needs more room than the buffer has
+                self._cap *= 4
+                out_t = np.empty(self._cap, np.int64)
+                out_pix = np.empty(self._cap, np.int64)
+                out_p = np.empty(self._cap, np.uint8)
+                out_src = np.empty(self._cap, np.int32)
+        self._live = pix[~settled]
+        t = np.concatenate([p[0] for p in parts])
+        pxl = np.concatenate([p[1] for p in parts])
+        ev = np.empty(len(t), dtype=EVENT_DTYPE)
+        ev["t"] = t
+        ev["x"] = pxl % self.cfg.width
+        ev["y"] = pxl // self.cfg.width
+        ev["p"] = np.concatenate([p[2] for p in parts])
+        src = np.concatenate([p[3] for p in parts])
+        ev = np.concatenate([self._pending, ev])
+        src = np.concatenate([self._pending_src, src])
+        # Total order (t, y, x, p) so the stream does not depend on processing order.
+        order = np.lexsort((ev["p"], ev["x"], ev["y"], ev["t"]))
+        ev, src = ev[order], src[order]
+        cut = int(np.searchsorted(ev["t"], t1_us, side="left"))
+        self._pending, self._pending_src = ev[cut:], src[cut:]
+        return ev[:cut], src[:cut]
+
+    def flush(self) -> tuple[np.ndarray, np.ndarray]:
+        """Events stamped after the last window end (call once at the end of a sequence)."""
+        ev, src = self._pending, self._pending_src
+        self._pending = np.zeros(0, dtype=EVENT_DTYPE)
+        self._pending_src = np.zeros(0, dtype=np.int32)
+        return ev, src
+
+    def _with_live(self, inp: LedInput):
+        """Add pixels that still have pending crossings but no LED contribution in this interval."""
+        extra = np.setdiff1d(self._live, inp.pix, assume_unique=False)
+        if len(extra) == 0:
+            return inp.pix, inp.cptr, inp.cled, inp.cw
+        pix = np.concatenate([inp.pix, extra])
+        cptr = np.concatenate([inp.cptr, np.full(len(extra), inp.cptr[-1], dtype=inp.cptr.dtype)])
+        return pix, cptr, inp.cled, inp.cw
+
+
+def check_sensor_config(cfg: SensorConfig) -> None:
+    """Raise EvlcError for physically meaningless settings."""
+    if cfg.width <= 0 or cfg.height <= 0:
+        raise EvlcError(f"sensor resolution must be positive, got {cfg.width}x{cfg.height}")
+    if cfg.latency_us < 0 or cfg.latency_jitter_us < 0:
+        raise EvlcError("sensor.latency_us and sensor.latency_jitter_us must be >= 0")
