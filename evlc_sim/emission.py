@@ -45,7 +45,7 @@ class LedOpticsConfig:
     psf_sigma_px: float = 0.8
     halo_fraction: float = 0.01
     halo_radius_px: float = 2.0
-    cutoff_log: float = 0.02
+    cutoff_log: float = 0.05
     box_cutoff_log: float = 0.1
     max_radius_px: int = 40
     near_m: float = 0.05

@@ -177,6 +177,7 @@ class SequenceGenerator:
         self.sensor = SensorModel(cfg.sensor, rng_sensor)
         self.t_us = 0
         self.t_end_us = int(round(cfg.duration_s * 1e6))
+        self._led_level = np.array([tx.level_at(cfg.protocol, -1e-6) for tx in self.transmitters], np.uint8)
         self._fp_cache: tuple | None = None
 
     # -- geometry -----------------------------------------------------------------------------------------
@@ -225,14 +226,18 @@ class SequenceGenerator:
         evs, srcs = [], []
         a = self.t_us
         while a < t1_us:
-            b = min(a + g, t1_us)
+            # A static camera needs no footprint update inside the window: one interval.
+            b = t1_us if self.trajectory.is_static else min(a + g, t1_us)
             pix, cptr, cled, cw, scene_lux = self._led_input_geometry(a)
             edges = [tx.edges(cfg.protocol, a, b) for tx in self.transmitters]
             eptr = np.zeros(len(edges) + 1, np.int64)
             eptr[1:] = np.cumsum([len(e[0]) for e in edges])
             et = np.concatenate([e[0] for e in edges]) if edges else np.zeros(0)
             elev = np.concatenate([e[1] for e in edges]).astype(np.uint8) if edges else np.zeros(0, np.uint8)
-            level0 = np.array([tx.level_at(cfg.protocol, a - 1e-6) for tx in self.transmitters], np.uint8)
+            level0 = self._led_level.copy()
+            for j, (_, lev) in enumerate(edges):
+                if len(lev):
+                    self._led_level[j] = lev[-1]
             inp = LedInput(pix, cptr, cled, cw, eptr, et, elev, level0, self.led_ids)
             ev, src = self.sensor.process(inp, scene_lux, a, b)
             evs.append(ev)

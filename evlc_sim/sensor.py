@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -80,6 +81,8 @@ class SensorConfig:
         e_dark_lux: dark-current equivalent illuminance added to every pixel.
         latency_us: fixed pixel and readout latency added to every timestamp.
         latency_jitter_us: timestamp jitter (1 sigma).
+        refractory_mode: "reset" (the detector restarts from the photoreceptor level when the period
+            ends, as in the real pixel) or "esim" (crossings inside the period move the reference).
     """
 
     width: int = EVENT_WIDTH
@@ -95,6 +98,7 @@ class SensorConfig:
     e_dark_lux: float = 0.05
     latency_us: float = 50.0
     latency_jitter_us: float = 1.0
+    refractory_mode: Literal["reset", "esim"] = "reset"
 
     @property
     def theta_on_log(self) -> float:
@@ -141,6 +145,7 @@ class SensorConfig:
         p[kp.P_LATENCY] = self.latency_us
         p[kp.P_LATENCY_JITTER] = self.latency_jitter_us
         p[kp.P_MIN_THETA_FRAC] = 0.2
+        p[kp.P_REFR_MODE] = kp.REFR_RESET if self.refractory_mode == "reset" else kp.REFR_ESIM
         return p
 
     def summary(self) -> dict[str, float]:

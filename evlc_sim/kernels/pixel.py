@@ -18,9 +18,11 @@ Within a constant-input segment starting at ``u = 0`` with ``V0, R0``::
 
 ``d`` has at most one extremum, so the first crossing is found in closed form (``k2 = 0``) or by a
 bracketed Newton iteration on one monotone piece whose ends do not depend on the window, which keeps the
-result identical however a sequence is cut into windows. Refractory follows ESIM: a crossing inside the
-refractory period is not emitted but still moves the reference, so the refractory output is a subset of
-the output without it. Per-crossing threshold noise and timestamp jitter are counter-based draws.
+result identical however a sequence is cut into windows. Refractory has two modes: ESIM's (a crossing inside
+the refractory period is not emitted but still moves the reference, so the output is a subset of the output
+without refractory) and the reset mode (the detector is held in reset and its reference restarts at the
+photoreceptor level when the period ends). Per-crossing threshold noise and timestamp jitter are
+counter-based draws.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ import math
 import numpy as np
 
 from ._jit import njit
-from .rng import normal
+from .rng import normal, uniform
 
 # Indices into the float64 parameter vector built by evlc_sim.sensor.SensorModel.
 P_E_DARK = 0
@@ -45,7 +47,14 @@ P_SIGMA_THETA = 8
 P_LATENCY = 9
 P_LATENCY_JITTER = 10
 P_MIN_THETA_FRAC = 11
-N_PARAMS = 12
+P_REFR_MODE = 12
+N_PARAMS = 13
+
+#: Refractory modes: ESIM (crossings inside the period are dropped but move the reference) and RESET (the
+#: detector is held in reset for the period and its reference restarts at the photoreceptor level, as in
+#: IEBCS and the real pixel; the cost is then proportional to the emitted events).
+REFR_ESIM = 0
+REFR_RESET = 1
 
 _NO_CROSSING = -1.0
 
@@ -128,7 +137,7 @@ def first_crossing(v0, r0, L, k1, k2, th_on, th_off):
         un = u - f / fp if fp != 0.0 else 0.5 * (lo + hi)
         if not (lo < un < hi):
             un = 0.5 * (lo + hi)
-        if abs(un - u) <= 1e-7 * (1.0 + u):
+        if abs(un - u) <= 1e-6:
             return un, pol
         u = un
     return u, pol
@@ -148,8 +157,11 @@ def _draw_thresholds(i, n, th_on_px, th_off_px, params, key):
     lo = params[P_MIN_THETA_FRAC]
     if sig == 0.0:
         return th_on_px[i], th_off_px[i]
-    f_on = max(lo, 1.0 + sig * normal(key, np.uint64(2 * i), np.uint64(n)))
-    f_off = max(lo, 1.0 + sig * normal(key, np.uint64(2 * i + 1), np.uint64(n)))
+    u1 = max(uniform(key, np.uint64(2 * i), np.uint64(n)), 1e-300)
+    u2 = uniform(key, np.uint64(2 * i + 1), np.uint64(n))
+    rad = math.sqrt(-2.0 * math.log(u1))
+    f_on = max(lo, 1.0 + sig * rad * math.cos(2.0 * math.pi * u2))
+    f_off = max(lo, 1.0 + sig * rad * math.sin(2.0 * math.pi * u2))
     return th_on_px[i] * f_on, th_off_px[i] * f_off
 
 
@@ -188,6 +200,7 @@ def pixel_window_kernel(
     cap = out_t.shape[0]
     k2 = params[P_K2]
     refr = params[P_REFRACTORY]
+    reset_mode = params[P_REFR_MODE] == REFR_RESET
     lat = params[P_LATENCY]
     jit = params[P_LATENCY_JITTER]
     dark = params[P_E_DARK]
@@ -235,6 +248,12 @@ def pixel_window_kernel(
                     cn = c
             # Crossings of the constant-input segment before te.
             while True:
+                if reset_mode and st_t[i] < st_last[i] + refr:
+                    t_rel = st_last[i] + refr  # end of the reset: the reference restarts at V
+                    if t_rel >= te:
+                        break
+                    v, r = advance_state(st_v[i], st_r[i], st_L[i], st_k1[i], k2, t_rel - st_t[i])
+                    st_t[i] = t_rel; st_v[i] = v; st_r[i] = v
                 u, pol = first_crossing(st_v[i], st_r[i], st_L[i], st_k1[i], k2, st_thon[i], st_thoff[i])
                 if u < 0.0 or st_t[i] + u >= te:
                     break
@@ -281,6 +300,10 @@ def pixel_window_kernel(
             st_t[i] = s_t; st_v[i] = s_v; st_r[i] = s_r; st_L[i] = s_L; st_k1[i] = s_k1
             st_last[i] = s_last; st_n[i] = s_n; st_thon[i] = s_on; st_thoff[i] = s_off
             return n_start, k
-        u, pol = first_crossing(st_v[i], st_r[i], st_L[i], st_k1[i], k2, st_thon[i], st_thoff[i])
-        settled[k] = u < 0.0
+        blind = reset_mode and st_t[i] < st_last[i] + refr
+        if blind:
+            settled[k] = False
+        else:
+            u, pol = first_crossing(st_v[i], st_r[i], st_L[i], st_k1[i], k2, st_thon[i], st_thoff[i])
+            settled[k] = u < 0.0
     return n_out, pix.shape[0]

@@ -1,0 +1,1 @@
+"""Evaluation scripts: benchmarks now; paper reproduction and sim-to-real comparisons later."""

@@ -1,0 +1,167 @@
+"""Benchmarks: every figure with a baseline measured in the same run, as a ratio.
+
+Run ``python -m evaluate.bench [--quick] [--out DIR]``. It prints a table and writes ``bench.json``:
+
+* decoder: events/s of the time-map decoder on one core, against a plain NumPy pass that reads the same
+  four arrays once (the memory-bandwidth floor), and as a multiple of real time for the paper's event-rate
+  profiles;
+* LED synthesis: events/s of the sensor model on the static scenario, as a multiple of real time;
+* HDF5: write and windowed-read throughput of the sequence writer/reader against a plain h5py read of the
+  same datasets.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+# Mean event rates of the paper's dataset table (events / duration), Mev/s.
+PROFILES_MEV_S = {
+    "static-low": 22 / 128.5,
+    "static-high": 225 / 107.8,
+    "translation-medium": 1129 / 242.7,
+    "rotation-high (busiest)": 2031 / 252.0,
+}
+
+
+def _best(fn, repeat):
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def make_stream(n_events: int, seed: int = 0) -> np.ndarray:
+    """A long event stream with real LED structure: a generated static-high second tiled in time."""
+    from evlc_sim.generate import SequenceGenerator, resolve_config
+
+    g = SequenceGenerator(resolve_config("static", "high", 1200, 0.5, seed))
+    base = np.concatenate([g.step().events for _ in range(50)])
+    reps = int(np.ceil(n_events / len(base)))
+    out = np.concatenate([base] * reps)[:n_events].copy()
+    period = 500_000
+    out["t"] += np.repeat(np.arange(reps, dtype=np.int64) * period, len(base))[:n_events]
+    return out
+
+
+def bench_decoder(ev: np.ndarray, repeat: int) -> dict:
+    from evlc_sim.decoder import DecoderConfig, TimeMapDecoder
+
+    x, y, t, p = (np.ascontiguousarray(ev[k]) for k in "xytp")
+    out = np.empty(len(ev), np.int64)
+    TimeMapDecoder(1280, 720, DecoderConfig()).decode(ev[:1000], out[:1000])  # compile
+
+    def run():
+        TimeMapDecoder(1280, 720, DecoderConfig()).decode(ev, out)
+
+    def plain():
+        return int(x.sum()) + int(y.sum()) + int(t.sum()) + int(p.sum())
+
+    td, tp = _best(run, repeat), _best(plain, repeat)
+    rate = len(ev) / td
+    return {"events": len(ev), "decoder_mev_s": rate / 1e6, "plain_numpy_pass_mev_s": len(ev) / tp / 1e6,
+            "decoder_vs_plain_pass": tp / td,
+            "x_real_time": {k: rate / (v * 1e6) for k, v in PROFILES_MEV_S.items()}}
+
+
+def bench_synthesis(duration_s: float, repeat: int) -> dict:
+    from evlc_sim.generate import SequenceGenerator, resolve_config
+
+    SequenceGenerator(resolve_config("static", "high", 1200, 0.02, 1)).step()  # compile
+    res = {}
+    for sens in ("low", "high"):
+        n = [0]
+
+        def run():
+            g = SequenceGenerator(resolve_config("static", sens, 1200, duration_s, 1))
+            n[0] = 0
+            while not g.done:
+                n[0] += len(g.step().events)
+
+        dt = _best(run, repeat)
+        rate = n[0] / dt
+        res[sens] = {"events": n[0], "sim_s_per_wall_s": duration_s / dt, "mev_s": rate / 1e6,
+                     "x_real_time_busiest_profile": rate / (PROFILES_MEV_S["rotation-high (busiest)"] * 1e6)}
+    return res
+
+
+def bench_hdf5(ev: np.ndarray, repeat: int) -> dict:
+    import h5py
+
+    from evlc_sim.io.events_h5 import EventsFile, EventsWriter
+
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "events.hdf5"
+
+        def write():
+            with EventsWriter(path, 1280, 720) as w:
+                for part in np.array_split(ev, max(1, len(ev) // 1_000_000)):
+                    w.append(part)
+                w.close()
+
+        tw = _best(write, 1)
+
+        def read_windows():
+            with EventsFile(path) as f:
+                for _ in f.iter_windows(25_000):
+                    pass
+
+        def read_plain():
+            with h5py.File(path) as f:
+                for k in "xytp":
+                    f[f"raw_events/{k}"][()]
+
+        tr, tp = _best(read_windows, repeat), _best(read_plain, repeat)
+        size = path.stat().st_size
+    n = len(ev)
+    return {"events": n, "write_mev_s": n / tw / 1e6, "read_windows_mev_s": n / tr / 1e6,
+            "plain_h5py_read_mev_s": n / tp / 1e6, "read_vs_plain_h5py": tp / tr,
+            "bytes_per_event": size / n}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m evaluate.bench", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="small sizes (about half a minute)")
+    ap.add_argument("--out", default="bench_results", metavar="DIR", help="folder for bench.json")
+    args = ap.parse_args(argv)
+    n = 2_000_000 if args.quick else 20_000_000
+    repeat = 2 if args.quick else 3
+    print(f"building a {n / 1e6:.0f} M-event stream ...", flush=True)
+    ev = make_stream(n)
+    results = {
+        "machine": {"python": platform.python_version(), "cpu_count": os.cpu_count(), "platform": platform.platform()},
+        "decoder": bench_decoder(ev, repeat),
+        "synthesis": bench_synthesis(0.2 if args.quick else 1.0, repeat),
+        "hdf5": bench_hdf5(ev[: n // 2], 1 if args.quick else 2),
+    }
+    d = results["decoder"]
+    print(f"\n{'figure':<44}{'value':>14}  {'baseline / ratio':<40}")
+    print(f"{'decoder (1 core)':<44}{d['decoder_mev_s']:>10.1f} M/s  "
+          f"plain NumPy pass {d['plain_numpy_pass_mev_s']:.0f} M/s, ratio {d['decoder_vs_plain_pass']:.2f}")
+    for k, v in d["x_real_time"].items():
+        print(f"{'  x real time, ' + k:<44}{v:>12.1f} x")
+    for sens, s in results["synthesis"].items():
+        print(f"{'LED synthesis, static ' + sens:<44}{s['mev_s']:>10.2f} M/s  "
+              f"{s['sim_s_per_wall_s']:.2f} sim s / wall s; {s['x_real_time_busiest_profile']:.2f}x the 8 Mev/s profile")
+    h = results["hdf5"]
+    print(f"{'HDF5 windowed read':<44}{h['read_windows_mev_s']:>10.1f} M/s  "
+          f"plain h5py {h['plain_h5py_read_mev_s']:.1f} M/s, ratio {h['read_vs_plain_h5py']:.2f}")
+    print(f"{'HDF5 write':<44}{h['write_mev_s']:>10.1f} M/s  {h['bytes_per_event']:.2f} bytes/event on disk")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "bench.json").write_text(json.dumps(results, indent=1) + "\n")
+    print(f"\nwrote {out / 'bench.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,19 @@
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+@pytest.fixture(scope="session")
+def static_sequence(tmp_path_factory):
+    """A small synthetic static sequence (0.3 s, low sensitivity) written with the real writer."""
+    from evlc_sim.generate import resolve_config, write_sequence
+
+    out = tmp_path_factory.mktemp("seq") / "static_low"
+    cfg = resolve_config("static", "low", 1200.0, 0.3, 0)
+    write_sequence(cfg, out)
+    return out

@@ -1,0 +1,87 @@
+"""Slow, obviously correct reference implementations that the fast kernels are compared with."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def prophesee_decode(events, width, num_bits, base_us=200, tolerance=0.1, gate="prophesee"):
+    """Per-event Python version of Prophesee's ModulatedLightDetector acceptance rule.
+
+    Returns a list of decoded IDs (or -1) per event.
+    """
+    tol = int(base_us * tolerance)
+    gate_us = base_us - (tol if gate == "paper" else 0)
+    last, nbits, cand = {}, {}, {}
+    out = []
+    for e in events:
+        x, y, t, p = int(e["x"]), int(e["y"]), int(e["t"]), int(e["p"])
+        if p == 0:
+            out.append(-1)
+            continue
+        i = (x, y)
+        dt = t - last.get(i, -(10**18))
+        if dt <= gate_us:
+            out.append(-1)
+            continue
+        last[i] = t
+        res = -1
+        if 2 * base_us - tol < dt < 2 * base_us + tol:
+            nbits[i] = nbits.get(i, 0) + 1
+        elif 3 * base_us - tol < dt < 3 * base_us + tol:
+            n = nbits.get(i, 0)
+            cand[i] = cand.get(i, 0) | (1 << n)
+            nbits[i] = n + 1
+        elif 4 * base_us - tol < dt < 4 * base_us + tol:
+            if nbits.get(i, 0) == num_bits:
+                res = cand.get(i, 0)
+            nbits[i] = 0
+            cand[i] = 0
+        else:
+            nbits[i] = 0
+            cand[i] = 0
+        out.append(res)
+    return out
+
+
+def brute_force_pixel(levels_t, levels_L, t_end, theta_on, theta_off, tau_of_L, dt=0.002):
+    """Step one pixel with exact exponential updates every ``dt`` us; no hpf, noise or refractory.
+
+    Args:
+        levels_t: increasing times of input changes (first one is the start).
+        levels_L: log input after each change.
+        tau_of_L: function giving the photoreceptor time constant for a log input.
+
+    Returns:
+        (crossing times, polarities) as lists.
+    """
+    times, pols = [], []
+    v = r = levels_L[0]
+    t = levels_t[0]
+    seg = 0
+    while t < t_end:
+        if seg + 1 < len(levels_t) and t >= levels_t[seg + 1]:
+            seg += 1
+        L = levels_L[seg]
+        v = L + (v - L) * math.exp(-dt / tau_of_L(L))
+        t += dt
+        while v - r >= theta_on:
+            r += theta_on
+            times.append(t)
+            pols.append(1)
+        while v - r <= -theta_off:
+            r -= theta_off
+            times.append(t)
+            pols.append(0)
+    return times, pols
+
+
+def ideal_led_events(t_edges, levels, x=0, y=0):
+    """One ON event at each rising edge and one OFF at each falling edge of one pixel (integer us)."""
+    from evlc_sim.events import make_events
+
+    t = np.floor(np.asarray(t_edges)).astype(np.int64)
+    p = np.asarray(levels, dtype=np.uint8)
+    return make_events(np.full(len(t), x), np.full(len(t), y), t, p)

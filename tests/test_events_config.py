@@ -1,0 +1,79 @@
+import numpy as np
+import pytest
+
+from evlc_sim import EVENT_DTYPE, EvlcError
+from evlc_sim.config import from_dict, load_yaml, merge, parse_override, preset, to_dict
+from evlc_sim.events import check_events, make_events
+from evlc_sim.generate import SequenceConfig, resolve_config
+
+
+def test_event_dtype_fields_and_units():
+    assert EVENT_DTYPE.names == ("x", "y", "t", "p")
+    assert EVENT_DTYPE["x"] == np.uint16 and EVENT_DTYPE["y"] == np.uint16
+    assert EVENT_DTYPE["t"] == np.int64 and EVENT_DTYPE["p"] == np.uint8
+    ev = make_events([1279, 0], [719, 3], [5, 7], [True, False])
+    assert ev.dtype == EVENT_DTYPE and ev["x"][0] == 1279 and ev["p"].tolist() == [1, 0]
+    check_events(ev, 1280, 720)
+
+
+@pytest.mark.parametrize("bad,msg", [
+    (make_events([1280], [0], [0], [1]), "out of range"),
+    (make_events([0], [720], [0], [1]), "out of range"),
+    (make_events([0, 0], [0, 0], [5, 4], [1, 1]), "backwards"),
+    (make_events([0], [0], [0], [2]), "polarity"),
+])
+def test_check_events_rejects(bad, msg):
+    with pytest.raises(EvlcError, match=msg):
+        check_events(bad, 1280, 720)
+
+
+def test_unknown_key_rejected_with_valid_keys():
+    with pytest.raises(EvlcError) as exc:
+        from_dict(SequenceConfig, {"sensor": {"latency": 3}})
+    text = str(exc.value)
+    assert "sensor.latency" in text and "latency_us" in text and "valid keys" in text
+
+
+def test_unknown_top_level_key_from_yaml(tmp_path):
+    p = tmp_path / "c.yaml"
+    p.write_text("duratoin_s: 3\n")
+    with pytest.raises(EvlcError, match="duratoin_s"):
+        resolve_config(config_file=p)
+
+
+def test_wrong_types_and_choices_rejected():
+    with pytest.raises(EvlcError, match="expected a number"):
+        from_dict(SequenceConfig, {"lux": "bright"})
+    with pytest.raises(EvlcError, match="not one of"):
+        from_dict(SequenceConfig, {"sensitivity": "extreme"})
+    with pytest.raises(EvlcError, match="num_bits"):
+        from_dict(SequenceConfig, {"protocol": {"num_bits": 40}})
+
+
+def test_presets_layer_and_round_trip():
+    cfg = resolve_config("static", "high", 600, 1.0, 7, overrides=["sensor.latency_us=80"])
+    assert cfg.sensor.biases.bias_diff_off == 45 and cfg.sensor.biases.bias_hpf == 30
+    assert cfg.lux == 600 and cfg.seed == 7 and cfg.sensor.latency_us == 80
+    again = from_dict(SequenceConfig, to_dict(cfg))
+    assert again == cfg
+    low = preset("sensitivity", "low")
+    assert low["sensor"]["biases"] == {"bias_diff_off": 180, "bias_diff_on": 60, "bias_hpf": 120}
+    with pytest.raises(EvlcError, match="available"):
+        preset("sensitivity", "ultra")
+
+
+def test_merge_and_override():
+    assert merge({"a": {"b": 1, "c": 2}}, {"a": {"b": 3}}) == {"a": {"b": 3, "c": 2}}
+    assert parse_override("sensor.biases.bias_hpf=10") == {"sensor": {"biases": {"bias_hpf": 10}}}
+    with pytest.raises(EvlcError):
+        parse_override("nonsense")
+
+
+def test_bad_yaml_is_user_error(tmp_path):
+    p = tmp_path / "bad.yaml"
+    p.write_text("a: [1, 2\n")
+    with pytest.raises(EvlcError, match="not valid YAML"):
+        load_yaml(p)
+    p.write_text("- 1\n- 2\n")
+    with pytest.raises(EvlcError, match="mapping"):
+        load_yaml(p)

@@ -1,0 +1,55 @@
+import numpy as np
+
+from evlc_sim.calibration import default_calibration
+from evlc_sim.detection import LedObservation
+from evlc_sim.geometry import exp_so3, invert, look_at, make_transform
+from evlc_sim.pose import estimate_pose
+
+
+def test_sqpnp_recovers_pose_from_exact_projections():
+    cam = default_calibration().event
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        pts = rng.uniform([-1, -1, 0], [1, 1, 2], (6, 3))
+        T_wc = look_at(rng.uniform([-1, 3, 0], [1, 6, 2]), np.array([0.0, 0.0, 1.0]))
+        T_wc = T_wc @ make_transform(exp_so3(rng.normal(0, 0.02, 3)), np.zeros(3))
+        uv = cam.project((pts - T_wc[:3, 3]) @ T_wc[:3, :3])
+        obs = [LedObservation(i, u, v, 1, 1, 1.0) for i, (u, v) in enumerate(uv)]
+        res = estimate_pose(obs, dict(enumerate(pts)), cam)
+        assert res.ok and res.reproj_error_px < 1e-3
+        assert np.allclose(res.T_world_cam, T_wc, atol=1e-5)
+
+
+def test_sqpnp_picks_right_candidate_on_four_coplanar_leds():
+    cam = default_calibration().event
+    board = {i: np.array([sx * 0.25, 0.0, 1.5 + sz * 0.25]) for i, (sx, sz) in
+             enumerate([(-1, 1), (1, 1), (1, -1), (-1, -1)])}
+    rng = np.random.default_rng(2)
+    for az in np.linspace(-50, 50, 11):
+        eye = np.array([3 * np.sin(np.radians(az)), 3 * np.cos(np.radians(az)), 1.5])
+        T_wc = look_at(eye, np.array([0.0, 0.0, 1.5]))
+        pts = np.array(list(board.values()))
+        uv = cam.project((pts - T_wc[:3, 3]) @ T_wc[:3, :3]) + rng.normal(0, 0.05, (4, 2))
+        obs = [LedObservation(i, u, v, 1, 1, 1.0) for i, (u, v) in enumerate(uv)]
+        res = estimate_pose(obs, board, cam)
+        assert res.ok and np.linalg.norm(res.position - eye) < 0.05
+
+
+def test_no_pose_with_two_leds_or_collinear():
+    cam = default_calibration().event
+    leds = {0: np.array([0.0, 0, 0]), 1: np.array([1.0, 0, 0]), 2: np.array([2.0, 0, 0])}
+    obs = [LedObservation(i, 600 + 10 * i, 300, 1, 1, 1.0) for i in range(3)]
+    assert "at least 3" in estimate_pose(obs[:2], leds, cam).reason
+    assert "collinear" in estimate_pose(obs, leds, cam).reason
+
+
+def test_localize_static_sequence(static_sequence):
+    from evlc_sim.io.sequence import Sequence
+    from evlc_sim.localize import localize_sequence
+
+    with Sequence.open(static_sequence) as seq:
+        res = localize_sequence(seq)
+    s = res["summary"]
+    assert s["leds_decoded"] == s["leds_in_map"] and len(s["leds_decoded"]) == 4
+    assert s["position_error_median_m"] < 0.05
+    assert s["detection_rate"] > 0.8

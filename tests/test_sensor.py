@@ -1,0 +1,137 @@
+import math
+
+import numpy as np
+import pytest
+
+from evlc_sim.events import is_time_sorted
+from evlc_sim.generate import SequenceGenerator, resolve_config
+from evlc_sim.sensor import LedInput, SensorConfig, SensorModel
+from reference import brute_force_pixel
+
+
+def single_pixel_run(cfg, e_scene, e_led, t_edges, levels, t_end, windows=1, seed=0):
+    """Drive pixel (0, 0) with one LED of illuminance e_led switched at t_edges."""
+    model = SensorModel(cfg, np.random.default_rng(seed))
+    scene = np.full(cfg.width * cfg.height, e_scene)
+    bounds = np.linspace(0, t_end, windows + 1)
+    out = []
+    level = np.array([0], np.uint8)
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        sel = (t_edges >= a) & (t_edges < b)
+        inp = LedInput(np.array([0]), np.array([0, 1]), np.array([0]), np.array([e_led]),
+                       np.array([0, int(sel.sum())]), t_edges[sel].astype(np.float64),
+                       levels[sel].astype(np.uint8), level.copy(), np.array([7], np.int32))
+        if sel.any():
+            level[0] = levels[sel][-1]
+        ev, _ = model.process(inp, scene, float(a), float(b))
+        out.append(ev)
+    ev, _ = model.flush()
+    out.append(ev)
+    return np.concatenate(out), model
+
+
+def ideal_cfg(**kw):
+    base = dict(width=4, height=2, threshold_mismatch_frac=0.0, threshold_noise_frac=0.0, latency_us=0.0,
+                latency_jitter_us=0.0, refractory_mode="esim")
+    base.update(kw)
+    cfg = SensorConfig(**base)
+    from dataclasses import replace
+    return replace(cfg, mapping=replace(cfg.mapping, hpf_hz_at_zero=0.0, refractory_us_at_zero=0.0))
+
+
+def square_wave(period_us, n):
+    t = np.arange(n) * period_us / 2 + 100.0
+    return t, np.tile(np.array([1, 0], np.uint8), n // 2 + 1)[:n]
+
+
+def test_kernel_matches_brute_force_reference():
+    cfg = ideal_cfg()
+    t_edges, levels = square_wave(1000, 8)
+    ev, _ = single_pixel_run(cfg, 100.0, 5000.0, t_edges, levels, 5000)
+    dark = cfg.e_dark_lux
+    L_off, L_on = math.log(100.0 + dark), math.log(5100.0 + dark)
+
+    def tau(L):
+        E = math.exp(L) - dark
+        return min(max(cfg.tau_at_ref_us * (cfg.e_ref_lux / (E + dark)) ** cfg.tau_exponent, cfg.tau_min_us),
+                   cfg.tau_max_us)
+
+    lt = [0.0] + list(t_edges)
+    lL = [L_off] + [L_on if l else L_off for l in levels]
+    times, pols = brute_force_pixel(lt, lL, 5000, cfg.theta_on_log, cfg.theta_off_log, tau)
+    assert len(ev) == len(times)
+    assert ev["p"].tolist() == pols
+    assert np.all(np.abs(ev["t"] - np.floor(times)) <= 1)
+
+
+def test_esim_reconstruction_invariant_and_sorted():
+    cfg = ideal_cfg()
+    rng = np.random.default_rng(3)
+    t_edges = np.sort(rng.uniform(0, 20_000, 40))
+    levels = np.tile(np.array([1, 0], np.uint8), 20)
+    ev, model = single_pixel_run(cfg, 300.0, 20_000.0, t_edges, levels, 25_000, windows=3)
+    assert is_time_sorted(ev)
+    # Sum of +-theta per event = reference; the reference stays within one threshold of the photoreceptor.
+    L0 = math.log(300.0 + cfg.e_dark_lux)
+    rec = L0 + cfg.theta_on_log * np.sum(ev["p"] == 1) - cfg.theta_off_log * np.sum(ev["p"] == 0)
+    assert abs(rec - model.st_r[0]) < 1e-9
+    assert abs(model.st_v[0] - rec) <= max(cfg.theta_on_log, cfg.theta_off_log)
+    # After 5 ms of constant input the photoreceptor equals the log intensity.
+    L_end = math.log(300.0 + cfg.e_dark_lux + (20_000.0 if levels[-1] else 0.0))
+    assert abs(rec - L_end) <= max(cfg.theta_on_log, cfg.theta_off_log)
+
+
+def test_esim_refractory_output_is_subset():
+    from dataclasses import replace
+
+    cfg0 = ideal_cfg()
+    cfg1 = replace(cfg0, mapping=replace(cfg0.mapping, refractory_us_at_zero=15.0))
+    t_edges, levels = square_wave(800, 20)
+    ev0, _ = single_pixel_run(cfg0, 200.0, 50_000.0, t_edges, levels, 9000)
+    ev1, _ = single_pixel_run(cfg1, 200.0, 50_000.0, t_edges, levels, 9000)
+    assert 0 < len(ev1) < len(ev0)
+    s0 = set(map(tuple, np.stack([ev0["t"], ev0["p"]], 1).tolist()))
+    assert all(tuple(r) in s0 for r in np.stack([ev1["t"], ev1["p"]], 1).tolist())
+    dt = np.diff(ev1["t"])
+    assert np.all(dt >= 14)  # stamps are floored, so 15 us apart can read 14
+
+
+def test_reset_refractory_spaces_events():
+    from dataclasses import replace
+
+    cfg = replace(ideal_cfg(refractory_mode="reset"))
+    cfg = replace(cfg, mapping=replace(cfg.mapping, refractory_us_at_zero=30.0))
+    t_edges, levels = square_wave(800, 20)
+    ev, _ = single_pixel_run(cfg, 200.0, 50_000.0, t_edges, levels, 9000)
+    assert len(ev) > 0 and np.all(np.diff(ev["t"]) >= 29)
+
+
+@pytest.mark.parametrize("windows", [2, 7])
+def test_windowed_sensor_equals_whole(windows):
+    cfg = SensorConfig(width=4, height=2)
+    t_edges, levels = square_wave(600, 30)
+    whole, _ = single_pixel_run(cfg, 50.0, 1e5, t_edges, levels, 10_000, windows=1, seed=5)
+    parts, _ = single_pixel_run(cfg, 50.0, 1e5, t_edges, levels, 10_000, windows=windows, seed=5)
+    assert whole.tobytes() == parts.tobytes()
+
+
+def test_generator_window_length_does_not_change_output():
+    a = SequenceGenerator(resolve_config("static", "medium", 1200, 0.06, 4, overrides=["window_us=5000"]))
+    b = SequenceGenerator(resolve_config("static", "medium", 1200, 0.06, 4, overrides=["window_us=20000"]))
+    ea = np.concatenate([a.step().events for _ in range(12)])
+    eb = np.concatenate([b.step().events for _ in range(3)])
+    assert a.done and b.done and len(ea) > 1000
+    assert ea.tobytes() == eb.tobytes()
+
+
+def test_preset_event_rates_ordered_and_decodable():
+    from evlc_sim.decoder import DecoderConfig, TimeMapDecoder
+
+    rates = {}
+    for sens in ("low", "medium", "high"):
+        g = SequenceGenerator(resolve_config("static", sens, 1200, 0.1, 0))
+        ev = np.concatenate([g.step().events for _ in range(10)])
+        rates[sens] = len(ev)
+        ids = TimeMapDecoder(1280, 720, DecoderConfig(num_bits=16, gate="prophesee")).decode(ev)
+        assert set(ids[ids >= 0].tolist()) == {tx.led_id for tx in g.transmitters}
+    assert rates["high"] > rates["medium"] > rates["low"]
