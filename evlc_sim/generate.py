@@ -28,6 +28,7 @@ from .io.events_h5 import EventsWriter
 from .io.sequence import write_led_map, write_poses
 from .kernels.rng import derive_key
 from .protocol import ProtocolConfig, Transmitter
+from .readout import Readout, ReadoutConfig
 from .scene import StaticSceneConfig, StaticWallScene
 from .sensor import LedInput, SensorConfig, SensorModel, check_sensor_config
 from .trajectory import StaticTrajectory
@@ -86,6 +87,7 @@ class SequenceConfig:
     transmitters: TransmitterConfig = field(default_factory=TransmitterConfig)
     optics: LedOpticsConfig = field(default_factory=LedOpticsConfig)
     sensor: SensorConfig = field(default_factory=SensorConfig)
+    readout: ReadoutConfig = field(default_factory=ReadoutConfig)
     calibration: CalibrationConfig = field(default_factory=CalibrationConfig)
     static: StaticSceneConfig = field(default_factory=StaticSceneConfig)
 
@@ -150,7 +152,7 @@ class SequenceGenerator:
         check_sensor_config(cfg.sensor)
         self.cfg = cfg
         seeds = np.random.SeedSequence(cfg.seed).spawn(4)
-        rng_sensor, rng_tx, rng_pose, _ = (np.random.default_rng(s) for s in seeds)
+        rng_sensor, rng_tx, rng_pose, rng_readout = (np.random.default_rng(s) for s in seeds)
         self.calibration: Calibration = default_calibration(cfg.calibration)
         cam = self.calibration.event
         if (cam.width, cam.height) != (cfg.sensor.width, cfg.sensor.height):
@@ -175,6 +177,7 @@ class SequenceGenerator:
         self.led_ids = np.array([l.led_id for l in self.scene.leds], dtype=np.int32)
         self._rng_pose = rng_pose
         self.sensor = SensorModel(cfg.sensor, rng_sensor)
+        self.readout = Readout(cfg.readout, derive_key(rng_readout))
         self.t_us = 0
         self.t_end_us = int(round(cfg.duration_s * 1e6))
         self._led_level = np.array([tx.level_at(cfg.protocol, -1e-6) for tx in self.transmitters], np.uint8)
@@ -240,16 +243,16 @@ class SequenceGenerator:
                     self._led_level[j] = lev[-1]
             inp = LedInput(pix, cptr, cled, cw, eptr, et, elev, level0, self.led_ids)
             ev, src = self.sensor.process(inp, scene_lux, a, b)
+            ev, src = self.readout.process(ev, src, b)
             evs.append(ev)
             srcs.append(src)
             a = b
         t0 = self.t_us
         self.t_us = t1_us
         if self.t_us >= self.t_end_us:
-            ev, src = self.sensor.flush()
-            keep = ev["t"] < self.t_end_us  # the sequence ends at its duration
-            evs.append(ev[keep])
-            srcs.append(src[keep])
+            # Events stamped at or after the end are not part of the sequence.
+            self.sensor.flush()
+            self.readout.flush()
         ev = np.concatenate(evs) if evs else np.zeros(0, EVENT_DTYPE)
         src = np.concatenate(srcs) if srcs else np.zeros(0, np.int32)
         return WindowOutput(t0, t1_us, ev, src)
@@ -350,6 +353,7 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
         write_led_map(tmp / layout.LEDS, {l.led_id: np.asarray(l.position) for l in gen.scene.leds})
         write_yaml(tmp / layout.CALIBRATION, gen.calibration.to_dict())
         _write_transmitter_gt(tmp, gen)
+        atomic_write_text(tmp / layout.GT_READOUT, json.dumps(gen.readout.stats.to_dict(), indent=1) + "\n")
         wall = time.perf_counter() - wall0
         summary = {
             "duration_s": cfg.duration_s,
@@ -361,6 +365,7 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
             "frames": int(len(frames)),
             "annotation_boxes": len(ann),
             "sensor_model": cfg.sensor.summary(),
+            "readout": {k: v for k, v in gen.readout.stats.to_dict().items() if k != "drop_spans_us"},
             "wall_time_s": round(wall, 3),
         }
         write_yaml(tmp / layout.SEQUENCE, {

@@ -14,4 +14,5 @@ GT_DIR = "gt"
 GT_TRANSMITTERS = "gt/transmitters.json"
 GT_SYMBOLS = "gt/symbols.hdf5"
 GT_EVENT_SOURCE = "gt/event_source.hdf5"
+GT_READOUT = "gt/readout.json"
 FORMAT_VERSION = 1
