@@ -1,13 +1,15 @@
 """The IMX636 low-light OFF "tail" of the sensor model.
 
 Run ``python -m evaluate.tail [--out DIR] [--seed N]``. A 1-D patch of pixels is lit by one LED through the
-real :class:`evlc_sim.sensor.SensorModel`, at several ambient levels. The LED sends either a square wave
-(default: 1 ms on, 1 ms off) or the E-VLC interval-protocol waveform (:class:`evlc_sim.protocol.Transmitter`,
-base period 200 us, 16-bit words); the script runs both. The protocol's OFF gaps last only one base period
-(200 us), which cuts the OFF tail short, so the square wave is what shows the tail's full length. The photoreceptor time
-constant of the model grows as the pixel's illuminance falls, so after a falling edge (the pixel drops to
-the ambient level) OFF events come later and more spread out in a dim scene than in a bright one, while
-after a rising edge (the pixel is lit by the LED whatever the ambient level) ON latency changes much less.
+real :class:`evlc_sim.sensor.SensorModel`, at several ambient levels. The photoreceptor time constant of the
+model grows as the pixel's illuminance falls, so after a falling edge (the pixel drops to the ambient level)
+OFF events come later and more spread out in a dim scene than in a bright one, while after a rising edge
+(the pixel is lit by the LED whatever the ambient level) ON latency changes much less.
+
+The LED sends either a square wave (default: 1 ms on, 1 ms off) or the E-VLC interval-protocol waveform
+(:class:`evlc_sim.protocol.Transmitter`, base period 200 us, 16-bit words); the script runs both. The
+protocol's OFF gaps last only one base period (200 us), which cuts the OFF tail short, so the square wave is
+what shows the tail's full length.
 
 Latency of an event is its timestamp minus the most recent LED edge of the matching direction at or before
 it (rising for ON, falling for OFF), in microseconds; it includes the model's fixed readout latency
@@ -92,8 +94,8 @@ def simulate(
         half_period_us: square-wave ON (= OFF) time in microseconds.
 
     Returns:
-        ``(events, edge_t_us, edge_level)``: time-sorted events (:data:`evlc_sim.events.EVENT_DTYPE`, stamps in
-        us) and the LED's edges (float64 times in us, uint8 level after each edge, 1 = on).
+        ``(events, edge_t_us, edge_level)``: time-sorted events (:data:`evlc_sim.events.EVENT_DTYPE`, stamps
+        in us) and the LED's edges (float64 times in us, uint8 level after each edge, 1 = on).
     """
     if sensitivity not in PRESET_BIASES:
         raise ValueError(f"unknown sensitivity {sensitivity!r}; choose from {sorted(PRESET_BIASES)}")
@@ -152,7 +154,8 @@ def latencies(
         after the latest rising (falling) edge, and of the first ON (OFF) event of each pixel after each edge;
         plus ``"n_rise", "n_fall"``: number of rising / falling edges (0-d arrays).
     """
-    ev, et, elev = simulate(lux, sensitivity, seed, duration_us, waveform=waveform, half_period_us=half_period_us)
+    ev, et, elev = simulate(lux, sensitivity, seed, duration_us, waveform=waveform,
+                            half_period_us=half_period_us)
     rise, fall = et[elev == 1], et[elev == 0]
     res: dict[str, np.ndarray] = {"n_rise": np.array(len(rise)), "n_fall": np.array(len(fall))}
     for name, pol, edges in (("on", 1, rise), ("off", 0, fall)):
@@ -187,7 +190,12 @@ def tail_stats(
         ``first_off_p95_us`` (first event per pixel per edge), ``on_per_edge`` and ``off_per_edge`` (mean
         events per pixel per edge).
     """
-    lat = latencies(lux, sensitivity, seed, duration_us, waveform=waveform, half_period_us=half_period_us)
+    return stats_of(latencies(lux, sensitivity, seed, duration_us, waveform=waveform,
+                              half_period_us=half_period_us))
+
+
+def stats_of(lat: dict[str, np.ndarray]) -> dict[str, float]:
+    """:func:`tail_stats` of the output of :func:`latencies` (microseconds)."""
     out: dict[str, float] = {}
     for k in ("on", "off", "first_on", "first_off"):
         out[f"{k}_p50_us"] = _pct(lat[k], 50)
@@ -224,66 +232,86 @@ def measure_tail(
 
 
 def _figure(all_lat: dict, path: Path) -> None:
+    """CDFs of OFF and ON latency per lux level: one row per (waveform, sensitivity), log time axis."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    sens = list(all_lat)
-    fig, axes = plt.subplots(len(sens), 2, figsize=(11, 3.6 * len(sens)), squeeze=False)
-    for r, s in enumerate(sens):
+    rows = [(w, s) for w in all_lat for s in all_lat[w]]
+    fig, axes = plt.subplots(len(rows), 2, figsize=(12, 3.4 * len(rows)), squeeze=False)
+    colors = {10.0: "C0", 600.0: "C1", 1200.0: "C2"}
+    for r, (w, s) in enumerate(rows):
         for c, (pol, title) in enumerate((("off", "OFF after falling edge"), ("on", "ON after rising edge"))):
             ax = axes[r][c]
-            for lux, lat in all_lat[s].items():
+            for lux, lat in all_lat[w][s].items():
                 for kind, ls in ((pol, "-"), ("first_" + pol, ":")):
                     a = np.sort(lat[kind])
-                    if len(a):
-                        lab = f"{lux:g} lux" + (" (first/edge)" if kind.startswith("first") else f", n={len(a)}")
-                        ax.plot(a, np.arange(1, len(a) + 1) / len(a), ls, label=lab,
-                                color={10.0: "C0", 600.0: "C1", 1200.0: "C2"}.get(lux))
+                    if not len(a):
+                        continue
+                    lab = f"{lux:g} lux, all (n={len(a)})" if kind == pol else f"{lux:g} lux, first per edge"
+                    ax.plot(a, np.arange(1, len(a) + 1) / len(a), ls, color=colors.get(lux), label=lab)
             ax.set_xscale("log")
-            ax.set_xlabel("latency after edge [us] (includes fixed readout latency)")
+            ax.set_xlim(30, 3000)
+            ax.set_xlabel("latency after edge [us] (includes 50 us fixed latency)")
             ax.set_ylabel("CDF")
-            ax.set_title(f"{s}: {title}")
+            ax.set_title(f"{w} waveform, {s} biases: {title}", fontsize=10)
             ax.grid(True, which="both", alpha=0.3)
-            ax.legend(fontsize=7)
+            ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
+COLS = ("on_p50_us", "on_p95_us", "off_p50_us", "off_p95_us", "first_on_p50_us", "first_on_p95_us",
+        "first_off_p50_us", "first_off_p95_us", "n_on", "n_off")
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("bench_results/tail"), help="output directory")
-    ap.add_argument("--seed", type=int, default=0, help="sensor-model seed")
-    ap.add_argument("--duration-us", type=int, default=200_000, help="simulated time per run, microseconds")
-    ap.add_argument("--sensitivity", nargs="+", default=["medium", "low"], choices=sorted(PRESET_BIASES))
+    """Command-line entry point: simulate, print the table, write ``tail.json`` and ``tail.png``."""
+    ap = argparse.ArgumentParser(
+        prog="python -m evaluate.tail",
+        description="Low-light OFF tail of the IMX636 sensor model: ON/OFF latency after LED edges at "
+                    "10, 600 and 1200 lux.")
+    ap.add_argument("--out", type=Path, default=Path("bench_results/tail"),
+                    help="output directory (default: bench_results/tail)")
+    ap.add_argument("--seed", type=int, default=0, help="sensor-model seed (default: 0)")
+    ap.add_argument("--duration-us", type=int, default=200_000,
+                    help="simulated time per run in microseconds (default: 200000)")
+    ap.add_argument("--half-period-us", type=float, default=HALF_PERIOD_US,
+                    help=f"square-wave ON (= OFF) time in microseconds (default: {HALF_PERIOD_US:g})")
+    ap.add_argument("--sensitivity", nargs="+", default=["medium", "low"], choices=sorted(PRESET_BIASES),
+                    help="bias presets to run (default: medium low)")
+    ap.add_argument("--waveform", nargs="+", default=list(WAVEFORMS), choices=WAVEFORMS,
+                    help="LED waveforms to run (default: square protocol)")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
 
     results: dict = {}
     all_lat: dict = {}
-    cols = ("on_p50_us", "on_p95_us", "off_p50_us", "off_p95_us", "first_on_p50_us", "first_on_p95_us",
-            "first_off_p50_us", "first_off_p95_us", "n_on", "n_off")
-    hdr = f"{'sens':>6} {'lux':>6} " + " ".join(f"{c.replace('_us', ''):>12}" for c in cols)
-    print(hdr)
-    for s in args.sensitivity:
-        results[s], all_lat[s] = {}, {}
-        for lux in LUX_LEVELS:
-            lat = latencies(lux, s, args.seed, args.duration_us)
-            all_lat[s][lux] = lat
-            st = tail_stats(lux, s, args.seed, args.duration_us)
-            results[s][f"{lux:g}"] = st
-            print(f"{s:>6} {lux:>6g} " + " ".join(
-                f"{st[c]:>12.1f}" if isinstance(st[c], float) else f"{st[c]:>12d}" for c in cols))
+    print(f"{'waveform':>8} {'sens':>6} {'lux':>5} " + " ".join(f"{c.replace('_us', ''):>13}" for c in COLS))
+    for w in args.waveform:
+        results[w], all_lat[w] = {}, {}
+        for s in args.sensitivity:
+            results[w][s], all_lat[w][s] = {}, {}
+            for lux in LUX_LEVELS:
+                lat = latencies(lux, s, args.seed, args.duration_us, waveform=w,
+                                half_period_us=args.half_period_us)
+                st = stats_of(lat)
+                all_lat[w][s][lux] = lat
+                results[w][s][f"{lux:g}"] = st
+                print(f"{w:>8} {s:>6} {lux:>5g} " + " ".join(
+                    f"{st[c]:>13d}" if isinstance(st[c], int) else f"{st[c]:>13.1f}" for c in COLS))
     meta = {
         "albedo": ALBEDO, "n_pixels": N_PIXELS, "led_lux_range": list(LED_LUX_RANGE), "led_id": LED_ID,
+        "square_half_period_us": args.half_period_us,
         "protocol": {"base_period_us": PROTOCOL.base_period_us, "num_bits": PROTOCOL.num_bits},
         "duration_us": args.duration_us, "seed": args.seed,
         "biases": {s: vars(PRESET_BIASES[s]) for s in args.sensitivity},
         "sensor_summary": {s: SensorConfig(width=N_PIXELS, height=1, biases=PRESET_BIASES[s]).summary()
                            for s in args.sensitivity},
-        "latency_note": "stamp minus latest matching edge; includes SensorConfig.latency_us (50 us)",
+        "latency_note": "event stamp minus the latest rising (ON) / falling (OFF) edge at or before it, us; "
+                        "includes SensorConfig.latency_us",
     }
     (args.out / "tail.json").write_text(json.dumps({"meta": meta, "results": results}, indent=2))
     _figure(all_lat, args.out / "tail.png")

@@ -229,6 +229,16 @@ def pixel_window_kernel(
                 src = led_source[j]
         L = math.log(E + dark)
         k1 = 1.0 / tau_of(E, params)
+        # One LED (the common case): the input takes two values, computed once.
+        if nc == 1:
+            e_off = e_scene[k]
+            e_on = e_off + cw[c0]
+            L_off = math.log(e_off + dark)
+            L_on = math.log(e_on + dark)
+            k1_off = 1.0 / tau_of(e_off, params)
+            k1_on = 1.0 / tau_of(e_on, params)
+        else:
+            L_off = L_on = k1_off = k1_on = 0.0
         if math.isnan(st_t[i]):
             st_t[i] = t0; st_v[i] = L; st_r[i] = L; st_L[i] = L; st_k1[i] = k1
             st_last[i] = -1e300
@@ -288,12 +298,16 @@ def pixel_window_kernel(
             cursor[cn] += 1
             if lev != level[cn]:
                 level[cn] = lev
-                E = e_scene[k]
-                for c in range(nc):
-                    if level[c]:
-                        E += cw[c0 + c]
-                L = math.log(E + dark)
-                k1 = 1.0 / tau_of(E, params)
+                if nc == 1:
+                    L = L_on if lev else L_off
+                    k1 = k1_on if lev else k1_off
+                else:
+                    E = e_scene[k]
+                    for c in range(nc):
+                        if level[c]:
+                            E += cw[c0 + c]
+                    L = math.log(E + dark)
+                    k1 = 1.0 / tau_of(E, params)
                 v, r = advance_state(st_v[i], st_r[i], st_L[i], st_k1[i], k2, te - st_t[i])
                 st_t[i] = te; st_v[i] = v; st_r[i] = r; st_L[i] = L; st_k1[i] = k1
         if overflow:
