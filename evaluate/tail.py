@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from evlc_sim.protocol import ProtocolConfig, Transmitter
-from evlc_sim.sensor import Biases, LedInput, SensorConfig, SensorModel
+from evlc_sim.sensor import Biases, SensorConfig, SensorModel
 
 #: Bias offsets of the sensitivity presets (``configs/sensitivity/*.yaml``).
 PRESET_BIASES = {
@@ -105,24 +105,10 @@ def simulate(
     scene = np.full(N_PIXELS, lux * ALBEDO, dtype=np.float64)
     pix = np.arange(N_PIXELS, dtype=np.int64)
     cw = np.geomspace(*LED_LUX_RANGE, N_PIXELS)
-    level = np.array([level0], np.uint8)
     bounds = np.arange(0, duration_us + WINDOW_US, WINDOW_US, dtype=np.float64)
     bounds[-1] = duration_us
-    out = []
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        sel = (edge_t >= a) & (edge_t < b)
-        inp = LedInput(
-            pix, np.arange(N_PIXELS + 1, dtype=np.int64), np.zeros(N_PIXELS, np.int64), cw,
-            np.array([0, int(sel.sum())], np.int64), edge_t[sel], edge_lev[sel], level.copy(),
-            np.array([LED_ID], np.int32),
-        )
-        if sel.any():
-            level[0] = edge_lev[sel][-1]
-        ev, _ = model.process(inp, scene, float(a), float(b))
-        out.append(ev)
-    ev, _ = model.flush()
-    out.append(ev)
-    return np.concatenate(out), edge_t, edge_lev
+    ev = model.run_single_led(pix, cw, edge_t, edge_lev, scene, bounds, LED_ID, int(level0))
+    return ev, edge_t, edge_lev
 
 
 def _latency(t_ev: np.ndarray, t_edge: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

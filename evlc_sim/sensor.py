@@ -273,6 +273,40 @@ class SensorModel:
         self._pending, self._pending_src = ev[cut:], src[cut:]
         return ev[:cut], src[:cut]
 
+    def run_single_led(self, pix: np.ndarray, lux_on: np.ndarray, edge_t_us: np.ndarray,
+                       edge_level: np.ndarray, scene_lux: np.ndarray, bounds_us: np.ndarray,
+                       led_id: int = 0, level0: int = 0) -> np.ndarray:
+        """Drive the model with one LED over consecutive windows and flush (for studies and tests).
+
+        Args:
+            pix: (K,) flat pixel indices the LED lights.
+            lux_on: (K,) illuminance the LED adds to each of them when on.
+            edge_t_us: (M,) increasing LED edge times; edge_level: (M,) levels after each edge.
+            scene_lux: (H*W,) scene illuminance.
+            bounds_us: (W+1,) window boundaries, starting where the model's state starts.
+            led_id: ground-truth tag of the LED.
+            level0: LED level before the first edge.
+
+        Returns:
+            All events, time-sorted, including those stamped after the last boundary.
+        """
+        pix = np.asarray(pix, np.int64)
+        k = len(pix)
+        cptr = np.arange(k + 1, dtype=np.int64)
+        cled = np.zeros(k, np.int64)
+        level = np.array([level0], np.uint8)
+        out = []
+        for a, b in zip(bounds_us[:-1], bounds_us[1:]):
+            sel = (edge_t_us >= a) & (edge_t_us < b)
+            inp = LedInput(pix, cptr, cled, np.asarray(lux_on, np.float64), np.array([0, int(sel.sum())]),
+                           np.asarray(edge_t_us[sel], np.float64), np.asarray(edge_level[sel], np.uint8),
+                           level.copy(), np.array([led_id], np.int32))
+            if sel.any():
+                level[0] = edge_level[sel][-1]
+            out.append(self.process(inp, scene_lux, float(a), float(b))[0])
+        out.append(self.flush()[0])
+        return np.concatenate(out)
+
     def flush(self) -> tuple[np.ndarray, np.ndarray]:
         """Events stamped after the last window end (call once at the end of a sequence)."""
         ev, src = self._pending, self._pending_src

@@ -4,7 +4,6 @@ import pytest
 
 from evlc_sim import EvlcError
 from evlc_sim.events import EVENT_DTYPE, make_events
-from evlc_sim.io import layout
 from evlc_sim.io.atomic import atomic_dir
 from evlc_sim.io.cvat import Annotations, read_cvat, write_cvat
 from evlc_sim.io.events_h5 import EventsFile, EventsWriter

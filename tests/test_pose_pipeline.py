@@ -2,7 +2,7 @@ import numpy as np
 
 from evlc_sim.calibration import default_calibration
 from evlc_sim.detection import LedObservation
-from evlc_sim.geometry import exp_so3, invert, look_at, make_transform
+from evlc_sim.geometry import exp_so3, look_at, make_transform
 from evlc_sim.pose import estimate_pose
 
 

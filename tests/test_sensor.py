@@ -5,7 +5,7 @@ import pytest
 
 from evlc_sim.events import is_time_sorted
 from evlc_sim.generate import SequenceGenerator, resolve_config
-from evlc_sim.sensor import LedInput, SensorConfig, SensorModel
+from evlc_sim.sensor import SensorConfig, SensorModel
 from reference import brute_force_pixel
 
 
@@ -14,20 +14,9 @@ def single_pixel_run(cfg, e_scene, e_led, t_edges, levels, t_end, windows=1, see
     model = SensorModel(cfg, np.random.default_rng(seed))
     scene = np.full(cfg.width * cfg.height, e_scene)
     bounds = np.linspace(0, t_end, windows + 1)
-    out = []
-    level = np.array([0], np.uint8)
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        sel = (t_edges >= a) & (t_edges < b)
-        inp = LedInput(np.array([0]), np.array([0, 1]), np.array([0]), np.array([e_led]),
-                       np.array([0, int(sel.sum())]), t_edges[sel].astype(np.float64),
-                       levels[sel].astype(np.uint8), level.copy(), np.array([7], np.int32))
-        if sel.any():
-            level[0] = levels[sel][-1]
-        ev, _ = model.process(inp, scene, float(a), float(b))
-        out.append(ev)
-    ev, _ = model.flush()
-    out.append(ev)
-    return np.concatenate(out), model
+    ev = model.run_single_led(np.array([0]), np.array([e_led]), t_edges.astype(np.float64), levels, scene,
+                              bounds, 7)
+    return ev, model
 
 
 def ideal_cfg(**kw):
