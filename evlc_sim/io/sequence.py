@@ -154,8 +154,11 @@ class Sequence:
         """(F,) int64 frame timestamps: the file if present, else every third ON trigger."""
         p = self.path / layout.FRAME_TIMES
         if p.is_file():
+            text = p.read_text()
+            if not text.strip():
+                return np.zeros(0, np.int64)
             try:
-                return np.loadtxt(p, dtype=np.int64, ndmin=1)
+                return np.array([int(v) for v in text.split()], dtype=np.int64)
             except ValueError as exc:
                 raise EvlcError(f"{p}: expected one integer timestamp (us) per line ({exc})") from None
         return self.on_triggers_us[0::3]
