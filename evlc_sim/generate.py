@@ -7,11 +7,13 @@ sequence is a pure function of the resolved config and its seed, whatever the wi
 from __future__ import annotations
 
 import json
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import h5py
 import numpy as np
 
 from . import __version__
@@ -317,8 +319,6 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
     with atomic_dir(out, overwrite=overwrite) as tmp:
         for sub in ("prophesee0", "basler0", "references", "gt"):
             (tmp / sub).mkdir()
-        import h5py
-
         src_path = tmp / layout.GT_EVENT_SOURCE
         with EventsWriter(tmp / layout.EVENTS, cam.width, cam.height, writer=f"evlc-sim {__version__}") as w, \
                 h5py.File(src_path, "w") as fs:
@@ -377,8 +377,6 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
 
 def _write_transmitter_gt(tmp: Path, gen: SequenceGenerator) -> None:
     """``gt/transmitters.json`` (timing of every LED) and ``gt/symbols.hdf5`` (symbol timeline per LED)."""
-    import h5py
-
     cfg = gen.cfg
     tx_info = [
         {"led_id": tx.led_id, "mcu": tx.mcu, "phase_us": tx.phase_us, "drift_ppm": tx.drift_ppm,
@@ -413,8 +411,6 @@ class _Progress:
         if now - self._last < 0.2 and t_us < self.total:
             return
         self._last = now
-        import sys
-
         frac = t_us / self.total if self.total else 1.0
         bar = "#" * int(30 * frac)
         speed = (t_us / 1e6) / max(now - self.t0, 1e-9)
@@ -424,6 +420,4 @@ class _Progress:
 
     def close(self) -> None:
         if self.enabled:
-            import sys
-
             sys.stderr.write("\n")

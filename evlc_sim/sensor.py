@@ -211,6 +211,7 @@ class SensorModel:
         self._pending = np.zeros(0, dtype=EVENT_DTYPE)  # stamped at or after the last window end
         self._pending_src = np.zeros(0, dtype=np.int32)
         self._cap = 1 << 16
+        self._buf: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def process(
         self, inp: LedInput, scene_lux: np.ndarray, t0_us: float, t1_us: float
@@ -231,10 +232,7 @@ class SensorModel:
         pix, cptr, cled, cw = self._with_live(inp)
         e_scene = np.ascontiguousarray(scene_lux[pix], dtype=np.float64)
         settled = np.zeros(len(pix), dtype=np.bool_)
-        out_t = np.empty(self._cap, np.int64)
-        out_pix = np.empty(self._cap, np.int64)
-        out_p = np.empty(self._cap, np.uint8)
-        out_src = np.empty(self._cap, np.int32)
+        out_t, out_pix, out_p, out_src = self._buffers()
         n_out, start = 0, 0
         parts = []
         while True:
@@ -251,10 +249,7 @@ class SensorModel:
                 break
             if n_out == 0:  # one pixel alone needs more room than the buffer has
                 self._cap *= 4
-                out_t = np.empty(self._cap, np.int64)
-                out_pix = np.empty(self._cap, np.int64)
-                out_p = np.empty(self._cap, np.uint8)
-                out_src = np.empty(self._cap, np.int32)
+                out_t, out_pix, out_p, out_src = self._buffers()
         self._live = pix[~settled]
         t = np.concatenate([p[0] for p in parts])
         pxl = np.concatenate([p[1] for p in parts])
@@ -306,6 +301,13 @@ class SensorModel:
             out.append(self.process(inp, scene_lux, float(a), float(b))[0])
         out.append(self.flush()[0])
         return np.concatenate(out)
+
+    def _buffers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The kernel's output buffers (kept between calls, reallocated only when ``_cap`` grows)."""
+        if self._buf is None or len(self._buf[0]) != self._cap:
+            self._buf = (np.empty(self._cap, np.int64), np.empty(self._cap, np.int64),
+                         np.empty(self._cap, np.uint8), np.empty(self._cap, np.int32))
+        return self._buf
 
     def flush(self) -> tuple[np.ndarray, np.ndarray]:
         """Events stamped after the last window end (call once at the end of a sequence)."""

@@ -227,8 +227,6 @@ def pixel_window_kernel(
             if cw[c0 + c] > wmax:
                 wmax = cw[c0 + c]
                 src = led_source[j]
-        L = math.log(E + dark)
-        k1 = 1.0 / tau_of(E, params)
         # One LED (the common case): the input takes two values, computed once.
         if nc == 1:
             e_off = e_scene[k]
@@ -237,8 +235,12 @@ def pixel_window_kernel(
             L_on = math.log(e_on + dark)
             k1_off = 1.0 / tau_of(e_off, params)
             k1_on = 1.0 / tau_of(e_on, params)
+            L = L_on if level[0] else L_off
+            k1 = k1_on if level[0] else k1_off
         else:
             L_off = L_on = k1_off = k1_on = 0.0
+            L = math.log(E + dark)
+            k1 = 1.0 / tau_of(E, params)
         if math.isnan(st_t[i]):
             st_t[i] = t0; st_v[i] = L; st_r[i] = L; st_L[i] = L; st_k1[i] = k1
             st_last[i] = -1e300
