@@ -84,10 +84,13 @@ class CameraCalibration:
         pts = np.asarray(uv, dtype=np.float64).reshape(-1, 1, 2)
         if len(pts) == 0:
             return np.zeros((0, 2))
-        und = cv2.undistortPointsIter(
-            pts, self.K, self.dist_array, None, None,
-            (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12),
-        )
+        crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)
+        # OpenCV 4 exposes the iterative variant as undistortPointsIter; OpenCV 5 folds it into undistortPoints.
+        fn = getattr(cv2, "undistortPointsIter", None)
+        if fn is not None:
+            und = fn(pts, self.K, self.dist_array, None, None, crit)
+        else:
+            und = cv2.undistortPoints(pts, self.K, self.dist_array, criteria=crit)
         return und.reshape(-1, 2)
 
     def to_dict(self) -> dict[str, Any]:

@@ -1,0 +1,376 @@
+"""MuJoCo scenes: loading, LED sites, and lux-calibrated linear irradiance + depth rendering.
+
+A scene is an MJCF file under ``scenes/<name>/scene.xml`` (see ``scenes/README.md``). This module
+
+* loads it and refuses it when MuJoCo reports a warning or an object has no name;
+* reads the LEDs from the sites named ``led_m<mcu>_c<channel>`` (position = site origin, emission axis =
+  site z axis), their IDs from :func:`evlc_sim.scene.led_id_table` (entry ``5 * mcu + channel``);
+* renders, for a camera calibration and a world-from-camera pose, the **linear** value ``v`` of every
+  pixel (albedo x Lambertian shading, 1.0 for a white surface facing the ceiling light; the scene files
+  fix the lighting so that this holds, ``scenes/common/visual.xml``) and the **depth** (distance along
+  the optic axis, metres), both in the distorted image of the real lens. The scene-referred
+  illuminance the sensor model takes is ``lux * v``.
+
+Rendering steps: MuJoCo renders an ideal pinhole image (square pixels, centred principal point) whose
+focal length is shrunk just enough to cover the distorted field of view; colour and depth come from the
+same OpenGL pass (``mjr_readPixels``); the depth buffer (reversed Z) is linearised in float64; both are
+resampled onto the distorted pixel grid with a fixed map built by undistorting every pixel centre
+(OpenCV model), bilinear for the value and nearest for depth (so depth never blends across an edge).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .calibration import CameraCalibration
+from .errors import EvlcError
+from .scene import LEDS_PER_MCU, LedSpec, led_id_table
+
+#: Sites that are LEDs: ``led_m<mcu>_c<channel>``.
+LED_SITE = re.compile(r"^led_m(\d+)_c(\d+)$")
+#: Object types whose every instance must be named.
+_NAMED_TYPES = ("mjOBJ_BODY", "mjOBJ_GEOM", "mjOBJ_SITE", "mjOBJ_CAMERA", "mjOBJ_LIGHT", "mjOBJ_MATERIAL",
+                "mjOBJ_TEXTURE")
+
+# Rec. 709 luminance weights of linear RGB (the event sensor and the Basler are monochrome).
+_LUMA = np.array([0.2126, 0.7152, 0.0722], dtype=np.float32)
+
+
+def scenes_dir() -> Path:
+    """Folder of the shipped scenes (``scenes/`` in the repository)."""
+    from importlib import resources
+
+    try:
+        return Path(str(resources.files("evlc_sim._scenes")))
+    except ModuleNotFoundError:  # pragma: no cover - source checkout without install
+        return Path(__file__).resolve().parents[1] / "scenes"
+
+
+def scene_names() -> list[str]:
+    """Names of the shipped scenes (folders holding a ``scene.xml``)."""
+    return sorted(p.parent.name for p in scenes_dir().glob("*/scene.xml"))
+
+
+def scene_path(name: str) -> Path:
+    """``scenes/<name>/scene.xml``, or ``name`` itself when it is a path to an XML file.
+
+    Raises:
+        EvlcError: listing the shipped scenes when there is no such scene.
+    """
+    p = Path(name)
+    if p.suffix == ".xml":
+        if not p.is_file():
+            raise EvlcError(f"scene file {p} does not exist")
+        return p
+    path = scenes_dir() / name / "scene.xml"
+    if not path.is_file():
+        raise EvlcError(f"no scene {name!r}; available: {', '.join(scene_names()) or 'none'}")
+    return path
+
+
+def _mujoco():
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    import mujoco
+
+    return mujoco
+
+
+def load_model(path: str | Path):
+    """Compile an MJCF file and check it: no MuJoCo warning, every object named.
+
+    Returns:
+        ``(model, data)`` after ``mj_forward``.
+
+    Raises:
+        EvlcError: on a compile error, a warning, or an unnamed object (naming its type and index).
+    """
+    mujoco = _mujoco()
+    try:
+        model = mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as exc:
+        raise EvlcError(f"scene {path} does not compile: {exc}") from None
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    warned = [mujoco.mjtWarning(i).name for i in range(len(data.warning)) if data.warning[i].number]
+    if warned:
+        raise EvlcError(f"scene {path}: MuJoCo warnings {', '.join(warned)}")
+    for tname in _NAMED_TYPES:
+        t = getattr(mujoco.mjtObj, tname)
+        count = {"mjOBJ_BODY": model.nbody, "mjOBJ_GEOM": model.ngeom, "mjOBJ_SITE": model.nsite,
+                 "mjOBJ_CAMERA": model.ncam, "mjOBJ_LIGHT": model.nlight, "mjOBJ_MATERIAL": model.nmat,
+                 "mjOBJ_TEXTURE": model.ntex}[tname]
+        for i in range(1 if tname == "mjOBJ_BODY" else 0, count):  # body 0 is the world
+            if not mujoco.mj_id2name(model, t, i):
+                raise EvlcError(f"scene {path}: {tname[6:].lower()} {i} has no name; name every object")
+    return model, data
+
+
+def unnamed_objects(model) -> list[str]:
+    """Objects of ``model`` without a name (for tests of hand-written scenes), as ``"<type> <index>"``."""
+    mujoco = _mujoco()
+    out = []
+    for tname, count in (("mjOBJ_BODY", model.nbody), ("mjOBJ_GEOM", model.ngeom), ("mjOBJ_SITE", model.nsite),
+                         ("mjOBJ_CAMERA", model.ncam), ("mjOBJ_LIGHT", model.nlight)):
+        t = getattr(mujoco.mjtObj, tname)
+        out += [f"{tname[6:].lower()} {i}" for i in range(1 if tname == "mjOBJ_BODY" else 0, count)
+                if not mujoco.mj_id2name(model, t, i)]
+    return out
+
+
+class MujocoScene:
+    """One loaded scene: LEDs from its sites, object poses, and renderers for cameras.
+
+    Args:
+        name: a shipped scene name (``scene_names()``) or a path to an MJCF file.
+        num_bits: LED word length (selects the ID table).
+    """
+
+    def __init__(self, name: str, num_bits: int) -> None:
+        self.path = scene_path(name)
+        self.name = self.path.parent.name if self.path.name == "scene.xml" else self.path.stem
+        self.model, self.data = load_model(self.path)
+        mujoco = _mujoco()
+        ids = led_id_table(num_bits)
+        leds = []
+        for i in range(self.model.nsite):
+            nm = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_SITE, i)
+            m = LED_SITE.match(nm or "")
+            if not m:
+                continue
+            mcu, ch = int(m.group(1)), int(m.group(2))
+            if ch >= LEDS_PER_MCU or mcu * LEDS_PER_MCU + ch >= len(ids):
+                raise EvlcError(f"scene {self.path}: LED site {nm} is outside {len(ids) // LEDS_PER_MCU} MCUs "
+                                f"x {LEDS_PER_MCU} channels")
+            pos = self.data.site_xpos[i].copy()
+            axis = self.data.site_xmat[i].reshape(3, 3)[:, 2].copy()
+            leds.append((mcu, ch, LedSpec(int(ids[mcu * LEDS_PER_MCU + ch]), mcu, tuple(map(float, pos)),
+                                          tuple(map(float, axis)))))
+        leds.sort(key=lambda x: (x[0], x[1]))
+        self.leds = [s for _, _, s in leds]
+        self.led_sites = [f"led_m{m}_c{c}" for m, c, _ in leds]
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(N, 3) LED positions in world metres."""
+        return np.array([l.position for l in self.leds]).reshape(-1, 3)
+
+    @property
+    def normals(self) -> np.ndarray:
+        """(N, 3) unit emission axes."""
+        return np.array([l.normal for l in self.leds]).reshape(-1, 3)
+
+    def _pose(self, obj: str, name: str) -> np.ndarray:
+        mujoco = _mujoco()
+        t = {"body": mujoco.mjtObj.mjOBJ_BODY, "site": mujoco.mjtObj.mjOBJ_SITE}[obj]
+        i = mujoco.mj_name2id(self.model, t, name)
+        if i < 0:
+            raise EvlcError(f"scene {self.name} has no {obj} named {name!r}")
+        T = np.eye(4)
+        if obj == "body":
+            T[:3, :3] = self.data.xmat[i].reshape(3, 3)
+            T[:3, 3] = self.data.xpos[i]
+        else:
+            T[:3, :3] = self.data.site_xmat[i].reshape(3, 3)
+            T[:3, 3] = self.data.site_xpos[i]
+        return T
+
+    def body_pose(self, name: str) -> np.ndarray:
+        """(4, 4) world-from-body transform of a named body (e.g. ``"aruco_board"``)."""
+        return self._pose("body", name)
+
+    def site_pose(self, name: str) -> np.ndarray:
+        """(4, 4) world-from-site transform of a named site (e.g. ``"aprilgrid_center"``)."""
+        return self._pose("site", name)
+
+    def has_body(self, name: str) -> bool:
+        mujoco = _mujoco()
+        return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0
+
+    def renderer(self, calib: CameraCalibration, camera: str = "event_cam") -> "CameraRenderer":
+        """A renderer for one camera of the recorder with the given calibration."""
+        return CameraRenderer(self, calib, camera)
+
+
+@dataclass
+class RenderedView:
+    """One rendered view in the distorted image of a camera.
+
+    Attributes:
+        value: (H, W) float32 linear value (albedo x shading; scene-referred illuminance / lux).
+        depth_m: (H, W) float32 distance along the optic axis in metres (``inf`` where nothing is hit).
+    """
+
+    value: np.ndarray
+    depth_m: np.ndarray
+
+
+class CameraRenderer:
+    """Offscreen renderer of one camera (MUJOCO_GL=egl), value and depth from one OpenGL pass.
+
+    Args:
+        scene: the loaded scene.
+        calib: the camera's calibration (resolution, intrinsics, distortion).
+        camera: name of the MJCF camera it drives (its world pose is set per render).
+
+    Raises:
+        EvlcError: if the image is larger than the scene's offscreen framebuffer (the message gives the
+            ``<visual><global offwidth offheight/>`` clause to add) or the camera does not exist.
+    """
+
+    def __init__(self, scene: MujocoScene, calib: CameraCalibration, camera: str = "event_cam") -> None:
+        self._gl = None
+        self._ctx = None
+        mujoco = _mujoco()
+        model = scene.model
+        self.scene = scene
+        self.calib = calib
+        W, H = calib.width, calib.height
+        if W > model.vis.global_.offwidth or H > model.vis.global_.offheight:
+            raise EvlcError(
+                f"image {W}x{H} is larger than the offscreen framebuffer {model.vis.global_.offwidth}x"
+                f"{model.vis.global_.offheight} of scene {scene.name}; add "
+                f'<visual><global offwidth="{W}" offheight="{H}"/></visual> to it'
+            )
+        self.cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        if self.cam_id < 0:
+            raise EvlcError(f"scene {scene.name} has no camera named {camera!r}")
+        self.data = mujoco.MjData(model)
+        mujoco.mj_forward(model, self.data)
+        self.f_render, self.map_x, self.map_y = _distortion_map(calib)
+        # MuJoCo cameras have square pixels and a centred principal point: fovy from the render focal.
+        model.cam_fovy[self.cam_id] = math.degrees(2 * math.atan(H / 2 / self.f_render))
+        self._gl = mujoco.GLContext(W, H)
+        self._gl.make_current()
+        self._ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._ctx)
+        self._ctx.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+        self._scn = mujoco.MjvScene(model, maxgeom=max(1000, 2 * model.ngeom))
+        self._opt = mujoco.MjvOption()
+        self._cam = mujoco.MjvCamera()
+        self._cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        self._cam.fixedcamid = self.cam_id
+        self._rect = mujoco.MjrRect(0, 0, W, H)
+        self._rgb = np.empty((H, W, 3), np.uint8)
+        self._zbuf = np.empty((H, W), np.float32)
+        ext = model.stat.extent
+        self._near = float(model.vis.map.znear * ext)
+        self._far = float(model.vis.map.zfar * ext)
+        self.fovy_deg = float(model.cam_fovy[self.cam_id])
+        #: Number of renders so far (for benchmarks).
+        self.n_renders = 0
+
+    def render(self, T_world_cam: np.ndarray) -> RenderedView:
+        """Render the view from an OpenCV camera pose.
+
+        Args:
+            T_world_cam: (4, 4) world-from-camera (OpenCV frame: x right, y down, z forward).
+
+        Returns:
+            :class:`RenderedView` on the distorted pixel grid.
+        """
+        mujoco = _mujoco()
+        model, d = self.scene.model, self.data
+        R = np.asarray(T_world_cam[:3, :3], np.float64) @ np.diag([1.0, -1.0, -1.0])  # OpenCV -> MuJoCo
+        d.cam_xpos[self.cam_id] = T_world_cam[:3, 3]
+        d.cam_xmat[self.cam_id] = R.ravel()
+        self._gl.make_current()
+        mujoco.mjv_updateScene(model, d, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL, self._scn)
+        mujoco.mjr_render(self._rect, self._scn, self._ctx)
+        mujoco.mjr_readPixels(self._rgb, self._zbuf, self._rect, self._ctx)
+        self.n_renders += 1
+        rgb = self._rgb[::-1]  # OpenGL rows run bottom-up
+        value = (rgb.astype(np.float32) @ (_LUMA / 255.0)).astype(np.float32)
+        # Reversed-Z depth buffer b in [0, 1] (1 at the near plane, 0 at the far plane) of a perspective
+        # projection: b = n (f - z) / ((f - n) z)  =>  z = n f / (b (f - n) + n). float64 for precision.
+        b = self._zbuf[::-1].astype(np.float64)
+        n, f = self._near, self._far
+        z = n * f / (b * (f - n) + n)
+        z[b <= 0.0] = np.inf
+        depth = z.astype(np.float32)
+        if self.map_x is not None:
+            import cv2
+
+            value = cv2.remap(value, self.map_x, self.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+            depth = cv2.remap(depth, self.map_x, self.map_y, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
+        return RenderedView(np.ascontiguousarray(value), np.ascontiguousarray(depth))
+
+    def occluded(self, points_w: np.ndarray, T_world_cam: np.ndarray, depth_m: np.ndarray,
+                 tol_m: float = 0.02, tol_frac: float = 0.01) -> np.ndarray:
+        """Depth test of world points against a rendered depth image.
+
+        A point is occluded when the surface rendered at its (nearest) pixel is nearer than its own depth by
+        more than ``tol_m + tol_frac * depth``. Points outside the image or behind the camera are not
+        occluded (other tests remove them).
+
+        Args:
+            points_w: (N, 3) world points (metres).
+            T_world_cam: (4, 4) camera pose of the render.
+            depth_m: (H, W) depth of :meth:`render` at that pose.
+
+        Returns:
+            (N,) bool.
+        """
+        from .geometry import invert, transform_points
+
+        p = transform_points(invert(T_world_cam), np.asarray(points_w, np.float64).reshape(-1, 3))
+        uv = self.calib.project(p)
+        H, W = depth_m.shape
+        out = np.zeros(len(p), bool)
+        ok = np.isfinite(uv).all(axis=1) & (p[:, 2] > 0)
+        u = np.rint(uv[ok, 0]).astype(np.int64)
+        v = np.rint(uv[ok, 1]).astype(np.int64)
+        inside = (u >= 0) & (u < W) & (v >= 0) & (v < H)
+        idx = np.flatnonzero(ok)[inside]
+        z_img = depth_m[v[inside], u[inside]].astype(np.float64)
+        z_pt = p[idx, 2]
+        out[idx] = z_img < z_pt - (tol_m + tol_frac * z_pt)
+        return out
+
+    def close(self) -> None:
+        """Free the GL context (also done when the object is collected)."""
+        if self._ctx is not None:
+            self._ctx.free()
+            self._ctx = None
+        if self._gl is not None:
+            self._gl.free()
+            self._gl = None
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:  # pragma: no cover - interpreter shutdown
+            pass
+
+
+def undistorted_rays(calib: CameraCalibration) -> np.ndarray:
+    """(H, W, 2) float64 normalised undistorted coordinates (x/z, y/z) of every pixel centre."""
+    W, H = calib.width, calib.height
+    uu, vv = np.meshgrid(np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64))
+    if not np.any(calib.dist_array):
+        return np.stack([(uu - calib.cx) / calib.fx, (vv - calib.cy) / calib.fy], axis=-1)
+    return calib.undistort(np.stack([uu.ravel(), vv.ravel()], axis=1)).reshape(H, W, 2)
+
+
+def _distortion_map(calib: CameraCalibration):
+    """Render focal length and the remap from the pinhole render to the distorted image (None if ideal)."""
+    W, H = calib.width, calib.height
+    ideal = (not np.any(calib.dist_array) and abs(calib.fx - calib.fy) < 1e-9
+             and abs(calib.cx - (W - 1) / 2) < 1e-9 and abs(calib.cy - (H - 1) / 2) < 1e-9)
+    if ideal:
+        return float(calib.fy), None, None
+    rays = undistorted_rays(calib)
+    cx, cy = (W - 1) / 2, (H - 1) / 2
+    # Largest focal length whose pinhole image still contains every distorted pixel centre (0.5 px margin).
+    border = np.concatenate([rays[0], rays[-1], rays[:, 0], rays[:, -1]])
+    fx_max = (cx - 0.5) / np.max(np.abs(border[:, 0]))
+    fy_max = (cy - 0.5) / np.max(np.abs(border[:, 1]))
+    f = float(min(calib.fx, calib.fy, fx_max, fy_max))
+    map_x = (f * rays[..., 0] + cx).astype(np.float32)
+    map_y = (f * rays[..., 1] + cy).astype(np.float32)
+    return f, map_x, map_y
