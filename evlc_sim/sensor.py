@@ -83,6 +83,8 @@ class SensorConfig:
         latency_jitter_us: timestamp jitter (1 sigma).
         refractory_mode: "reset" (the detector restarts from the photoreceptor level when the period
             ends, as in the real pixel) or "esim" (crossings inside the period move the reference).
+        scene_change_min_rel: relative change of a pixel's scene illuminance below which a new scene
+            sample does not visit it (rendered scenes; 1e-3 is about 0.001 in log units).
     """
 
     width: int = EVENT_WIDTH
@@ -99,6 +101,7 @@ class SensorConfig:
     latency_us: float = 50.0
     latency_jitter_us: float = 1.0
     refractory_mode: Literal["reset", "esim"] = "reset"
+    scene_change_min_rel: float = 1e-3
 
     @property
     def theta_on_log(self) -> float:
@@ -144,7 +147,7 @@ class SensorConfig:
         p[kp.P_SIGMA_THETA] = self.threshold_noise_frac
         p[kp.P_LATENCY] = self.latency_us
         p[kp.P_LATENCY_JITTER] = self.latency_jitter_us
-        p[kp.P_MIN_THETA_FRAC] = 0.2
+        p[kp.P_MIN_THETA_FRAC] = max(0.2, 1.0 - 6.0 * self.threshold_noise_frac)
         p[kp.P_REFR_MODE] = kp.REFR_RESET if self.refractory_mode == "reset" else kp.REFR_ESIM
         return p
 
@@ -183,7 +186,8 @@ class SensorModel:
     """Stateful per-pixel sensor: feed it intervals in time order, get time-sorted events.
 
     The state (photoreceptor, reference, last event, counters) persists across calls, so synthesising a
-    sequence in windows gives the same events as one call over the whole sequence.
+    sequence in windows gives the same events as one call over the whole sequence. LED events and scene
+    events (rendered samples, ESIM-style) share this one per-pixel state and come out as one stream.
 
     Args:
         cfg: sensor configuration.
@@ -207,37 +211,54 @@ class SensorModel:
         self.st_n = np.zeros(n, dtype=np.int64)
         self.st_thon = np.zeros(n)
         self.st_thoff = np.zeros(n)
+        self._seen: np.ndarray | None = None  # scene illuminance each pixel last saw
+        self._scene_ref: np.ndarray | None = None  # the scene array of the previous call (identity)
+        self._scene_started = False
+        self._mark = np.zeros(n, dtype=np.bool_)
+        self._sel = np.empty(n, dtype=np.int64)
         self._live = np.zeros(0, dtype=np.int64)  # pixels with a crossing still pending
-        self._pending = np.zeros(0, dtype=EVENT_DTYPE)  # stamped at or after the last window end
-        self._pending_src = np.zeros(0, dtype=np.int32)
+        empty = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.uint8), np.zeros(0, np.int32))
+        self._pending = empty  # (t, pix, p, src) stamped at or after the last window end
         self._cap = 1 << 16
         self._buf: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def process(
-        self, inp: LedInput, scene_lux: np.ndarray, t0_us: float, t1_us: float
+        self, inp: LedInput, scene_lux: np.ndarray, t0_us: float, t1_us: float,
+        scene_lux_end: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Synthesise the interval ``[t0_us, t1_us)``.
 
         Args:
             inp: the LEDs' contributions and edges in the interval.
-            scene_lux: (H*W,) float64 scene-referred illuminance of every pixel (row-major), constant
-                over the interval.
+            scene_lux: (H*W,) float64 scene-referred illuminance of every pixel (row-major) at ``t0_us``.
             t0_us, t1_us: the interval in microseconds; intervals must follow each other without gaps.
+            scene_lux_end: (H*W,) float64 scene illuminance at ``t1_us``, or None for a scene constant over
+                the interval. Between the two, ``ln(lux + E_dark)`` is linear in time (ESIM's rule between
+                rendered samples); an interval with a ramp must be a whole interval between two scene
+                samples, and the sample times must not depend on how the sequence is cut into windows.
 
         Returns:
-            ``(events, source)``: events stamped in ``[t0_us, t1_us)`` (time-sorted, :data:`EVENT_DTYPE`) and
-            (N,) int32 ground-truth sources (LED ID, or a negative code from :mod:`evlc_sim.events`).
-            Events whose stamp (crossing time plus latency) falls later are returned by a later call.
+            ``(events, source)``: events stamped in ``[t0_us, t1_us)`` (sorted by time, then pixel, then
+            polarity; :data:`EVENT_DTYPE`) and (N,) int32 ground-truth sources (LED ID, or a negative code
+            from :mod:`evlc_sim.events`: scene events are ``SOURCE_SCENE``). Events whose stamp (crossing
+            time plus latency) falls later are returned by a later call.
+
+        The pixels visited are those an LED lights, those with a crossing pending, and (when the scene
+        array is a new object or a ramp is given) those whose scene illuminance moved by more than
+        ``cfg.scene_change_min_rel`` from what they last saw; passing the same unchanged array object
+        again skips that full-frame comparison.
         """
-        pix, cptr, cled, cw = self._with_live(inp)
-        e_scene = np.ascontiguousarray(scene_lux[pix], dtype=np.float64)
+        scene_end = scene_lux if scene_lux_end is None else scene_lux_end
+        pix, cptr, cled, cw = self._listed(inp, scene_lux, scene_end, float(t0_us))
+        e0 = np.ascontiguousarray(scene_lux[pix], dtype=np.float64)
+        e1 = e0 if scene_lux_end is None else np.ascontiguousarray(scene_end[pix], dtype=np.float64)
         settled = np.zeros(len(pix), dtype=np.bool_)
         out_t, out_pix, out_p, out_src = self._buffers()
-        n_out, start = 0, 0
-        parts = []
+        start = 0
+        parts = [self._pending]
         while True:
             n_out, start = kp.pixel_window_kernel(
-                pix, e_scene, cptr, cled, cw, inp.eptr, inp.et_us, inp.elev, inp.level0, inp.led_ids,
+                pix, e0, e1, cptr, cled, cw, inp.eptr, inp.et_us, inp.elev, inp.level0, inp.led_ids,
                 float(t0_us), float(t1_us),
                 self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1, self.st_last, self.st_n,
                 self.st_thon, self.st_thoff, self.th_on_px, self.th_off_px, self.params, self.key, start,
@@ -250,23 +271,57 @@ class SensorModel:
             if n_out == 0:  # one pixel alone needs more room than the buffer has
                 self._cap *= 4
                 out_t, out_pix, out_p, out_src = self._buffers()
+        if self._seen is not None:
+            self._seen[pix] = e1
         self._live = pix[~settled]
-        t = np.concatenate([p[0] for p in parts])
-        pxl = np.concatenate([p[1] for p in parts])
+        t, pxl, pol, src = (np.concatenate([q[f] for q in parts]) for f in range(4))
+        order = kp.sort_order(t, pxl, pol)
+        t, pxl, pol, src = t[order], pxl[order], pol[order], src[order]
+        cut = int(np.searchsorted(t, t1_us, side="left"))
+        self._pending = (t[cut:], pxl[cut:], pol[cut:], src[cut:])
+        return self._as_events(t[:cut], pxl[:cut], pol[:cut]), src[:cut]
+
+    def _as_events(self, t: np.ndarray, pix: np.ndarray, p: np.ndarray) -> np.ndarray:
         ev = np.empty(len(t), dtype=EVENT_DTYPE)
         ev["t"] = t
-        ev["x"] = pxl % self.cfg.width
-        ev["y"] = pxl // self.cfg.width
-        ev["p"] = np.concatenate([p[2] for p in parts])
-        src = np.concatenate([p[3] for p in parts])
-        ev = np.concatenate([self._pending, ev])
-        src = np.concatenate([self._pending_src, src])
-        # Total order (t, y, x, p) so the stream does not depend on processing order.
-        order = np.lexsort((ev["p"], ev["x"], ev["y"], ev["t"]))
-        ev, src = ev[order], src[order]
-        cut = int(np.searchsorted(ev["t"], t1_us, side="left"))
-        self._pending, self._pending_src = ev[cut:], src[cut:]
-        return ev[:cut], src[:cut]
+        ev["x"] = pix % self.cfg.width
+        ev["y"] = pix // self.cfg.width
+        ev["p"] = p
+        return ev
+
+    def _listed(self, inp: LedInput, scene_lux: np.ndarray, scene_end: np.ndarray, t0_us: float):
+        """The pixels to visit: the LEDs' (with their CSR), then pending ones, then changed scene pixels."""
+        n = self.cfg.width * self.cfg.height
+        for a in (scene_lux, scene_end):
+            if a.shape != (n,):
+                raise EvlcError(f"scene illuminance must have shape ({n},) (row-major H*W), got {a.shape}")
+        if self._seen is None:
+            self._seen = np.array(scene_lux, dtype=np.float64)
+            self._scene_ref = scene_end
+        mark = self._mark
+        mark[inp.pix] = True
+        extra = [self._live[~mark[self._live]]]
+        mark[extra[0]] = True
+        if scene_end is not scene_lux or scene_lux is not self._scene_ref:
+            if not self._scene_started:
+                # Untouched pixels start in steady state at the scene they saw first.
+                kp.init_steady_state(self._seen, mark, self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1,
+                                     self.st_thon, self.st_thoff, self.th_on_px, self.th_off_px, self.params,
+                                     self.key, t0_us)
+                self._scene_started = True
+            m = kp.select_scene_pixels(np.asarray(scene_lux, np.float64), np.asarray(scene_end, np.float64),
+                                       self._seen, self.st_t, mark, self.cfg.scene_change_min_rel,
+                                       self.cfg.e_dark_lux, self._sel)
+            extra.append(self._sel[:m].copy())
+        self._scene_ref = scene_end
+        mark[inp.pix] = False
+        mark[extra[0]] = False
+        extra_pix = np.concatenate(extra)
+        if len(extra_pix) == 0:
+            return inp.pix, inp.cptr, inp.cled, inp.cw
+        pix = np.concatenate([inp.pix, extra_pix])
+        cptr = np.concatenate([inp.cptr, np.full(len(extra_pix), inp.cptr[-1], dtype=inp.cptr.dtype)])
+        return pix, cptr, inp.cled, inp.cw
 
     def run_single_led(self, pix: np.ndarray, lux_on: np.ndarray, edge_t_us: np.ndarray,
                        edge_level: np.ndarray, scene_lux: np.ndarray, bounds_us: np.ndarray,
@@ -311,19 +366,9 @@ class SensorModel:
 
     def flush(self) -> tuple[np.ndarray, np.ndarray]:
         """Events stamped after the last window end (call once at the end of a sequence)."""
-        ev, src = self._pending, self._pending_src
-        self._pending = np.zeros(0, dtype=EVENT_DTYPE)
-        self._pending_src = np.zeros(0, dtype=np.int32)
-        return ev, src
-
-    def _with_live(self, inp: LedInput):
-        """Add pixels that still have pending crossings but no LED contribution in this interval."""
-        extra = np.setdiff1d(self._live, inp.pix, assume_unique=False)
-        if len(extra) == 0:
-            return inp.pix, inp.cptr, inp.cled, inp.cw
-        pix = np.concatenate([inp.pix, extra])
-        cptr = np.concatenate([inp.cptr, np.full(len(extra), inp.cptr[-1], dtype=inp.cptr.dtype)])
-        return pix, cptr, inp.cled, inp.cw
+        t, pix, p, src = self._pending
+        self._pending = (t[:0], pix[:0], p[:0], src[:0])
+        return self._as_events(t, pix, p), src
 
 
 def check_sensor_config(cfg: SensorConfig) -> None:

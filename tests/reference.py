@@ -85,3 +85,39 @@ def ideal_led_events(t_edges, levels, x=0, y=0):
     t = np.floor(np.asarray(t_edges)).astype(np.int64)
     p = np.asarray(levels, dtype=np.uint8)
     return make_events(np.full(len(t), x), np.full(len(t), y), t, p)
+
+
+def brute_force_ramp_pixel(knots_t, knots_L, theta_on, theta_off, tau_us, k2=0.0, dt=0.001):
+    """One pixel driven by a piecewise-linear log input, stepped every ``dt`` us (no noise, no refractory).
+
+    The photoreceptor follows ``dV/dt = (L - V) / tau_us`` (constant tau), the reference leaks towards it
+    with rate ``k2`` (1/us) and is moved by +-theta at each crossing (ESIM rule).
+
+    Args:
+        knots_t: increasing knot times (us); the input is linear between knots.
+        knots_L: log input at the knots.
+
+    Returns:
+        (crossing times, polarities) as lists.
+    """
+    times, pols = [], []
+    t = knots_t[0]
+    v = r = knots_L[0]
+    n = int(round((knots_t[-1] - knots_t[0]) / dt))
+    grid = knots_t[0] + dt * np.arange(n + 1)
+    L = np.interp(grid, knots_t, knots_L)
+    a = math.exp(-dt / tau_us)
+    for k in range(n):
+        t = grid[k + 1]
+        Lm = 0.5 * (L[k] + L[k + 1])
+        v = Lm + (v - Lm) * a
+        r += k2 * (v - r) * dt
+        while v - r >= theta_on:
+            r += theta_on
+            times.append(t)
+            pols.append(1)
+        while v - r <= -theta_off:
+            r -= theta_off
+            times.append(t)
+            pols.append(0)
+    return times, pols

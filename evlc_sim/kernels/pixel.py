@@ -1,8 +1,10 @@
-"""Per-pixel event generation with exact threshold-crossing times for piecewise-constant input.
+"""Per-pixel event generation with exact threshold-crossing times for piecewise-known input.
 
 Pixel model (all in natural-log units of scene-referred illuminance, microseconds):
 
-* input ``L = ln(E + E_dark)``, constant between input changes (LED edges, footprint updates);
+* input ``L = ln(E + E_dark)``, constant between input changes (LED edges, footprint updates), or, where a
+  rendered scene changes between two samples, linear in time between the values at the segment ends
+  (ESIM's rule between samples; ``tau1`` is then taken at the segment's mid-time brightness);
 * photoreceptor ``V``: first-order low-pass towards ``L``, ``dV/dt = (L - V) / tau1``, with ``tau1`` a function
   of the current input ``E`` (bandwidth grows with brightness), so after a bright LED turns off in a dim
   scene ``V`` falls slowly and OFF events come late and spread out (the IMX636 "tail");
@@ -16,9 +18,11 @@ Within a constant-input segment starting at ``u = 0`` with ``V0, R0``::
     d(u) = V(u) - R(u) = a exp(-k1 u) + b exp(-k2 u)        (k2 > 0)
     d(u) = (V0 - L) exp(-k1 u) + (L - R0)                    (k2 = 0)
 
-``d`` has at most one extremum, so the first crossing is found in closed form (``k2 = 0``) or by a
-bracketed Newton iteration on one monotone piece whose ends do not depend on the window, which keeps the
-result identical however a sequence is cut into windows. Refractory has two modes: ESIM's (a crossing inside
+With a ramp ``L(u) = L0 + s u`` the same holds with ``d(u) = c + m u + a exp(-k1 u) + b exp(-k2 u)``
+(``c = s / k2, m = 0`` with the high-pass, ``m = s`` without). ``d`` has at most one extremum, so the first
+crossing is found in closed form (``k2 = 0``, constant input) or by a bracketed Newton iteration on a
+monotone piece whose ends do not depend on the window (the extremum, the segment end at the next input
+change), which keeps the result identical however a sequence is cut into windows. Refractory has two modes: ESIM's (a crossing inside
 the refractory period is not emitted but still moves the reference, so the output is a subset of the output
 without refractory) and the reset mode (the detector is held in reset and its reference restarts at the
 photoreceptor level when the period ends). Per-crossing threshold noise and timestamp jitter are
@@ -144,11 +148,102 @@ def first_crossing(v0, r0, L, k1, k2, th_on, th_off):
 
 
 @njit
-def advance_state(v0, r0, L, k1, k2, u):
-    """(V, R) after u microseconds of constant input."""
-    a, b, k2n = d_coeffs(v0, r0, L, k1, k2)
-    v = L + (v0 - L) * math.exp(-k1 * u)
-    return v, v - d_eval(u, a, b, k1, k2n)
+def ramp_coeffs(v0, r0, L0, s, k1, k2):
+    """Coefficients ``(c, m, a, b, k2')`` of ``d(u)`` for the input ``L0 + s u`` (k2' nudged away from k1)."""
+    A = v0 - L0 + s / k1
+    d0 = v0 - r0
+    if k2 == 0.0:
+        return 0.0, s, A, d0 - A, 0.0
+    if abs(k1 - k2) < 1e-6 * k1:
+        k2 = k1 * (1.0 - 1e-6)
+    c = s / k2
+    a = A * k1 / (k1 - k2)
+    return c, 0.0, a, d0 - c - a, k2
+
+
+@njit
+def ramp_d(u, c, m, a, b, k1, k2):
+    return c + m * u + a * math.exp(-k1 * u) + b * math.exp(-k2 * u)
+
+
+@njit
+def advance_state(v0, r0, L0, s, k1, k2, u):
+    """(V, R) after u microseconds of the input ``L0 + s u``."""
+    c, m, a, b, k2n = ramp_coeffs(v0, r0, L0, s, k1, k2)
+    v = L0 - s / k1 + s * u + (v0 - L0 + s / k1) * math.exp(-k1 * u)
+    return v, v - ramp_d(u, c, m, a, b, k1, k2n)
+
+
+@njit
+def v_at(v0, L0, s, k1, u):
+    """Photoreceptor level after u microseconds of the input ``L0 + s u``."""
+    return L0 - s / k1 + s * u + (v0 - L0 + s / k1) * math.exp(-k1 * u)
+
+
+@njit
+def _ramp_root(c, m, a, b, k1, k2, level, lo, hi, f_lo, f_hi):
+    """Root of the monotone ``d - level`` on ``[lo, hi]`` (signs of f_lo and f_hi differ)."""
+    u = lo + (hi - lo) * f_lo / (f_lo - f_hi)  # regula falsi start: exact for a linear d
+    if not (lo < u < hi):
+        u = 0.5 * (lo + hi)
+    neg_lo = f_lo < 0.0
+    for _ in range(100):
+        e1 = math.exp(-k1 * u)
+        e2 = math.exp(-k2 * u)
+        f = c + m * u + a * e1 + b * e2 - level
+        if f == 0.0:
+            return u
+        if (f < 0.0) == neg_lo:
+            lo = u
+        else:
+            hi = u
+        fp = m - k1 * a * e1 - k2 * b * e2
+        un = u - f / fp if fp != 0.0 else 0.5 * (lo + hi)
+        if not (lo < un < hi):
+            un = 0.5 * (lo + hi)
+        if abs(un - u) <= 1e-6:
+            return un
+        u = un
+    return u
+
+
+@njit
+def first_crossing_ramp(v0, r0, L0, s, k1, k2, th_on, th_off, U):
+    """First u in (0, U) at which d reaches +th_on (polarity 1) or -th_off (0) for the input ``L0 + s u``.
+
+    Returns:
+        (u, polarity); u = -1.0 when there is no crossing before U.
+    """
+    c, m, a, b, k2 = ramp_coeffs(v0, r0, L0, s, k1, k2)
+    us = -1.0
+    if a != 0.0:
+        if k2 == 0.0:
+            q = m / (k1 * a)
+            if 0.0 < q < 1.0:
+                us = -math.log(q) / k1
+        else:
+            q = -b * k2 / (a * k1)
+            if q > 0.0:
+                us = -math.log(q) / (k1 - k2)
+    p0 = 0.0
+    d_p0 = c + a + b
+    for piece in range(2):
+        if piece == 0 and 0.0 < us < U:
+            p1 = us
+        elif piece == 0:
+            p1 = U
+        elif p0 < U:
+            p1 = U
+        else:
+            break
+        d_p1 = ramp_d(p1, c, m, a, b, k1, k2)
+        if d_p1 >= th_on and d_p0 < th_on:
+            return _ramp_root(c, m, a, b, k1, k2, th_on, p0, p1, d_p0 - th_on, d_p1 - th_on), 1
+        if d_p1 <= -th_off and d_p0 > -th_off:
+            return _ramp_root(c, m, a, b, k1, k2, -th_off, p0, p1, d_p0 + th_off, d_p1 + th_off), 0
+        p0 = p1
+        d_p0 = d_p1
+    return _NO_CROSSING, 0
 
 
 @njit
@@ -166,8 +261,39 @@ def _draw_thresholds(i, n, th_on_px, th_off_px, params, key):
 
 
 @njit
+def _next_edge(c0, nc, cled, cursor, eptr, et, t1):
+    """(time, slot) of the next input change among a pixel's LEDs, ``(t1, -1)`` when none is left."""
+    te = t1
+    cn = -1
+    for c in range(nc):
+        j = cled[c0 + c]
+        if cursor[c] < eptr[j + 1] and et[cursor[c]] < te:
+            te = et[cursor[c]]
+            cn = c
+    return te, cn
+
+
+@njit
+def _segment(ramp, es0, ls0, sl, t0, ta, tb, e_led, params):
+    """Input ``(L at ta, slope per us, k1)`` of the segment ``[ta, tb]`` with LED illuminance ``e_led``."""
+    dark = params[P_E_DARK]
+    if not ramp:
+        e = es0 + e_led
+        return math.log(e + dark), 0.0, 1.0 / tau_of(e, params)
+    e_mid = max(math.exp(ls0 + sl * (0.5 * (ta + tb) - t0)) - dark, 0.0) + e_led
+    k1 = 1.0 / tau_of(e_mid, params)
+    if e_led == 0.0:
+        return ls0 + sl * (ta - t0), sl, k1
+    la = math.log(max(math.exp(ls0 + sl * (ta - t0)) - dark, 0.0) + e_led + dark)
+    if tb <= ta:
+        return la, 0.0, k1
+    lb = math.log(max(math.exp(ls0 + sl * (tb - t0)) - dark, 0.0) + e_led + dark)
+    return la, (lb - la) / (tb - ta), k1
+
+
+@njit
 def pixel_window_kernel(
-    pix, e_scene, cptr, cled, cw, eptr, et, elev, led_level0, led_source, t0, t1,
+    pix, e_scene, e_scene_end, cptr, cled, cw, eptr, et, elev, led_level0, led_source, t0, t1,
     st_t, st_v, st_r, st_L, st_k1, st_last, st_n, st_thon, st_thoff,
     th_on_px, th_off_px, params, key, start,
     out_t, out_pix, out_p, out_src, n_out, settled,
@@ -176,7 +302,10 @@ def pixel_window_kernel(
 
     Args:
         pix: (K,) int64 flat pixel indices (row * width + col) to process.
-        e_scene: (K,) float64 scene illuminance of each pixel in this interval (lux-equivalent).
+        e_scene: (K,) float64 scene illuminance of each pixel at ``t0`` (lux-equivalent).
+        e_scene_end: (K,) float64 scene illuminance at ``t1``; where it differs from ``e_scene`` the scene's
+            ``ln(E + E_dark)`` is linear in time over the interval (then ``[t0, t1)`` must be a whole
+            interval between two scene samples), elsewhere the scene is constant.
         cptr, cled, cw: CSR of LED contributions per listed pixel: (K+1,) int64 offsets, (nnz,) int64 LED
             indices, (nnz,) float64 illuminance added when that LED is on.
         eptr, et, elev: CSR of LED edges in ``[t0, t1)``: (J+1,) offsets, (M,) float64 times (us),
@@ -196,6 +325,10 @@ def pixel_window_kernel(
     Returns:
         (n_out, next): events in the buffers and the index of the first unprocessed pixel (``K`` when
         all are done; less when the buffers filled, in which case that pixel's state is untouched).
+
+    A pixel lit by one LED whose modulation depth ``|ln(E_on / E_off)|`` is below the smallest threshold it
+    can draw, whose scene is constant and whose state lies between the two input levels cannot fire: it is
+    skipped (its state is not advanced, so a later change restarts it from its last computed state).
     """
     cap = out_t.shape[0]
     k2 = params[P_K2]
@@ -204,18 +337,23 @@ def pixel_window_kernel(
     lat = params[P_LATENCY]
     jit = params[P_LATENCY_JITTER]
     dark = params[P_E_DARK]
+    floor = params[P_MIN_THETA_FRAC]
     npix_total = np.uint64(st_t.shape[0])
+    span = t1 - t0
     cursor = np.empty(64, dtype=np.int64)
     level = np.empty(64, dtype=np.uint8)
     for k in range(start, pix.shape[0]):
         i = pix[k]
         c0 = cptr[k]
         nc = cptr[k + 1] - c0
-        # Snapshot for roll-back if the buffers fill while processing this pixel.
-        s_t = st_t[i]; s_v = st_v[i]; s_r = st_r[i]; s_L = st_L[i]; s_k1 = st_k1[i]
-        s_last = st_last[i]; s_n = st_n[i]; s_on = st_thon[i]; s_off = st_thoff[i]
-        n_start = n_out
-        E = e_scene[k]
+        es0 = e_scene[k]
+        ramp = e_scene_end[k] != es0 and span > 0.0
+        ls0 = 0.0
+        sl = 0.0
+        if ramp:
+            ls0 = math.log(es0 + dark)
+            sl = (math.log(e_scene_end[k] + dark) - ls0) / span
+        e_led = 0.0
         src = np.int32(-1)
         wmax = 0.0
         for c in range(nc):
@@ -223,54 +361,61 @@ def pixel_window_kernel(
             cursor[c] = eptr[j]
             level[c] = led_level0[j]
             if level[c]:
-                E += cw[c0 + c]
+                e_led += cw[c0 + c]
             if cw[c0 + c] > wmax:
                 wmax = cw[c0 + c]
                 src = led_source[j]
-        # One LED (the common case): the input takes two values, computed once.
-        if nc == 1:
-            e_off = e_scene[k]
-            e_on = e_off + cw[c0]
-            L_off = math.log(e_off + dark)
-            L_on = math.log(e_on + dark)
-            k1_off = 1.0 / tau_of(e_off, params)
-            k1_on = 1.0 / tau_of(e_on, params)
+        # One LED on a constant scene (the common case): the input takes two values, computed once.
+        one = nc == 1 and not ramp
+        L_off = L_on = k1_off = k1_on = 0.0
+        if one:
+            L_off = math.log(es0 + dark)
+            L_on = math.log(es0 + cw[c0] + dark)
+            k1_off = 1.0 / tau_of(es0, params)
+            k1_on = 1.0 / tau_of(es0 + cw[c0], params)
+            if (not math.isnan(st_t[i]) and L_on - L_off < floor * min(th_on_px[i], th_off_px[i])
+                    and L_off <= st_v[i] <= L_on and L_off <= st_r[i] <= L_on
+                    and (st_L[i] == L_off or st_L[i] == L_on)):
+                settled[k] = True
+                continue
+        # Snapshot for roll-back if the buffers fill while processing this pixel.
+        s_t = st_t[i]; s_v = st_v[i]; s_r = st_r[i]; s_L = st_L[i]; s_k1 = st_k1[i]
+        s_last = st_last[i]; s_n = st_n[i]; s_on = st_thon[i]; s_off = st_thoff[i]
+        n_start = n_out
+        te, cn = _next_edge(c0, nc, cled, cursor, eptr, et, t1)
+        if one:
             L = L_on if level[0] else L_off
             k1 = k1_on if level[0] else k1_off
+            s = 0.0
         else:
-            L_off = L_on = k1_off = k1_on = 0.0
-            L = math.log(E + dark)
-            k1 = 1.0 / tau_of(E, params)
+            L, s, k1 = _segment(ramp, es0, ls0, sl, t0, t0, te, e_led, params)
         if math.isnan(st_t[i]):
             st_t[i] = t0; st_v[i] = L; st_r[i] = L; st_L[i] = L; st_k1[i] = k1
             st_last[i] = -1e300
             st_thon[i], st_thoff[i] = _draw_thresholds(i, st_n[i], th_on_px, th_off_px, params, key)
-        elif L != st_L[i] or k1 != st_k1[i]:
-            v, r = advance_state(st_v[i], st_r[i], st_L[i], st_k1[i], k2, t0 - st_t[i])
+        elif ramp or L != st_L[i] or k1 != st_k1[i]:
+            v, r = advance_state(st_v[i], st_r[i], st_L[i], 0.0, st_k1[i], k2, t0 - st_t[i])
             st_t[i] = t0; st_v[i] = v; st_r[i] = r; st_L[i] = L; st_k1[i] = k1
         overflow = False
         while True:
-            # Next input change among this pixel's LEDs.
-            te = t1
-            cn = -1
-            for c in range(nc):
-                j = cled[c0 + c]
-                if cursor[c] < eptr[j + 1] and et[cursor[c]] < te:
-                    te = et[cursor[c]]
-                    cn = c
-            # Crossings of the constant-input segment before te.
+            # Crossings of the current segment before te.
             while True:
                 if reset_mode and st_t[i] < st_last[i] + refr:
                     t_rel = st_last[i] + refr  # end of the reset: the reference restarts at V
                     if t_rel >= te:
                         break
-                    v, r = advance_state(st_v[i], st_r[i], st_L[i], st_k1[i], k2, t_rel - st_t[i])
-                    st_t[i] = t_rel; st_v[i] = v; st_r[i] = v
-                u, pol = first_crossing(st_v[i], st_r[i], st_L[i], st_k1[i], k2, st_thon[i], st_thoff[i])
+                    du = t_rel - st_t[i]
+                    v = v_at(st_v[i], st_L[i], s, st_k1[i], du)
+                    st_t[i] = t_rel; st_v[i] = v; st_r[i] = v; st_L[i] += s * du
+                if s == 0.0:
+                    u, pol = first_crossing(st_v[i], st_r[i], st_L[i], st_k1[i], k2, st_thon[i], st_thoff[i])
+                else:
+                    u, pol = first_crossing_ramp(st_v[i], st_r[i], st_L[i], s, st_k1[i], k2, st_thon[i],
+                                                 st_thoff[i], te - st_t[i])
                 if u < 0.0 or st_t[i] + u >= te:
                     break
                 tc = st_t[i] + u
-                vc = st_L[i] + (st_v[i] - st_L[i]) * math.exp(-st_k1[i] * u)
+                vc = v_at(st_v[i], st_L[i], s, st_k1[i], u)
                 n = st_n[i]
                 st_n[i] = n + 1
                 if tc - st_last[i] >= refr:
@@ -291,31 +436,41 @@ def pixel_window_kernel(
                 st_t[i] = tc
                 st_v[i] = vc
                 st_r[i] = vc
+                st_L[i] += s * u
                 st_thon[i], st_thoff[i] = _draw_thresholds(i, n + 1, th_on_px, th_off_px, params, key)
             if overflow or cn < 0:
                 break
             # Apply the input change at te.
-            j = cled[c0 + cn]
             lev = elev[cursor[cn]]
             cursor[cn] += 1
-            if lev != level[cn]:
+            t_change = te
+            te, cn_next = _next_edge(c0, nc, cled, cursor, eptr, et, t1)
+            changed = lev != level[cn]
+            if changed:
                 level[cn] = lev
-                if nc == 1:
+                e_led = 0.0
+                for c in range(nc):
+                    if level[c]:
+                        e_led += cw[c0 + c]
+            if changed or ramp:
+                v, r = advance_state(st_v[i], st_r[i], st_L[i], s, st_k1[i], k2, t_change - st_t[i])
+                if one:
                     L = L_on if lev else L_off
                     k1 = k1_on if lev else k1_off
                 else:
-                    E = e_scene[k]
-                    for c in range(nc):
-                        if level[c]:
-                            E += cw[c0 + c]
-                    L = math.log(E + dark)
-                    k1 = 1.0 / tau_of(E, params)
-                v, r = advance_state(st_v[i], st_r[i], st_L[i], st_k1[i], k2, te - st_t[i])
-                st_t[i] = te; st_v[i] = v; st_r[i] = r; st_L[i] = L; st_k1[i] = k1
+                    L, s, k1 = _segment(ramp, es0, ls0, sl, t0, t_change, te, e_led, params)
+                st_t[i] = t_change; st_v[i] = v; st_r[i] = r; st_L[i] = L; st_k1[i] = k1
+            cn = cn_next
         if overflow:
             st_t[i] = s_t; st_v[i] = s_v; st_r[i] = s_r; st_L[i] = s_L; st_k1[i] = s_k1
             st_last[i] = s_last; st_n[i] = s_n; st_thon[i] = s_on; st_thoff[i] = s_off
             return n_start, k
+        if ramp:
+            # The scene is known up to t1 only: end the ramp there, the input stays at its t1 value.
+            v, r = advance_state(st_v[i], st_r[i], st_L[i], s, st_k1[i], k2, t1 - st_t[i])
+            L = math.log(e_scene_end[k] + e_led + dark)
+            st_t[i] = t1; st_v[i] = v; st_r[i] = r; st_L[i] = L
+            st_k1[i] = 1.0 / tau_of(e_scene_end[k] + e_led, params)
         blind = reset_mode and st_t[i] < st_last[i] + refr
         if blind:
             settled[k] = False
@@ -323,3 +478,92 @@ def pixel_window_kernel(
             u, pol = first_crossing(st_v[i], st_r[i], st_L[i], st_k1[i], k2, st_thon[i], st_thoff[i])
             settled[k] = u < 0.0
     return n_out, pix.shape[0]
+
+
+@njit
+def select_scene_pixels(e0, e1, seen, st_t, is_led, rel_eps, dark, out):
+    """Pixels a new scene interval must visit: never touched, or changed by more than ``rel_eps``.
+
+    Args:
+        e0, e1: (H*W,) scene illuminance at the interval ends.
+        seen: (H*W,) scene illuminance each pixel last saw.
+        st_t: (H*W,) state times (NaN = never touched).
+        is_led: (H*W,) bool, pixels already listed (LEDs, pending crossings): not repeated.
+        rel_eps: relative illuminance change below which a pixel is left alone.
+        dark: dark illuminance added to every pixel.
+        out: (H*W,) int64 output buffer.
+
+    Returns:
+        Number of pixel indices written to ``out`` (increasing).
+    """
+    n = 0
+    for i in range(e0.shape[0]):
+        if is_led[i]:
+            continue
+        ref = seen[i] + dark
+        if (math.isnan(st_t[i]) or abs(e1[i] - seen[i]) > rel_eps * ref
+                or abs(e0[i] - seen[i]) > rel_eps * ref):
+            out[n] = i
+            n += 1
+    return n
+
+
+@njit
+def sort_order(t, pix, p):
+    """Permutation that sorts events by (t, pix, p), stable; a counting sort on t (int64 us).
+
+    Args:
+        t: (N,) int64 stamps; pix: (N,) int64 flat pixel indices; p: (N,) uint8 polarities.
+
+    Returns:
+        (N,) int64 order.
+    """
+    n = t.shape[0]
+    order = np.empty(n, dtype=np.int64)
+    if n == 0:
+        return order
+    tmin = t[0]
+    tmax = t[0]
+    for i in range(n):
+        if t[i] < tmin:
+            tmin = t[i]
+        if t[i] > tmax:
+            tmax = t[i]
+    nb = tmax - tmin + 1
+    pos = np.zeros(nb + 1, dtype=np.int64)
+    for i in range(n):
+        pos[t[i] - tmin + 1] += 1
+    for b in range(nb):
+        pos[b + 1] += pos[b]
+    fill = pos[:-1].copy()
+    for i in range(n):
+        b = t[i] - tmin
+        order[fill[b]] = i
+        fill[b] += 1
+    # Within one microsecond: insertion sort by (pix, p); buckets hold a few events.
+    for b in range(nb):
+        lo = pos[b]
+        hi = pos[b + 1]
+        for a in range(lo + 1, hi):
+            cur = order[a]
+            kc = pix[cur] * 2 + p[cur]
+            q = a - 1
+            while q >= lo and pix[order[q]] * 2 + p[order[q]] > kc:
+                order[q + 1] = order[q]
+                q -= 1
+            order[q + 1] = cur
+    return order
+
+
+@njit
+def init_steady_state(e_scene, skip, st_t, st_v, st_r, st_L, st_k1, st_thon, st_thoff, th_on_px, th_off_px,
+                      params, key, t0):
+    """Put every untouched pixel (``st_t`` NaN, not ``skip``) in steady state at its scene illuminance."""
+    dark = params[P_E_DARK]
+    for i in range(e_scene.shape[0]):
+        if skip[i] or not math.isnan(st_t[i]):
+            continue
+        L = math.log(e_scene[i] + dark)
+        st_t[i] = t0; st_v[i] = L; st_r[i] = L; st_L[i] = L
+        st_k1[i] = 1.0 / tau_of(e_scene[i], params)
+        st_thon[i], st_thoff[i] = _draw_thresholds(i, 0, th_on_px, th_off_px, params, key)

@@ -1,0 +1,146 @@
+"""Scene input of the sensor: ESIM-style log-linear ramps between rendered samples, merged with LEDs."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from evlc_sim.events import SOURCE_SCENE, is_time_sorted
+from evlc_sim.sensor import LedInput, SensorConfig, SensorModel
+from reference import brute_force_ramp_pixel
+
+
+def ramp_cfg(k2_hz=0.0, **kw):
+    base = dict(width=4, height=2, threshold_mismatch_frac=0.0, threshold_noise_frac=0.0, latency_us=0.0,
+                latency_jitter_us=0.0, refractory_mode="esim", tau_exponent=0.0, tau_at_ref_us=30.0)
+    base.update(kw)
+    cfg = SensorConfig(**base)
+    return replace(cfg, mapping=replace(cfg.mapping, hpf_hz_at_zero=k2_hz, refractory_us_at_zero=0.0))
+
+
+def no_leds():
+    z = np.zeros(0, np.int64)
+    return LedInput(z, np.zeros(1, np.int64), z, np.zeros(0), np.zeros(1, np.int64), np.zeros(0),
+                    np.zeros(0, np.uint8), np.zeros(0, np.uint8), np.zeros(0, np.int32))
+
+
+def run_samples(cfg, samples_t, samples_lux, seed=0):
+    """Feed whole-frame scene samples (pixel 0 varies, the rest constant) and return all events."""
+    model = SensorModel(cfg, np.random.default_rng(seed))
+    n = cfg.width * cfg.height
+    frames = []
+    for lux in samples_lux:
+        f = np.full(n, 100.0)
+        f[0] = lux
+        frames.append(f)
+    out, src = [], []
+    for k in range(len(samples_t) - 1):
+        ev, s = model.process(no_leds(), frames[k], samples_t[k], samples_t[k + 1], frames[k + 1])
+        out.append(ev)
+        src.append(s)
+    ev, s = model.flush()
+    return np.concatenate(out + [ev]), np.concatenate(src + [s]), model
+
+
+@pytest.mark.parametrize("k2_hz", [0.0, 200.0])
+def test_ramp_crossings_match_brute_force(k2_hz):
+    cfg = ramp_cfg(k2_hz)
+    t = np.array([0.0, 300.0, 700.0, 900.0, 1500.0])
+    lux = np.array([100.0, 900.0, 150.0, 150.0, 2000.0])
+    ev, src, _ = run_samples(cfg, t, lux)
+    dark = cfg.e_dark_lux
+    k2 = 2 * math.pi * cfg.hpf_hz * 1e-6 if k2_hz else 0.0
+    times, pols = brute_force_ramp_pixel(t, np.log(lux + dark), cfg.theta_on_log, cfg.theta_off_log, 30.0, k2)
+    assert len(ev) == len(times) > 10
+    assert ev["p"].tolist() == pols
+    assert np.all(np.abs(ev["t"] - np.floor(times)) <= 1)
+    assert np.all(src == SOURCE_SCENE)
+    assert np.all((ev["x"] == 0) & (ev["y"] == 0))  # constant pixels stay silent
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.floats(1.0, 5000.0), min_size=2, max_size=12), st.integers(0, 2**31 - 1))
+def test_ramp_esim_invariant(lux_values, seed):
+    """Summing +-theta per event reproduces the final log intensity within one threshold."""
+    cfg = ramp_cfg(0.0, tau_at_ref_us=3.0)
+    rng = np.random.default_rng(seed)
+    t = np.concatenate([[0.0], np.cumsum(rng.uniform(50, 3000, len(lux_values) - 1))])
+    lux = np.asarray(lux_values)
+    # End with a long constant stretch so the photoreceptor settles.
+    t = np.append(t, t[-1] + 2000.0)
+    lux = np.append(lux, lux[-1])
+    ev, _, model = run_samples(cfg, t, lux)
+    assert is_time_sorted(ev)
+    L0 = math.log(lux[0] + cfg.e_dark_lux)
+    rec = L0 + cfg.theta_on_log * np.sum(ev["p"] == 1) - cfg.theta_off_log * np.sum(ev["p"] == 0)
+    assert abs(rec - math.log(lux[-1] + cfg.e_dark_lux)) <= max(cfg.theta_on_log, cfg.theta_off_log) + 1e-9
+
+
+def test_led_and_scene_share_one_state_and_stream():
+    """An LED pixel under a moving scene edge: one state, both sources, one sorted stream."""
+    cfg = ramp_cfg(0.0)
+    n = cfg.width * cfg.height
+    model = SensorModel(cfg, np.random.default_rng(1))
+    led_pix = np.array([1], np.int64)
+    edges_t = np.array([100.0, 300.0, 500.0, 700.0])
+    edges_l = np.array([1, 0, 1, 0], np.uint8)
+    samples_t = [0.0, 400.0, 800.0, 1200.0]
+    frames = []
+    for k, lux in enumerate([100.0, 1000.0, 1000.0, 50.0]):
+        f = np.full(n, 100.0)
+        f[[0, 1]] = lux
+        frames.append(f)
+    out, srcs = [], []
+    for k in range(3):
+        a, b = samples_t[k], samples_t[k + 1]
+        sel = (edges_t >= a) & (edges_t < b)
+        level0 = np.array([0 if k == 0 else edges_l[edges_t < a][-1]], np.uint8)
+        inp = LedInput(led_pix, np.array([0, 1], np.int64), np.array([0], np.int64), np.array([3000.0]),
+                       np.array([0, int(sel.sum())]), edges_t[sel], edges_l[sel], level0,
+                       np.array([4242], np.int32))
+        ev, s = model.process(inp, frames[k], a, b, frames[k + 1])
+        out.append(ev)
+        srcs.append(s)
+    ev = np.concatenate(out)
+    src = np.concatenate(srcs)
+    assert is_time_sorted(ev)
+    assert set(src[ev["x"] == 1].tolist()) == {4242}
+    assert set(src[ev["x"] == 0].tolist()) == {SOURCE_SCENE}
+    assert np.sum(ev["x"] == 0) > 0 and np.sum(ev["x"] == 1) > 0
+
+
+def test_constant_ramp_equals_constant_scene():
+    """``scene_lux_end`` equal to ``scene_lux`` is the piecewise-constant path, byte for byte."""
+    cfg = SensorConfig(width=4, height=2)
+    n = cfg.width * cfg.height
+    scene = np.full(n, 80.0)
+    t_edges = np.arange(20) * 300.0 + 50.0
+    levels = np.tile(np.array([1, 0], np.uint8), 10)
+    outs = []
+    for with_end in (False, True):
+        model = SensorModel(cfg, np.random.default_rng(2))
+        res = []
+        for a, b in [(0.0, 3000.0), (3000.0, 6500.0)]:
+            sel = (t_edges >= a) & (t_edges < b)
+            level0 = np.array([0 if a == 0 else levels[t_edges < a][-1]], np.uint8)
+            inp = LedInput(np.array([3], np.int64), np.array([0, 1], np.int64), np.array([0], np.int64),
+                           np.array([5e4]), np.array([0, int(sel.sum())]), t_edges[sel], levels[sel], level0,
+                           np.array([9], np.int32))
+            res.append(model.process(inp, scene, a, b, scene.copy() if with_end else None)[0])
+        res.append(model.flush()[0])
+        outs.append(np.concatenate(res))
+    assert len(outs[0]) > 10
+    assert outs[0].tobytes() == outs[1].tobytes()
+
+
+def test_unchanged_pixels_are_not_visited_but_slow_drift_is_not_lost():
+    """A pixel drifting by less than ``scene_change_min_rel`` per sample still fires once drift adds up."""
+    cfg = ramp_cfg(0.0, tau_at_ref_us=3.0, scene_change_min_rel=1e-2)
+    t = np.arange(0, 401) * 100.0
+    lux = 100.0 * np.exp(0.004 * np.arange(401))  # 0.4 % per sample, 1.6 log units in all
+    ev, _, _ = run_samples(cfg, t, lux)
+    n_expected = int(1.6 // cfg.theta_on_log)
+    assert abs(int(np.sum(ev["p"] == 1)) - n_expected) <= 1
+    assert np.sum(ev["p"] == 0) == 0
