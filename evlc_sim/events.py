@@ -81,3 +81,28 @@ def check_events(ev: np.ndarray, width: int, height: int, *, what: str = "events
 def is_time_sorted(ev: np.ndarray) -> bool:
     """True if timestamps never decrease."""
     return bool(len(ev) < 2 or np.all(ev["t"][1:] >= ev["t"][:-1]))
+
+
+def merge_time_sorted(ev_a: np.ndarray, src_a: np.ndarray, ev_b: np.ndarray,
+                      src_b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Merge two time-sorted event streams and their per-event sources into one time-sorted stream.
+
+    Ties keep ``ev_a``'s events first, then ``ev_b``'s, each in its own order, so the result depends only
+    on the two inputs (not on how a sequence was cut into windows, as long as both inputs cover the same
+    time span).
+
+    Args:
+        ev_a, ev_b: (N,), (M,) time-sorted :data:`EVENT_DTYPE` arrays.
+        src_a, src_b: (N,), (M,) int32 sources.
+
+    Returns:
+        ``(events, source)`` of length N + M.
+    """
+    if len(ev_b) == 0:
+        return ev_a, src_a
+    if len(ev_a) == 0:
+        return ev_b, src_b
+    ev = np.concatenate([ev_a, ev_b])
+    src = np.concatenate([src_a, src_b])
+    order = np.argsort(ev["t"], kind="stable")
+    return ev[order], src[order]

@@ -21,7 +21,7 @@ from .calibration import Calibration, CalibrationConfig, default_calibration
 from .config import from_dict, load_yaml, merge, parse_override, preset, to_dict, write_yaml
 from .emission import LedOpticsConfig, footprint, footprint_box, image_leds
 from .errors import EvlcError
-from .events import EVENT_DTYPE
+from .events import EVENT_DTYPE, merge_time_sorted
 from .geometry import invert
 from .io import layout
 from .io.atomic import atomic_dir, atomic_write_text
@@ -29,6 +29,7 @@ from .io.cvat import Annotations, write_cvat
 from .io.events_h5 import EventsWriter
 from .io.sequence import write_led_map, write_poses
 from .kernels.rng import derive_key
+from .noise import NoiseConfig, NoiseModel
 from .protocol import ProtocolConfig, Transmitter
 from .readout import Readout, ReadoutConfig
 from .scene import StaticSceneConfig, StaticWallScene
@@ -90,6 +91,7 @@ class SequenceConfig:
     optics: LedOpticsConfig = field(default_factory=LedOpticsConfig)
     sensor: SensorConfig = field(default_factory=SensorConfig)
     readout: ReadoutConfig = field(default_factory=ReadoutConfig)
+    noise: NoiseConfig = field(default_factory=NoiseConfig)
     calibration: CalibrationConfig = field(default_factory=CalibrationConfig)
     static: StaticSceneConfig = field(default_factory=StaticSceneConfig)
 
@@ -153,8 +155,9 @@ class SequenceGenerator:
     def __init__(self, cfg: SequenceConfig) -> None:
         check_sensor_config(cfg.sensor)
         self.cfg = cfg
-        seeds = np.random.SeedSequence(cfg.seed).spawn(4)
-        rng_sensor, rng_tx, rng_pose, rng_readout = (np.random.default_rng(s) for s in seeds)
+        # Children are indexed, so adding one keeps the draws of the earlier ones.
+        seeds = np.random.SeedSequence(cfg.seed).spawn(5)
+        rng_sensor, rng_tx, rng_pose, rng_readout, rng_noise = (np.random.default_rng(s) for s in seeds)
         self.calibration: Calibration = default_calibration(cfg.calibration)
         cam = self.calibration.event
         if (cam.width, cam.height) != (cfg.sensor.width, cfg.sensor.height):
@@ -180,6 +183,8 @@ class SequenceGenerator:
         self._rng_pose = rng_pose
         self.sensor = SensorModel(cfg.sensor, rng_sensor)
         self.readout = Readout(cfg.readout, derive_key(rng_readout))
+        self.noise = NoiseModel(cfg.noise, cfg.sensor.width, cfg.sensor.height, cfg.sensor.theta_on_log,
+                                cfg.sensor.theta_off_log, cfg.footprint_update_us, rng_noise)
         self.t_us = 0
         self.t_end_us = int(round(cfg.duration_s * 1e6))
         self._led_level = np.array([tx.level_at(cfg.protocol, -1e-6) for tx in self.transmitters], np.uint8)
@@ -245,6 +250,8 @@ class SequenceGenerator:
                     self._led_level[j] = lev[-1]
             inp = LedInput(pix, cptr, cled, cw, eptr, et, elev, level0, self.led_ids)
             ev, src = self.sensor.process(inp, scene_lux, a, b)
+            # Background activity and hot pixels join the pixels' stream before the readout.
+            ev, src = merge_time_sorted(ev, src, *self.noise.process(scene_lux, a, b))
             ev, src = self.readout.process(ev, src, b)
             evs.append(ev)
             srcs.append(src)
@@ -354,6 +361,7 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
         write_yaml(tmp / layout.CALIBRATION, gen.calibration.to_dict())
         _write_transmitter_gt(tmp, gen)
         atomic_write_text(tmp / layout.GT_READOUT, json.dumps(gen.readout.stats.to_dict(), indent=1) + "\n")
+        atomic_write_text(tmp / layout.GT_NOISE, json.dumps(gen.noise.ground_truth(), indent=1) + "\n")
         wall = time.perf_counter() - wall0
         summary = {
             "duration_s": cfg.duration_s,
@@ -366,6 +374,8 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
             "annotation_boxes": len(ann),
             "sensor_model": cfg.sensor.summary(),
             "readout": {k: v for k, v in gen.readout.stats.to_dict().items() if k != "drop_spans_us"},
+            "noise": {k: v for k, v in gen.noise.ground_truth().items()
+                      if k in ("background_events_on", "background_events_off", "hot_pixel_events")},
             "wall_time_s": round(wall, 3),
         }
         write_yaml(tmp / layout.SEQUENCE, {

@@ -85,3 +85,49 @@ def ideal_led_events(t_edges, levels, x=0, y=0):
     t = np.floor(np.asarray(t_edges)).astype(np.int64)
     p = np.asarray(levels, dtype=np.uint8)
     return make_events(np.full(len(t), x), np.full(len(t), y), t, p)
+
+
+def noise_bins_reference(key, b0, nb, bin_us, gcdf, gx0, gy0, gw, gh, gbound, gon, e_lux, width, params):
+    """Per-candidate Python version of the thinned background-noise draw (kernels/noise.py).
+
+    Returns a list of (t_us, flat pixel, polarity, group) tuples in bin then candidate order.
+    """
+    from evlc_sim.kernels.rng import uniform
+    from evlc_sim.noise import background_rates_hz
+
+    total = float(gcdf[-1])
+    lam = total * bin_us * 1e-6
+    out = []
+    for b in range(b0, b0 + nb):
+        # Poisson count: chunks of mean <= 8, each by CDF inversion.
+        n, c, rest = 0, 0, lam
+        while rest > 0:
+            lc = min(rest, 8.0)
+            rest -= lc
+            u = uniform(key, 2 * b, c)
+            c += 1
+            k, p = 0, math.exp(-lc)
+            cdf = p
+            while u > cdf and k < 200:
+                k += 1
+                p *= lc / k
+                cdf += p
+            n += k
+        s = 2 * b + 1
+        for j in range(n):
+            u = [uniform(key, s, 8 * j + r) for r in range(6)]
+            g = int(np.searchsorted(gcdf, u[0] * total, side="right"))
+            x = int(gx0[g]) + min(int(u[1] * gw[g]), int(gw[g]) - 1)
+            y = int(gy0[g]) + min(int(u[2] * gh[g]), int(gh[g]) - 1)
+            t = b * bin_us + min(int(u[3] * bin_us), bin_us - 1)
+            pix = y * width + x
+            if gon[g] >= 0:
+                p = int(u[5] < gon[g])
+            else:
+                on, off = background_rates_hz(np.array([e_lux[pix]]), params)
+                r = float(on[0] + off[0])
+                if u[4] * gbound[g] >= r:
+                    continue
+                p = int(u[5] * r < float(on[0]))
+            out.append((t, pix, p, g))
+    return out

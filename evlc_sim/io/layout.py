@@ -15,4 +15,5 @@ GT_TRANSMITTERS = "gt/transmitters.json"
 GT_SYMBOLS = "gt/symbols.hdf5"
 GT_EVENT_SOURCE = "gt/event_source.hdf5"
 GT_READOUT = "gt/readout.json"
+GT_NOISE = "gt/noise.json"
 FORMAT_VERSION = 1
