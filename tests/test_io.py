@@ -125,3 +125,45 @@ def test_annotation_boxes_contain_projected_leds(static_sequence):
             assert len(b) == 1
             xtl, ytl, xbr, ybr = b[0]
             assert xtl < u < xbr and ytl < v < ybr
+
+
+def _running_max_index_ref(t, k):
+    """Slow reference: first index whose running max of t is >= 1000 k."""
+    m = -1
+    for i, v in enumerate(t):
+        m = max(m, int(v))
+        if m >= 1000 * k:
+            return i
+    return len(t)
+
+
+def test_writer_allow_unsorted_index_on_running_max(tmp_path):
+    rng = np.random.default_rng(3)
+    ev = random_events(50_000, seed=3, t_max=200_000)
+    # Mis-stamp 2 % of the events: up to 3 ms earlier than their place in the stream.
+    bad = rng.random(len(ev)) < 0.02
+    ev["t"][bad] = np.maximum(ev["t"][bad] - rng.integers(1, 3000, bad.sum()), 0)
+    t = ev["t"]
+    cm = np.maximum.accumulate(t)
+    n_back_ref = int(sum(1 for i in range(1, len(t)) if t[i] < cm[i - 1]))
+    path = tmp_path / "e.hdf5"
+    with EventsWriter(path, 1280, 720) as w:
+        with pytest.raises(EvlcError, match="back in time.*allow_unsorted"):
+            w.append(ev)
+    with EventsWriter(path, 1280, 720, allow_unsorted=True) as w:
+        for part in np.array_split(ev, 5):
+            w.append(part)
+        w.close()
+    with h5py.File(path) as h:
+        assert int(h.attrs["n_backwards"]) == n_back_ref > 0
+        idx = h["ms_to_idx"][()]
+        assert h["raw_events/t"][()].tobytes() == t.tobytes()  # arrival order kept
+    for k in list(range(0, 30)) + list(range(30, len(idx), 13)):
+        assert int(idx[k]) == _running_max_index_ref(t, k)
+    with EventsFile(path) as f:
+        assert f.n_backwards == n_back_ref and f.t_last_us == int(t.max())
+        for t0, t1 in [(0, 1000), (1234, 56_789), (150_000, 250_000)]:
+            i0 = _running_max_index_ref(t, 0) if t0 == 0 else next(i for i in range(len(t)) if cm[i] >= t0)
+            i1 = next((i for i in range(len(t)) if cm[i] >= t1), len(t))
+            assert f.window(t0, t1).tobytes() == ev[i0:i1].tobytes()
+        assert np.concatenate([w for _, _, w in f.iter_windows(7_000)]).tobytes() == ev.tobytes()

@@ -10,12 +10,18 @@ Layout (the real release's, plus two extras)::
     /trigger/type   uint8  (M,)  1 = ON (rising), 0 = OFF
     /ms_to_idx      uint64 (K,)  extra: first event index with t >= k * 1000 (DSEC convention)
 
-Index invariant: ``t[ms_to_idx[k]] >= 1000 k`` and ``t[ms_to_idx[k] - 1] < 1000 k``. Root attributes:
-``width``, ``height``, ``t_unit = "us"``, ``writer = "evlc-sim <version>"``.
+Index invariant: ``t[ms_to_idx[k]] >= 1000 k`` and ``t[ms_to_idx[k] - 1] < 1000 k``, with ``t`` replaced by
+its running maximum when timestamps go backwards (``allow_unsorted``). Root attributes: ``width``,
+``height``, ``t_unit = "us"``, ``writer = "evlc-sim <version>"``, ``n_backwards`` (events stamped below the
+running maximum) and ``t_max_us``.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+import sys
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -24,27 +30,82 @@ import numpy as np
 
 from ..errors import EvlcError
 from ..events import EVENT_DTYPE
+from .atomic import atomic_path
 
 FIELDS = ("x", "y", "t", "p")
 _FIELD_DTYPES = {"x": np.uint16, "y": np.uint16, "t": np.int64, "p": np.uint8}
 DEFAULT_CHUNK = 1 << 17
 
 
+class MsIndexBuilder:
+    """Build ``/ms_to_idx`` incrementally from chunks of timestamps in arrival order.
+
+    Entry ``k`` is the index of the first event whose *running maximum* of ``t`` is ``>= t0_us + 1000 k``.
+    For time-sorted events this is DSEC's index (first event with ``t >= 1000 k``); with out-of-order stamps
+    a window read stays one contiguous block of the file. Also counts ``n_backwards``, the events whose
+    ``t`` is below the running maximum of the events before them.
+
+    Args:
+        t0_us: time of entry 0 (0 for evlc-sim files; the first millisecond of the data for real files).
+    """
+
+    def __init__(self, t0_us: int = 0) -> None:
+        self.t0_us = int(t0_us)
+        self.n = 0
+        self.n_backwards = 0
+        self.t_max = np.iinfo(np.int64).min
+        self._parts: list[np.ndarray] = []
+        self._next_ms = 0
+
+    def add(self, t: np.ndarray) -> None:
+        """Account for the next (N,) int64 timestamps."""
+        if len(t) == 0:
+            return
+        cm = np.maximum.accumulate(t)
+        np.maximum(cm, self.t_max, out=cm)
+        self.n_backwards += int(np.count_nonzero(t < cm))
+        last_ms = (int(cm[-1]) - self.t0_us) // 1000
+        if last_ms >= self._next_ms:
+            ms = np.arange(self._next_ms, last_ms + 1, dtype=np.int64)
+            self._parts.append(self.n + np.searchsorted(cm, self.t0_us + ms * 1000, side="left").astype(np.uint64))
+            self._next_ms = last_ms + 1
+        self.n += len(t)
+        self.t_max = int(cm[-1])
+
+    def finish(self, t_end_us: int | None = None) -> np.ndarray:
+        """(K,) uint64 index covering the data (and up to ``t_end_us`` if given)."""
+        end = max(t_end_us if t_end_us is not None else self.t0_us, self.t_max + 1 if self.n else self.t0_us)
+        end_ms = (end - self.t0_us + 999) // 1000
+        parts = list(self._parts)
+        if end_ms >= self._next_ms:
+            parts.append(np.full(end_ms - self._next_ms + 1, self.n, dtype=np.uint64))
+        return np.concatenate(parts) if parts else np.zeros(1, np.uint64)
+
+
 class EventsWriter:
-    """Append time-sorted events to a new ``events.hdf5`` with bounded memory.
+    """Append events to a new ``events.hdf5`` with bounded memory.
 
     Args:
         path: file to create (normally inside a temporary sequence folder).
         width, height: sensor resolution (stored as attributes, checked on append).
         chunk: HDF5 chunk length in events.
         gzip_level: gzip level (1..9); the shuffle filter is always on.
+        writer: the ``writer`` root attribute.
+        allow_unsorted: store events in arrival order even when a timestamp goes back in time (a readout
+            that mis-stamps events under overload, as the IMX636 does). The millisecond index is then built
+            on the running maximum of ``t`` and the root attribute ``n_backwards`` counts the events below
+            it. When False (default), any backwards timestamp raises.
     """
 
     def __init__(self, path: Path, width: int, height: int, *, chunk: int = DEFAULT_CHUNK,
-                 gzip_level: int = 4, writer: str = "evlc-sim") -> None:
+                 gzip_level: int = 4, writer: str = "evlc-sim", allow_unsorted: bool = False) -> None:
         self.path = Path(path)
         self.width, self.height = width, height
-        self._f = h5py.File(self.path, "w")
+        self.allow_unsorted = allow_unsorted
+        try:
+            self._f = h5py.File(self.path, "w")
+        except OSError as exc:
+            raise EvlcError(f"{self.path}: cannot create the event file ({exc})") from None
         self._f.attrs.update({"width": width, "height": height, "t_unit": "us", "writer": writer})
         g = self._f.create_group("raw_events")
         self._ds = {
@@ -58,25 +119,30 @@ class EventsWriter:
             "type": tg.create_dataset("type", shape=(0,), maxshape=(None,), dtype=np.uint8, chunks=(4096,)),
         }
         self.n = 0
-        self._last_t = np.iinfo(np.int64).min
-        self._ms_index: list[np.ndarray] = []
-        self._next_ms = 0
+        self._index = MsIndexBuilder(0)
+
+    @property
+    def n_backwards(self) -> int:
+        """Events appended so far whose timestamp is below the running maximum."""
+        return self._index.n_backwards
 
     def append(self, ev: np.ndarray) -> None:
-        """Append (N,) :data:`EVENT_DTYPE` events; they must not go back in time.
+        """Append (N,) :data:`EVENT_DTYPE` events (time-sorted unless ``allow_unsorted``).
 
         Raises:
-            EvlcError: for a wrong dtype, coordinates out of range or timestamps going backwards.
+            EvlcError: for a wrong dtype, coordinates out of range, a negative timestamp, or timestamps
+                going backwards when ``allow_unsorted`` is False.
         """
         if ev.dtype != EVENT_DTYPE:
             raise EvlcError(f"events to write have dtype {ev.dtype}, expected {EVENT_DTYPE}")
         if len(ev) == 0:
             return
         t = ev["t"]
-        if t[0] < self._last_t or np.any(t[1:] < t[:-1]):
-            raise EvlcError(f"{self.path}: events to append go back in time (at t = {int(t[0])} us)")
-        if t[0] < 0:
-            raise EvlcError(f"{self.path}: negative timestamp {int(t[0])} us")
+        if not self.allow_unsorted and (t[0] < self._index.t_max or np.any(t[1:] < t[:-1])):
+            raise EvlcError(f"{self.path}: events to append go back in time (at t = {int(t[0])} us); "
+                            "sort them, or pass allow_unsorted=True to store them in arrival order")
+        if int(t.min()) < 0:
+            raise EvlcError(f"{self.path}: negative timestamp {int(t.min())} us")
         if int(ev["x"].max()) >= self.width or int(ev["y"].max()) >= self.height:
             raise EvlcError(f"{self.path}: event coordinates outside {self.width}x{self.height}")
         n0, n1 = self.n, self.n + len(ev)
@@ -84,13 +150,8 @@ class EventsWriter:
             ds = self._ds[k]
             ds.resize((n1,))
             ds[n0:n1] = ev[k]
-        last_ms = int(t[-1]) // 1000
-        if last_ms >= self._next_ms:
-            ms = np.arange(self._next_ms, last_ms + 1, dtype=np.int64)
-            self._ms_index.append(n0 + np.searchsorted(t, ms * 1000, side="left").astype(np.uint64))
-            self._next_ms = last_ms + 1
+        self._index.add(t)
         self.n = n1
-        self._last_t = int(t[-1])
 
     def append_triggers(self, t_us: np.ndarray, kind: np.ndarray) -> None:
         """Append trigger edges: (M,) int64 times and (M,) uint8 types (1 = ON)."""
@@ -104,12 +165,12 @@ class EventsWriter:
         """Write the millisecond index (covering up to ``t_end_us``) and close the file."""
         if self._f is None:
             return
-        end_ms = (max(t_end_us or 0, self._last_t + 1 if self.n else 0) + 999) // 1000
-        if end_ms >= self._next_ms:
-            self._ms_index.append(np.full(end_ms - self._next_ms + 1, self.n, dtype=np.uint64))
-        idx = np.concatenate(self._ms_index) if self._ms_index else np.zeros(1, np.uint64)
+        idx = self._index.finish(t_end_us)
         ds = self._f.create_dataset("ms_to_idx", data=idx, compression="gzip", shuffle=True)
-        ds.attrs["meaning"] = "first event index with t >= 1000 * k us"
+        ds.attrs["meaning"] = "first event index whose running maximum of t is >= 1000 * k us"
+        self._f.attrs["n_backwards"] = self._index.n_backwards
+        if self.n:
+            self._f.attrs["t_max_us"] = self._index.t_max
         self._f.close()
         self._f = None
 
@@ -122,37 +183,235 @@ class EventsWriter:
             self._f = None
 
 
+_H5_ERRORS = (OSError, KeyError, ValueError, TypeError, RuntimeError, UnicodeDecodeError, IndexError)
+SCAN_CHUNK = 1 << 22
+#: Largest fraction of out-of-range events that is skipped with a warning instead of refusing the file.
+MAX_BAD_FRACTION = 0.01
+
+
+def _damaged(path: Path, what: str, exc: BaseException) -> EvlcError:
+    return EvlcError(f"{path}: {what} cannot be read ({type(exc).__name__}: {exc}); the file is truncated or "
+                     "corrupt: copy or convert it again")
+
+
+def _index_path(path: Path) -> Path:
+    """Where the millisecond index of a foreign event file is kept: beside it, else in the user cache."""
+    beside = path.with_name(path.name + ".evlc-index.npz")
+    if os.access(path.parent, os.W_OK):
+        return beside
+    key = hashlib.sha1(str(path.resolve()).encode()).hexdigest()[:16]
+    cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "evlc-sim" / "index"
+    return cache / f"{key}.npz"
+
+
 class EventsFile:
-    """Read an ``events.hdf5`` (synthetic or real) in time windows.
+    """Read an ``events.hdf5`` (evlc-sim or real E-VLC) in time windows.
+
+    Files written by evlc-sim are read as they are. Any other file (the real release: unknown dtypes, no
+    index) is scanned once, in chunks, on first use: the scan builds the millisecond index on the running
+    maximum of ``t``, counts backwards timestamps, non-integer timestamps and coordinates outside
+    ``width x height``, and decides how to read the file; the result is stored beside the file
+    (``events.hdf5.evlc-index.npz``, or in ``~/.cache/evlc-sim/index`` if the folder is read-only) and
+    reused while the file is unchanged. Every decision is listed in :attr:`notes`.
+
+    Decisions: float timestamps are rounded to integer microseconds; polarity is ``p > 0``; if x exceeds
+    the width but the data fit with x and y exchanged (the release's "x (height)" wording), x and y are
+    swapped; events outside the sensor are skipped with a warning if they are at most 1 % of the file,
+    else the file is refused; backwards timestamps are kept in file order (windows are contiguous blocks).
 
     Args:
         path: the file.
         width, height: expected resolution (coordinates are checked against it).
+        progress: print a note on stderr while scanning a large foreign file.
 
     Raises:
-        EvlcError: if the file is missing, not HDF5, or lacks the ``/raw_events`` datasets.
+        EvlcError: if the file is missing, not HDF5, truncated or corrupt, lacks the ``/raw_events``
+            datasets, has non-numeric or mismatched datasets, or has unusable coordinates or timestamps.
     """
 
-    def __init__(self, path: str | Path, width: int = 1280, height: int = 720) -> None:
+    def __init__(self, path: str | Path, width: int = 1280, height: int = 720, *, progress: bool = True) -> None:
         self.path = Path(path)
         self.width, self.height = width, height
+        self.notes: list[str] = []
         if not self.path.is_file():
             raise EvlcError(f"{self.path}: no such event file")
+        if self.path.stat().st_size == 0:
+            raise EvlcError(f"{self.path}: the event file is empty (0 bytes); copy or convert it again")
         try:
             self._f = h5py.File(self.path, "r")
-        except OSError as exc:
+        except _H5_ERRORS as exc:
             raise EvlcError(f"{self.path}: not a readable HDF5 file ({exc}); is the file complete?") from None
-        missing = [k for k in FIELDS if f"raw_events/{k}" not in self._f]
-        if missing:
+        try:
+            self._open(progress)
+        except EvlcError:
             self._f.close()
-            raise EvlcError(f"{self.path}: missing datasets {', '.join('/raw_events/' + k for k in missing)}")
-        self._ds = {k: self._f[f"raw_events/{k}"] for k in FIELDS}
+            raise
+        except _H5_ERRORS as exc:
+            self._f.close()
+            raise _damaged(self.path, "the file structure", exc) from None
+
+    def _open(self, progress: bool) -> None:
+        f = self._f
+        missing = [k for k in FIELDS if not isinstance(f.get(f"raw_events/{k}"), h5py.Dataset)]
+        if missing:
+            raise EvlcError(f"{self.path}: missing datasets {', '.join('/raw_events/' + k for k in missing)}; "
+                            "an E-VLC event file has /raw_events/{x,y,t,p}")
+        self._ds = {k: f[f"raw_events/{k}"] for k in FIELDS}
+        for k, d in self._ds.items():
+            if d.ndim != 1 or d.dtype.kind not in "iufb":
+                raise EvlcError(f"{self.path}: /raw_events/{k} has dtype {d.dtype} and shape {d.shape}; expected "
+                                "a 1-D numeric dataset")
         lens = {k: d.shape[0] for k, d in self._ds.items()}
         if len(set(lens.values())) != 1:
-            self._f.close()
             raise EvlcError(f"{self.path}: /raw_events datasets have different lengths {lens}")
         self.n_events = lens["t"]
-        self._ms = self._f["ms_to_idx"][()] if "ms_to_idx" in self._f else None
+        self.dtypes = {k: str(d.dtype) for k, d in self._ds.items()}
+        self.swap_xy = False
+        self.t_is_float = self._ds["t"].dtype.kind == "f"
+        self.n_out_of_range = 0
+        writer = f.attrs.get("writer", "")
+        writer = writer.decode(errors="replace") if isinstance(writer, bytes) else str(writer)
+        self.native = (writer.startswith("evlc-sim") and isinstance(f.get("ms_to_idx"), h5py.Dataset)
+                       and all(self._ds[k].dtype == _FIELD_DTYPES[k] for k in FIELDS))
+        if self.native:
+            self._ms = np.asarray(f["ms_to_idx"][()])
+            self._ms_t0 = 0
+            self.n_backwards = int(f.attrs.get("n_backwards", 0))
+            if self._ms.ndim != 1 or self._ms.dtype.kind not in "iu" or len(self._ms) == 0 \
+                    or int(self._ms[-1]) > self.n_events or np.any(np.diff(self._ms.astype(np.int64)) < 0):
+                raise EvlcError(f"{self.path}: /ms_to_idx is not a valid millisecond index; the file is corrupt")
+            self._t_max = int(f.attrs["t_max_us"]) if "t_max_us" in f.attrs else None
+        else:
+            self.notes.append("event dtypes as found: " + ", ".join(f"{k} {v}" for k, v in self.dtypes.items()))
+            self._scan(progress)
+        self._filter = self.n_out_of_range > 0
+        if self.n_backwards:
+            msg = (f"{self.n_backwards:,} events have timestamps below an earlier event's (out-of-order "
+                   "stamps); kept in file order, windows use the running maximum of t")
+            self.notes.append(msg)
+            if not self.native:
+                warnings.warn(f"{self.path}: {msg}", stacklevel=3)
+
+    # ------------------------------------------------------------------ scan of foreign files
+    def _scan(self, progress: bool) -> None:
+        st = self.path.stat()
+        key = np.array([st.st_size, st.st_mtime_ns, self.n_events, self.width, self.height], np.int64)
+        ipath = _index_path(self.path)
+        res = None
+        if ipath.is_file():
+            try:
+                with np.load(ipath) as z:
+                    if np.array_equal(z["key"], key):
+                        res = {k: z[k] for k in z.files}
+            except (OSError, ValueError, KeyError, EOFError):
+                res = None
+        if res is None:
+            res = self._scan_file(progress)
+            res["key"] = key
+            try:
+                ipath.parent.mkdir(parents=True, exist_ok=True)
+                with atomic_path(ipath) as tmp:
+                    with open(tmp, "wb") as fh:
+                        np.savez(fh, **res)
+                self.notes.append(f"millisecond index built on first use and stored in {ipath}")
+            except OSError:
+                self.notes.append("millisecond index built in memory (could not store it)")
+        else:
+            self.notes.append(f"millisecond index read from {ipath}")
+        self._ms = res["ms_to_idx"]
+        self._ms_t0 = int(res["t0_us"])
+        self._t_max = int(res["t_max"]) if self.n_events else None
+        self.n_backwards = int(res["n_backwards"])
+        W, H = self.width, self.height
+        x_max, y_max = int(res["x_max"]), int(res["y_max"])
+        n_bad, n_bad_swapped = int(res["n_bad"]), int(res["n_bad_swapped"])
+        if self.t_is_float:
+            n_frac = int(res["n_fractional_t"])
+            self.notes.append("timestamps stored as floating point microseconds; rounded to integers"
+                              + (f" ({n_frac:,} had a fractional part)" if n_frac else " (all were integers)"))
+        if n_bad and n_bad_swapped < n_bad and y_max >= H:
+            self.swap_xy = True
+            self.notes.append(f"x/y: max x {x_max} and max y {y_max} only fit {W}x{H} with x and y exchanged, "
+                              "so /raw_events/x is read as the row and /raw_events/y as the column")
+            n_bad = n_bad_swapped
+        elif self.n_events:
+            self.notes.append(f"x/y: x is the column, y the row (max x {x_max}, max y {y_max} fit {W}x{H})"
+                              if not n_bad else f"x/y: x is the column, y the row (max x {x_max}, max y {y_max})")
+        if n_bad:
+            if n_bad > MAX_BAD_FRACTION * self.n_events:
+                raise EvlcError(
+                    f"{self.path}: {n_bad:,} of {self.n_events:,} events lie outside the {W}x{H} sensor "
+                    f"(max x {x_max}, max y {y_max}), also with x and y exchanged; give a calibration file "
+                    "with the right resolution, or check that this is an E-VLC event file")
+            self.n_out_of_range = n_bad
+            msg = f"{n_bad:,} events outside the {W}x{H} sensor are skipped"
+            self.notes.append(msg)
+            warnings.warn(f"{self.path}: {msg}", stacklevel=4)
+
+    def _scan_file(self, progress: bool) -> dict[str, np.ndarray]:
+        n = self.n_events
+        W, H = self.width, self.height
+        t0 = 0
+        if n:
+            t_first = self._t_chunk(0, 1)[0]
+            t0 = (int(t_first) // 1000) * 1000
+        builder = MsIndexBuilder(t0)
+        x_max = y_max = 0
+        n_bad = n_bad_sw = n_frac = 0
+        t_min = np.iinfo(np.int64).max
+        show = progress and n > 20 * SCAN_CHUNK
+        for i0 in range(0, n, SCAN_CHUNK):
+            i1 = min(i0 + SCAN_CHUNK, n)
+            if show:
+                sys.stderr.write(f"\rindexing {self.path.name} (first use): {100 * i0 / n:5.1f}%")
+                sys.stderr.flush()
+            traw = self._field("t", i0, i1)
+            if self.t_is_float:
+                if not np.all(np.isfinite(traw)):
+                    raise EvlcError(f"{self.path}: {int(np.sum(~np.isfinite(traw))):,} timestamps are NaN or "
+                                    f"infinite (events {i0}..{i1}); the file cannot be used")
+                t = np.rint(traw)
+                n_frac += int(np.count_nonzero(t != traw))
+                if np.abs(t).max() > 2.0 ** 62:
+                    raise EvlcError(f"{self.path}: timestamps beyond 2^62 us; the file is corrupt")
+                t = t.astype(np.int64)
+            else:
+                if traw.dtype == np.uint64 and int(traw.max()) > 2 ** 62:
+                    raise EvlcError(f"{self.path}: timestamps beyond 2^62 us; the file is corrupt")
+                t = traw.astype(np.int64)
+            builder.add(t)
+            t_min = min(t_min, int(t.min()))
+            x = self._field("x", i0, i1).astype(np.int64)
+            y = self._field("y", i0, i1).astype(np.int64)
+            if len(x):
+                x_max, y_max = max(x_max, int(x.max())), max(y_max, int(y.max()))
+                n_bad += int(np.count_nonzero((x < 0) | (y < 0) | (x >= W) | (y >= H)))
+                n_bad_sw += int(np.count_nonzero((x < 0) | (y < 0) | (y >= W) | (x >= H)))
+            self._field("p", i0, i1)  # every chunk must be readable
+        if show:
+            sys.stderr.write("\r" + " " * 60 + "\r")
+        if n and (builder.t_max - t0) // 1000 > 50_000_000:
+            raise EvlcError(f"{self.path}: timestamps span {(builder.t_max - t0) / 3.6e9:.0f} hours; the file is "
+                            "corrupt or t is not in microseconds")
+        return {"ms_to_idx": builder.finish(), "t0_us": np.int64(t0), "t_max": np.int64(builder.t_max),
+                "t_min": np.int64(t_min), "n_backwards": np.int64(builder.n_backwards),
+                "x_max": np.int64(x_max), "y_max": np.int64(y_max), "n_bad": np.int64(n_bad),
+                "n_bad_swapped": np.int64(n_bad_sw), "n_fractional_t": np.int64(n_frac)}
+
+    # ------------------------------------------------------------------ reading
+    def _field(self, k: str, i0: int, i1: int) -> np.ndarray:
+        try:
+            return self._ds[k][i0:i1]
+        except _H5_ERRORS as exc:
+            raise _damaged(self.path, f"/raw_events/{k}[{i0}:{i1}]", exc) from None
+
+    def _t_chunk(self, i0: int, i1: int) -> np.ndarray:
+        t = self._field("t", i0, i1)
+        if self.native:
+            return t
+        if t.dtype.kind == "f":
+            return np.rint(t).astype(np.int64)
+        return t.astype(np.int64)
 
     def close(self) -> None:
         """Close the file."""
@@ -167,52 +426,66 @@ class EventsFile:
     @property
     def t_first_us(self) -> int | None:
         """Timestamp of the first event, or None for an empty file."""
-        return int(self._ds["t"][0]) if self.n_events else None
+        return int(self._t_chunk(0, 1)[0]) if self.n_events else None
 
     @property
     def t_last_us(self) -> int | None:
-        """Timestamp of the last event, or None for an empty file."""
-        return int(self._ds["t"][self.n_events - 1]) if self.n_events else None
+        """Latest timestamp (the maximum, which is the last one unless stamps go backwards), or None."""
+        if not self.n_events:
+            return None
+        if self._t_max is not None:
+            return self._t_max
+        return int(self._t_chunk(self.n_events - 1, self.n_events)[0])
 
     def read(self, i0: int, i1: int) -> np.ndarray:
-        """Events with indices ``[i0, i1)`` as an :data:`EVENT_DTYPE` array."""
+        """Events with indices ``[i0, i1)`` as an :data:`EVENT_DTYPE` array.
+
+        Events outside the sensor (see the class notes) are left out, so the result can be shorter.
+        """
         i0, i1 = max(i0, 0), min(i1, self.n_events)
         out = np.empty(max(i1 - i0, 0), dtype=EVENT_DTYPE)
-        if i1 > i0:
+        if i1 <= i0:
+            return out
+        if self.native:
             for k in FIELDS:
-                out[k] = self._ds[k][i0:i1]
-        return out
+                out[k] = self._field(k, i0, i1)
+            return out
+        xs, ys = ("y", "x") if self.swap_xy else ("x", "y")
+        x = self._field(xs, i0, i1)
+        y = self._field(ys, i0, i1)
+        if self._filter:
+            keep = (x >= 0) & (y >= 0) & (x < self.width) & (y < self.height)
+        out["x"] = x
+        out["y"] = y
+        out["t"] = self._t_chunk(i0, i1)
+        out["p"] = self._field("p", i0, i1) > 0
+        return out[keep] if self._filter else out
 
     def index_at(self, t_us: int) -> int:
-        """Index of the first event with ``t >= t_us``."""
+        """Index of the first event whose running maximum of ``t`` is ``>= t_us`` (first ``t >= t_us`` for
+        time-sorted files)."""
         if self.n_events == 0:
             return 0
-        t_ds = self._ds["t"]
-        if self._ms is not None and len(self._ms) > 0:
-            k = int(t_us) // 1000
-            if k < 0:
-                return 0
-            if k + 1 < len(self._ms):
-                lo, hi = int(self._ms[k]), int(self._ms[k + 1])
-            elif k < len(self._ms):
-                lo, hi = int(self._ms[k]), self.n_events
-            else:
-                lo, hi = int(self._ms[-1]), self.n_events
-            lo, hi = min(lo, self.n_events), min(hi, self.n_events)
-            if hi > lo:
-                return lo + int(np.searchsorted(t_ds[lo:hi], t_us, side="left"))
+        k = (int(t_us) - self._ms_t0) // 1000
+        if k < 0:
+            return 0
+        ms = self._ms
+        if k + 1 < len(ms):
+            lo, hi = int(ms[k]), int(ms[k + 1])
+        elif k < len(ms):
+            lo, hi = int(ms[k]), self.n_events
+        else:
+            lo, hi = int(ms[-1]), self.n_events
+        lo, hi = min(lo, self.n_events), min(hi, self.n_events)
+        if hi <= lo:
             return lo
-        lo, hi = 0, self.n_events  # binary search with point reads
-        while hi - lo > 65536:
-            mid = (lo + hi) // 2
-            if int(t_ds[mid]) < t_us:
-                lo = mid + 1
-            else:
-                hi = mid
-        return lo + int(np.searchsorted(t_ds[lo:hi], t_us, side="left"))
+        t = self._t_chunk(lo, hi)
+        if self.n_backwards:
+            t = np.maximum.accumulate(t)
+        return lo + int(np.searchsorted(t, t_us, side="left"))
 
     def window(self, t0_us: int, t1_us: int) -> np.ndarray:
-        """Events with ``t0_us <= t < t1_us``."""
+        """Events with ``t0_us <= t < t1_us`` (by running maximum of ``t`` if stamps go backwards)."""
         return self.read(self.index_at(t0_us), self.index_at(t1_us))
 
     def iter_windows(self, window_us: int, t0_us: int | None = None, t1_us: int | None = None,
@@ -236,11 +509,31 @@ class EventsFile:
             i0, a = i1, b
 
     def triggers(self) -> tuple[np.ndarray, np.ndarray]:
-        """All trigger edges: (M,) int64 times in us and (M,) uint8 types (1 = ON); empty if absent."""
-        if "trigger/t" not in self._f:
-            return np.zeros(0, np.int64), np.zeros(0, np.uint8)
-        t = np.asarray(self._f["trigger/t"][()]).astype(np.int64)
-        kind = (np.asarray(self._f["trigger/type"][()]).astype(np.uint8)
-                if "trigger/type" in self._f else np.ones(len(t), np.uint8))
-        return t, kind
+        """All trigger edges: (M,) int64 times in us and (M,) uint8 types (1 = ON); empty if absent.
 
+        Raises:
+            EvlcError: if the trigger datasets are unreadable, non-numeric or of different lengths.
+        """
+        if not isinstance(self._f.get("trigger/t"), h5py.Dataset):
+            return np.zeros(0, np.int64), np.zeros(0, np.uint8)
+        try:
+            td = self._f["trigger/t"]
+            if td.ndim != 1 or td.dtype.kind not in "iuf":
+                raise EvlcError(f"{self.path}: /trigger/t has dtype {td.dtype}, shape {td.shape}; expected 1-D numbers")
+            traw = np.asarray(td[()])
+            if traw.dtype.kind == "f":
+                if not np.all(np.isfinite(traw)):
+                    raise EvlcError(f"{self.path}: /trigger/t holds NaN or infinite times")
+                traw = np.rint(traw)
+            t = traw.astype(np.int64)
+            if isinstance(self._f.get("trigger/type"), h5py.Dataset):
+                kd = self._f["trigger/type"]
+                if kd.ndim != 1 or kd.dtype.kind not in "iufb" or kd.shape[0] != len(t):
+                    raise EvlcError(f"{self.path}: /trigger/type has dtype {kd.dtype}, shape {kd.shape}; expected "
+                                    f"{len(t)} numbers like /trigger/t")
+                kind = (np.asarray(kd[()]) > 0).astype(np.uint8)
+            else:
+                kind = np.ones(len(t), np.uint8)
+        except _H5_ERRORS as exc:
+            raise _damaged(self.path, "/trigger", exc) from None
+        return t, kind
