@@ -32,11 +32,14 @@ from .kernels.rng import derive_key
 from .noise import NoiseConfig, NoiseModel
 from .protocol import ProtocolConfig, Transmitter
 from .readout import Readout, ReadoutConfig
+from .frame_camera import FrameCamera, FrameCameraConfig, FrameVideoWriter
+from .scenario import Scenario, SceneConfig, body_twist, build_scene, tripod_pose
 from .scene import StaticSceneConfig, StaticWallScene
+from .scene_events import SceneEventsConfig, SceneSampler, camera_twist
 from .sensor import LedInput, SensorConfig, SensorModel, check_sensor_config
+from . import trajectory as _trajectory
 from .trajectory import StaticTrajectory
 
-Scenario = Literal["static"]
 Sensitivity = Literal["low", "medium", "high", "custom"]
 
 
@@ -94,6 +97,10 @@ class SequenceConfig:
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     calibration: CalibrationConfig = field(default_factory=CalibrationConfig)
     static: StaticSceneConfig = field(default_factory=StaticSceneConfig)
+    scene: SceneConfig = field(default_factory=SceneConfig)
+    scene_events: SceneEventsConfig = field(default_factory=SceneEventsConfig)
+    frame_camera: FrameCameraConfig = field(default_factory=FrameCameraConfig)
+    trajectory: Any = None
 
     def __post_init__(self) -> None:
         if self.duration_s <= 0:
@@ -137,16 +144,30 @@ def resolve_config(
 
 @dataclass
 class WindowOutput:
-    """Events of one synthesis window ``[t0_us, t1_us)`` and their ground-truth sources."""
+    """Output of one synthesis window ``[t0_us, t1_us)``.
+
+    Attributes:
+        events: time-sorted :data:`EVENT_DTYPE` events stamped in the window.
+        source: (N,) int32 ground-truth source per event.
+        frames: frame-camera frames whose exposure started in the window: ``(index, t_us, (H, W) uint8)``.
+    """
 
     t0_us: int
     t1_us: int
     events: np.ndarray
     source: np.ndarray
+    frames: list = field(default_factory=list)
 
 
 class SequenceGenerator:
     """Window-by-window synthesis of one sequence.
+
+    Per scene-sample interval (:mod:`evlc_sim.scene_events`; one interval per window for a still camera)
+    the LED footprints are re-projected at the interval start (occlusion by the depth test against the
+    nearest rendered keyframe), the sensor gets the LED edges and the scene illuminance at both ends, and
+    on every ``footprint_update_us`` grid point the background noise of the elapsed grid step joins the
+    stream before the readout. Annotations (per ON trigger) and frames (per third ON trigger) are made as
+    the synthesis passes their times.
 
     Args:
         cfg: the resolved config.
@@ -156,8 +177,9 @@ class SequenceGenerator:
         check_sensor_config(cfg.sensor)
         self.cfg = cfg
         # Children are indexed, so adding one keeps the draws of the earlier ones.
-        seeds = np.random.SeedSequence(cfg.seed).spawn(5)
-        rng_sensor, rng_tx, rng_pose, rng_readout, rng_noise = (np.random.default_rng(s) for s in seeds)
+        seeds = np.random.SeedSequence(cfg.seed).spawn(7)
+        rng_sensor, rng_tx, rng_pose, rng_readout, rng_noise, rng_traj = (
+            np.random.default_rng(s) for s in seeds[:6])
         self.calibration: Calibration = default_calibration(cfg.calibration)
         cam = self.calibration.event
         if (cam.width, cam.height) != (cfg.sensor.width, cfg.sensor.height):
@@ -165,11 +187,11 @@ class SequenceGenerator:
                 f"sensor resolution {cfg.sensor.width}x{cfg.sensor.height} differs from the event camera "
                 f"{cam.width}x{cam.height}"
             )
-        if cfg.scenario != "static":
-            raise EvlcError(f"scenario {cfg.scenario!r} is not available yet; available: static")
-        self.scene = StaticWallScene(cfg.static, cfg.lux, cfg.protocol.num_bits)
-        T_world_cam = self.scene.camera_pose()
-        self.trajectory = StaticTrajectory(T_world_cam @ invert(cam.body_from_cam))
+        self.t_end_us = int(round(cfg.duration_s * 1e6))
+        self.scene = build_scene(cfg.scenario, cfg.scene, cfg.static, cfg.lux, cfg.protocol.num_bits)
+        self.trajectory = self._make_trajectory(rng_traj)
+        if not self.scene.leds:
+            raise EvlcError(f"scene {getattr(self.scene, 'name', '')} has no LED sites (led_m<mcu>_c<ch>)")
         n_mcu = max(l.mcu for l in self.scene.leds) + 1
         tc = cfg.transmitters
         phase = rng_tx.uniform(0.0, tc.phase_spread_us, n_mcu)
@@ -186,30 +208,87 @@ class SequenceGenerator:
         self.noise = NoiseModel(cfg.noise, cfg.sensor.width, cfg.sensor.height, cfg.sensor.theta_on_log,
                                 cfg.sensor.theta_off_log, cfg.footprint_update_us, rng_noise)
         self.t_us = 0
-        self.t_end_us = int(round(cfg.duration_s * 1e6))
         self._led_level = np.array([tx.level_at(cfg.protocol, -1e-6) for tx in self.transmitters], np.uint8)
         self._fp_cache: tuple | None = None
+        self._ann_cache: list | None = None
+        self.rendered = not isinstance(self.scene, StaticWallScene)
+        self.sampler: SceneSampler | None = None
+        self.frame_cam: FrameCamera | None = None
+        if self.rendered:
+            self._event_renderer = self.scene.renderer(cam, "event_cam")
+            self.sampler = SceneSampler(self._event_renderer, cfg.lux, self.camera_pose, self._event_twist,
+                                        cfg.scene_events, cfg.footprint_update_us, self.trajectory.is_static)
+            self._scene_lux = self.sampler.lux
+            if cfg.frame_camera.enabled:
+                fr = self.scene.renderer(self.calibration.frame, "frame_cam")
+                self.frame_cam = FrameCamera(fr, cfg.lux, self.frame_camera_pose, self._frame_twist,
+                                             cfg.frame_camera, seeds[6], self.trajectory.is_static)
+        else:
+            self._scene_lux = self.scene.scene_lux(self.camera_pose(0.0), cam.width, cam.height)
+        self._noise_t = 0
+        self._noise_lux = self._scene_lux
+        self._pending: list[tuple[np.ndarray, np.ndarray]] = []
+        trig_t, trig_k = self.trigger_edges()
+        self.on_triggers_us = trig_t[trig_k == 1]
+        self.frame_times_us = self.on_triggers_us[:: cfg.frame_every_n_triggers]
+        self._next_trigger = 0
+        self._next_frame = 0
+        self._ann: tuple[list, list, list] = ([], [], [])
+        self.timing = {"led_geometry_s": 0.0, "sensor_s": 0.0, "frames_s": 0.0}
+
+    def _make_trajectory(self, rng: np.random.Generator):
+        cfg = self.cfg
+        cam = self.calibration.event
+        if cfg.scenario == "static":
+            return StaticTrajectory(tripod_pose(self.scene, cfg.static) @ invert(cam.body_from_cam))
+        make = getattr(_trajectory, "make_trajectory", None)
+        tcls = getattr(_trajectory, "TrajectoryConfig", None)
+        if make is None or tcls is None:
+            raise EvlcError(f"scenario {cfg.scenario!r} needs the hand-held trajectories "
+                            "(evlc_sim.trajectory.make_trajectory), which this build does not have yet")
+        tcfg = cfg.trajectory if isinstance(cfg.trajectory, tcls) else from_dict(tcls, cfg.trajectory or {},
+                                                                                 _where="trajectory")
+        return make(tcfg, cfg.duration_s, rng, cam.body_from_cam)
 
     # -- geometry -----------------------------------------------------------------------------------------
     def camera_pose(self, t_us: float) -> np.ndarray:
         """(4, 4) world-from-event-camera pose at ``t_us``."""
-        return self.trajectory.pose(np.array([t_us]))[0] @ self.calibration.event.body_from_cam
+        return self.trajectory.pose(np.array([t_us], dtype=np.float64))[0] @ self.calibration.event.body_from_cam
 
-    def _footprints(self, t_us: float, cutoff_log: float | None = None):
-        """LED pixels and their added illuminance at ``t_us``, plus the scene illuminance image."""
+    def frame_camera_pose(self, t_us: float) -> np.ndarray:
+        """(4, 4) world-from-frame-camera pose at ``t_us``."""
+        return self.trajectory.pose(np.array([t_us], dtype=np.float64))[0] @ self.calibration.frame.body_from_cam
+
+    def _twist(self, t_us: float, body_from_cam: np.ndarray) -> np.ndarray:
+        Tb = self.trajectory.pose(np.array([t_us], dtype=np.float64))[0]
+        return camera_twist(Tb @ body_from_cam, body_twist(self.trajectory, t_us), Tb)
+
+    def _event_twist(self, t_us: float) -> np.ndarray:
+        return self._twist(t_us, self.calibration.event.body_from_cam)
+
+    def _frame_twist(self, t_us: float) -> np.ndarray:
+        return self._twist(t_us, self.calibration.frame.body_from_cam)
+
+    def _occluded(self, T: np.ndarray, t_us: float) -> np.ndarray:
+        if self.sampler is None:
+            return self.scene.occluded(self.scene.positions, T)
+        T_k, depth = self.sampler.depth_view(t_us)
+        return self._event_renderer.occluded(self.scene.positions, T_k, depth)
+
+    def _footprints(self, t_us: float, scene_lux: np.ndarray, cutoff_log: float | None = None):
+        """LED pixels and their added illuminance at ``t_us``, and the LED images."""
         cam = self.calibration.event
         T = self.camera_pose(t_us)
-        scene_lux = self.scene.scene_lux(T, cam.width, cam.height)
         imgs = image_leds(self.scene.positions, self.scene.normals, T, cam, self.cfg.optics,
-                          self.scene.occluded(self.scene.positions, T))
+                          self._occluded(T, t_us))
         fps = [footprint(imgs.uv[j], imgs.total_lux[j], scene_lux, cam.width, cam.height, self.cfg.optics,
                          cutoff_log) for j in range(len(self.transmitters))]
-        return fps, scene_lux, imgs
+        return fps, imgs
 
-    def _led_input_geometry(self, t_us: float):
+    def _led_input_geometry(self, t_us: float, scene_lux: np.ndarray):
         if self.trajectory.is_static and self._fp_cache is not None:
             return self._fp_cache
-        fps, scene_lux, _ = self._footprints(t_us)
+        fps, _ = self._footprints(t_us, scene_lux)
         pix_all = np.concatenate([p for p, _ in fps]) if fps else np.zeros(0, np.int64)
         led_all = np.concatenate([np.full(len(p), j, np.int64) for j, (p, _) in enumerate(fps)])
         w_all = np.concatenate([w for _, w in fps]) if fps else np.zeros(0)
@@ -217,7 +296,7 @@ class SequenceGenerator:
         pix_all, led_all, w_all = pix_all[order], led_all[order], w_all[order]
         upix, start = np.unique(pix_all, return_index=True)
         cptr = np.append(start, len(pix_all)).astype(np.int64)
-        out = (upix.astype(np.int64), cptr, led_all, w_all, scene_lux)
+        out = (upix.astype(np.int64), cptr, led_all, w_all)
         if self.trajectory.is_static:
             self._fp_cache = out
         return out
@@ -233,12 +312,19 @@ class SequenceGenerator:
             t1_us = self.t_us + cfg.window_us
         g = cfg.footprint_update_us
         t1_us = min(max((int(t1_us) // g) * g, self.t_us), self.t_end_us)
-        evs, srcs = [], []
-        a = self.t_us
-        while a < t1_us:
-            # A static camera needs no footprint update inside the window: one interval.
-            b = t1_us if self.trajectory.is_static else min(a + g, t1_us)
-            pix, cptr, cled, cw, scene_lux = self._led_input_geometry(a)
+        evs, srcs, frames = [], [], []
+        t0 = self.t_us
+        still = self.sampler is None or self.sampler.static
+        while self.t_us < t1_us:
+            a = self.t_us
+            lux_a = self._scene_lux
+            if still:
+                b, lux_b = t1_us, lux_a
+            else:
+                b, lux_b = self.sampler.advance()
+            w0 = time.perf_counter()
+            pix, cptr, cled, cw = self._led_input_geometry(a, lux_a)
+            w1 = time.perf_counter()
             edges = [tx.edges(cfg.protocol, a, b) for tx in self.transmitters]
             eptr = np.zeros(len(edges) + 1, np.int64)
             eptr[1:] = np.cumsum([len(e[0]) for e in edges])
@@ -249,22 +335,70 @@ class SequenceGenerator:
                 if len(lev):
                     self._led_level[j] = lev[-1]
             inp = LedInput(pix, cptr, cled, cw, eptr, et, elev, level0, self.led_ids)
-            ev, src = self.sensor.process(inp, scene_lux, a, b)
-            # Background activity and hot pixels join the pixels' stream before the readout.
-            ev, src = merge_time_sorted(ev, src, *self.noise.process(scene_lux, a, b))
-            ev, src = self.readout.process(ev, src, b)
-            evs.append(ev)
-            srcs.append(src)
-            a = b
-        t0 = self.t_us
-        self.t_us = t1_us
+            ev, src = self.sensor.process(inp, lux_a, a, b, None if lux_b is lux_a else lux_b)
+            w2 = time.perf_counter()
+            self.timing["led_geometry_s"] += w1 - w0
+            self.timing["sensor_s"] += w2 - w1
+            self._pending.append((ev, src))
+            self._annotate(a, b, lux_a)
+            frames += self._frames(a, b)
+            self.timing["frames_s"] += time.perf_counter() - w2
+            self.t_us, self._scene_lux = b, lux_b
+            if b % g == 0 or b >= self.t_end_us:
+                ev, src = self._flush_grid(b)
+                evs.append(ev)
+                srcs.append(src)
         if self.t_us >= self.t_end_us:
             # Events stamped at or after the end are not part of the sequence.
             self.sensor.flush()
             self.readout.flush()
         ev = np.concatenate(evs) if evs else np.zeros(0, EVENT_DTYPE)
         src = np.concatenate(srcs) if srcs else np.zeros(0, np.int32)
-        return WindowOutput(t0, t1_us, ev, src)
+        return WindowOutput(t0, t1_us, ev, src, frames)
+
+    def _flush_grid(self, b: int) -> tuple[np.ndarray, np.ndarray]:
+        """Pixel events since the last grid point, merged with that grid step's noise, through the readout."""
+        parts = self._pending
+        self._pending = []
+        ev = np.concatenate([p[0] for p in parts]) if parts else np.zeros(0, EVENT_DTYPE)
+        src = np.concatenate([p[1] for p in parts]) if parts else np.zeros(0, np.int32)
+        # Background activity and hot pixels join the pixels' stream before the readout.
+        ev, src = merge_time_sorted(ev, src, *self.noise.process(self._noise_lux, self._noise_t, b))
+        self._noise_t, self._noise_lux = b, self._scene_lux
+        return self.readout.process(ev, src, b)
+
+    def _annotate(self, a: int, b: int, scene_lux: np.ndarray) -> None:
+        """Boxes of the visible LEDs at the ON triggers in ``[a, b)``."""
+        on = self.on_triggers_us
+        cam = self.calibration.event
+        ids, frames, boxes = self._ann
+        while self._next_trigger < len(on) and on[self._next_trigger] < b:
+            k = self._next_trigger
+            self._next_trigger += 1
+            if on[k] < a:
+                continue
+            if self._ann_cache is None or not self.trajectory.is_static:
+                fps, imgs = self._footprints(float(on[k]), scene_lux, self.cfg.optics.box_cutoff_log)
+                found = []
+                for j, (pix, _) in enumerate(fps):
+                    box = footprint_box(pix, cam.width)
+                    if box is not None and imgs.visible[j]:
+                        found.append((self.transmitters[j].led_id, box))
+                self._ann_cache = found
+            for led_id, box in self._ann_cache:
+                ids.append(led_id)
+                frames.append(k)
+                boxes.append(box)
+
+    def _frames(self, a: int, b: int) -> list:
+        out = []
+        ft = self.frame_times_us
+        while self._next_frame < len(ft) and ft[self._next_frame] < b:
+            k = self._next_frame
+            self._next_frame += 1
+            if self.frame_cam is not None and ft[k] >= a:
+                out.append((k, int(ft[k]), self.frame_cam.frame(k, float(ft[k]))))
+        return out
 
     @property
     def done(self) -> bool:
@@ -285,30 +419,37 @@ class SequenceGenerator:
     def gt_poses(self) -> tuple[np.ndarray, np.ndarray]:
         """Motion-capture poses at ``pose_rate_hz`` with position noise: (P,) t_us, (P, 4, 4)."""
         t = np.arange(0, self.t_end_us, 1e6 / self.cfg.pose_rate_hz).round().astype(np.int64)
-        T = self.trajectory.pose(t).copy()
+        T = self.trajectory.pose(t.astype(np.float64)).copy()
         T[:, :3, 3] += self._rng_pose.normal(0.0, self.cfg.pose_noise_m, (len(t), 3))
         return t, T
 
-    def annotations(self, on_triggers_us: np.ndarray) -> Annotations:
-        """One box per visible LED per ON trigger, around the pixels it changes by ``box_cutoff_log``."""
-        ids, frames, boxes = [], [], []
-        cam = self.calibration.event
-        cache = None
-        for k, t in enumerate(on_triggers_us):
-            if cache is None or not self.trajectory.is_static:
-                fps, _, imgs = self._footprints(float(t), self.cfg.optics.box_cutoff_log)
-                cache = (fps, imgs)
-            fps, imgs = cache
-            for j, (pix, _) in enumerate(fps):
-                box = footprint_box(pix, cam.width)
-                if box is None or not imgs.visible[j]:
-                    continue
-                ids.append(self.transmitters[j].led_id)
-                frames.append(k)
-                boxes.append(box)
+    def annotations(self) -> Annotations:
+        """The boxes collected so far: one per visible LED per ON trigger passed by :meth:`step`."""
+        ids, frames, boxes = self._ann
         if not ids:
             return Annotations.empty()
         return Annotations(np.asarray(ids, np.int64), np.asarray(frames, np.int64), np.asarray(boxes))
+
+    def scene_ground_truth(self) -> dict[str, Any]:
+        """The content of ``gt/scene.json``: scene, board poses and sampling statistics."""
+        out: dict[str, Any] = {"scene": getattr(self.scene, "name", "analytic_wall"), "boards": {}}
+        if self.rendered:
+            from .markers import APRILGRID, ARUCO_A1, board_to_sheet
+
+            for body, spec in (("aruco_board", ARUCO_A1), ("aprilgrid", APRILGRID)):
+                if self.scene.has_body(body):
+                    T = self.scene.body_pose(body)
+                    out["boards"][body] = {
+                        "dictionary": spec.dictionary, "cols": spec.cols, "rows": spec.rows,
+                        "marker_m": spec.marker_m, "gap_m": spec.gap_m,
+                        "T_world_board": T.tolist(),
+                        "T_world_gridboard": (T @ board_to_sheet(spec)).tolist(),
+                    }
+            out["sampling"] = dict(self.sampler.stats) if self.sampler is not None else {}
+            if self.frame_cam is not None:
+                out["sampling"]["frame_render_s"] = self.frame_cam.render_s
+        out["timing"] = dict(self.timing)
+        return out
 
 
 def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = False,
@@ -333,8 +474,16 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
                                        chunks=(1 << 16,), compression="gzip", shuffle=True)
             fs.attrs["meaning"] = "per event of /raw_events: LED id (>= 0), -1 scene edge, -2 noise, -3 hot pixel"
             bar = _Progress(gen.t_end_us, enabled=progress)
+            video = None
+            if gen.frame_cam is not None:
+                video = FrameVideoWriter(tmp / layout.FRAMES_MP4, gen.calibration.frame.width,
+                                         gen.calibration.frame.height,
+                                         cfg.trigger_rate_hz / cfg.frame_every_n_triggers,
+                                         cfg.frame_camera.video_quality)
             while not gen.done:
                 win = gen.step()
+                for _, _, img in win.frames:
+                    video.write(img)
                 w.append(win.events)
                 n0 = src_ds.shape[0]
                 src_ds.resize((n0 + len(win.source),))
@@ -346,13 +495,15 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
                     stats["events_by_source"][i] = stats["events_by_source"].get(i, 0) + c
                 bar.update(win.t1_us, stats["events"])
             bar.close()
+            if video is not None:
+                video.close()
             trig_t, trig_k = gen.trigger_edges()
             w.append_triggers(trig_t, trig_k)
             w.close(gen.t_end_us)
         on = trig_t[trig_k == 1]
         frames = on[:: cfg.frame_every_n_triggers]
         atomic_write_text(tmp / layout.FRAME_TIMES, "".join(f"{int(t)}\n" for t in frames))
-        ann = gen.annotations(on)
+        ann = gen.annotations()
         write_cvat(tmp / layout.ANNOTATION, ann, n_frames=len(on), width=cam.width, height=cam.height,
                    name=out.name)
         t_pose, T_pose = gen.gt_poses()
@@ -362,6 +513,8 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
         _write_transmitter_gt(tmp, gen)
         atomic_write_text(tmp / layout.GT_READOUT, json.dumps(gen.readout.stats.to_dict(), indent=1) + "\n")
         atomic_write_text(tmp / layout.GT_NOISE, json.dumps(gen.noise.ground_truth(), indent=1) + "\n")
+        scene_gt = gen.scene_ground_truth()
+        atomic_write_text(tmp / layout.GT_SCENE, json.dumps(scene_gt, indent=1) + "\n")
         wall = time.perf_counter() - wall0
         summary = {
             "duration_s": cfg.duration_s,
@@ -376,6 +529,9 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
             "readout": {k: v for k, v in gen.readout.stats.to_dict().items() if k != "drop_spans_us"},
             "noise": {k: v for k, v in gen.noise.ground_truth().items()
                       if k in ("background_events_on", "background_events_off", "hot_pixel_events")},
+            "scene": scene_gt["scene"],
+            "scene_sampling": scene_gt.get("sampling", {}),
+            "timing_s": {k: round(v, 3) for k, v in scene_gt["timing"].items()},
             "wall_time_s": round(wall, 3),
         }
         write_yaml(tmp / layout.SEQUENCE, {

@@ -46,6 +46,8 @@ class StaticSceneConfig:
         azimuth_deg: horizontal viewing angle from the wall normal.
         elevation_deg: vertical viewing angle (positive = camera above the board).
         wall_albedo: reflectance of the wall (scene illuminance = lux * albedo).
+        target_site: MuJoCo scenes: the site the tripod camera looks at (its z axis is the board normal
+            from which ``azimuth_deg`` and ``elevation_deg`` are measured).
     """
 
     board_size_m: float = 0.5
@@ -54,6 +56,7 @@ class StaticSceneConfig:
     azimuth_deg: float = 0.0
     elevation_deg: float = 0.0
     wall_albedo: float = 0.6
+    target_site: str = "aprilgrid_center"
 
 
 class StaticWallScene:

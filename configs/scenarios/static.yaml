@@ -1,7 +1,9 @@
-# Static scenario (paper Sec. 3.2): 4 LEDs at the corners of a 0.5 m board on a wall, tripod 2-14 m away.
+# Static scenario (paper Sec. 3.2): the AprilGrid-like board with 4 corner LEDs (0.71 m apart) and the A1
+# ArUco board on the east wall of the room (scenes/wall_markers); the recorder on a tripod 2-14 m away.
 scenario: static
+scene: {name: wall_markers, backend: mujoco}
 static:
-  board_size_m: 0.5
+  target_site: aprilgrid_center
   distance_m: 3.0
   azimuth_deg: 0.0
   elevation_deg: 0.0

@@ -15,5 +15,6 @@ GT_TRANSMITTERS = "gt/transmitters.json"
 GT_SYMBOLS = "gt/symbols.hdf5"
 GT_EVENT_SOURCE = "gt/event_source.hdf5"
 GT_READOUT = "gt/readout.json"
+GT_SCENE = "gt/scene.json"
 GT_NOISE = "gt/noise.json"
 FORMAT_VERSION = 1

@@ -1,0 +1,135 @@
+"""Depth-based warping of rendered keyframes to intermediate times (scene-event samples).
+
+Between two rendered keyframes A (time t_A) and B (t_B), every listed pixel ``p`` gets two exact
+depth-based correspondences, computed once per keyframe pair:
+
+* ``q_A(p)``: where the surface seen at ``p`` in B lies in A (B's depth at ``p`` back-projected along the
+  pixel's ray, moved to camera A, projected with the lens model); accepted when A's depth there agrees
+  (the point is not hidden in A);
+* ``q_B(p)``: the same from A to B.
+
+An intermediate sample at ``alpha = (t - t_A) / (t_B - t_A)`` assumes that image motion is linear in time
+inside the keyframe interval (keyframes are a few pixels of motion apart): the point seen at ``p`` at
+time ``t`` was at ``p + alpha (q_A - p)`` in A and will be at ``p + (1 - alpha) (q_B - p)`` in B. Its value
+is the time blend ``(1 - alpha) A(.) + alpha B(.)`` of the bilinear samples over the accepted
+correspondences, so a region hidden in one keyframe (disocclusion) takes its value from the other; with
+neither accepted the pixel keeps the time blend of the two keyframes at ``p``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import njit
+
+
+@njit
+def _project(X0, X1, X2, fx, fy, cx, cy, dist):
+    """Pixel of a camera-frame point with the OpenCV plumb-bob model (NaN when behind the camera)."""
+    if X2 <= 1e-9:
+        return np.nan, np.nan
+    xn = X0 / X2
+    yn = X1 / X2
+    k1, k2, p1, p2, k3 = dist[0], dist[1], dist[2], dist[3], dist[4]
+    r2 = xn * xn + yn * yn
+    radial = 1.0 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2
+    xd = xn * radial + 2.0 * p1 * xn * yn + p2 * (r2 + 2.0 * xn * xn)
+    yd = yn * radial + p1 * (r2 + 2.0 * yn * yn) + 2.0 * p2 * xn * yn
+    return fx * xd + cx, fy * yd + cy
+
+
+@njit
+def _bilinear(img, W, H, u, v):
+    """Bilinear sample of a flat (H*W) image at pixel-centre coordinates (clamped to the border)."""
+    u = min(max(u, 0.0), W - 1.0)
+    v = min(max(v, 0.0), H - 1.0)
+    x0 = min(int(math.floor(u)), W - 2) if W > 1 else 0
+    y0 = min(int(math.floor(v)), H - 2) if H > 1 else 0
+    ax = u - x0
+    ay = v - y0
+    x1 = min(x0 + 1, W - 1)
+    y1 = min(y0 + 1, H - 1)
+    a = img[y0 * W + x0]
+    b = img[y0 * W + x1]
+    c = img[y1 * W + x0]
+    d = img[y1 * W + x1]
+    return (1 - ay) * ((1 - ax) * a + ax * b) + ay * ((1 - ax) * c + ax * d)
+
+
+@njit
+def correspondences(pix, rays, W, H, fx, fy, cx, cy, dist, dep_src, T_dst_src, dep_dst, tol_m, tol_frac,
+                    out_q, out_ok):
+    """Where the surfaces seen at listed pixels of a source keyframe lie in a destination keyframe.
+
+    Args:
+        pix: (K,) int64 flat pixel indices (of both images: same camera).
+        rays: (H*W, 2) float64 undistorted normalised coordinates of every pixel centre.
+        W, H, fx, fy, cx, cy, dist: image size and lens ((5,) float64 OpenCV distortion).
+        dep_src: (H*W,) source depth (metres along the optic axis; inf = nothing).
+        T_dst_src: (4, 4) destination-camera-from-source-camera.
+        dep_dst: (H*W,) destination depth.
+        tol_m, tol_frac: depth agreement needed to accept (``tol_m + tol_frac * z``).
+        out_q: (K, 2) float64 destination pixel coordinates (written for every pixel).
+        out_ok: (K,) bool accepted.
+    """
+    for k in range(len(pix)):
+        i = pix[k]
+        out_q[k, 0] = i % W
+        out_q[k, 1] = i // W
+        out_ok[k] = False
+        z = dep_src[i]
+        if not np.isfinite(z):
+            continue
+        X0 = rays[i, 0] * z
+        X1 = rays[i, 1] * z
+        X2 = z
+        D0 = T_dst_src[0, 0] * X0 + T_dst_src[0, 1] * X1 + T_dst_src[0, 2] * X2 + T_dst_src[0, 3]
+        D1 = T_dst_src[1, 0] * X0 + T_dst_src[1, 1] * X1 + T_dst_src[1, 2] * X2 + T_dst_src[1, 3]
+        D2 = T_dst_src[2, 0] * X0 + T_dst_src[2, 1] * X1 + T_dst_src[2, 2] * X2 + T_dst_src[2, 3]
+        u, v = _project(D0, D1, D2, fx, fy, cx, cy, dist)
+        if not (u >= -0.5 and u <= W - 0.5 and v >= -0.5 and v <= H - 0.5):
+            continue
+        out_q[k, 0] = u
+        out_q[k, 1] = v
+        j = min(max(int(u + 0.5), 0), W - 1) + W * min(max(int(v + 0.5), 0), H - 1)
+        zd = dep_dst[j]
+        out_ok[k] = np.isfinite(zd) and abs(zd - D2) <= tol_m + tol_frac * D2
+
+
+@njit
+def interpolate_samples(pix, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alpha, out):
+    """Values at ``alpha`` of the listed pixels from the keyframe correspondences (module docstring).
+
+    Args:
+        pix: (K,) int64 flat pixel indices; q_a, ok_a: (K, 2), (K,) correspondences into A (from B);
+        val_a: (H*W,) float64 keyframe A; q_b, ok_b, val_b: the same for B (from A).
+        alpha: time fraction in [0, 1]; out: (K,) float64.
+
+    Returns:
+        Number of pixels with neither correspondence accepted.
+    """
+    n_fallback = 0
+    for k in range(len(pix)):
+        i = pix[k]
+        px = float(i % W)
+        py = float(i // W)
+        wa = (1.0 - alpha) if ok_a[k] else 0.0
+        wb = alpha if ok_b[k] else 0.0
+        if ok_a[k] and not ok_b[k]:
+            wa = 1.0
+        if ok_b[k] and not ok_a[k]:
+            wb = 1.0
+        if wa + wb == 0.0:
+            n_fallback += 1
+            out[k] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
+            continue
+        acc = 0.0
+        if wa > 0.0:
+            acc += wa * _bilinear(val_a, W, H, px + alpha * (q_a[k, 0] - px), py + alpha * (q_a[k, 1] - py))
+        if wb > 0.0:
+            acc += wb * _bilinear(val_b, W, H, px + (1.0 - alpha) * (q_b[k, 0] - px),
+                                  py + (1.0 - alpha) * (q_b[k, 1] - py))
+        out[k] = acc / (wa + wb)
+    return n_fallback

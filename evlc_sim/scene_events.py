@@ -1,0 +1,333 @@
+"""Scene samples for ESIM-style scene-edge events: adaptive keyframe rendering plus depth-based warping.
+
+The sensor model (:meth:`evlc_sim.sensor.SensorModel.process`) takes the scene illuminance at the two ends
+of each interval and makes ``ln(lux + E_dark)`` linear in time between them (ESIM's rule). This module
+chooses the sample times and makes the sample images:
+
+**Keyframes** are rendered by MuJoCo (value and depth, :class:`evlc_sim.mjscene.CameraRenderer`). After a
+keyframe at ``t_K`` the next one comes at ``t_K + keyframe_px / F`` where ``F`` (pixels per second) bounds
+the image motion: the optical flow of a static world point seen by a moving camera,
+
+    u' = fx ((x v_z - v_x) / Z + x y w_x - (1 + x^2) w_y + y w_z)
+    v' = fy ((y v_z - v_y) / Z + (1 + y^2) w_x - x y w_y - x w_z)
+
+(camera-frame linear velocity ``v`` and angular velocity ``w`` from the trajectory's analytic twist,
+normalised coordinates ``x, y``, depth ``Z``), evaluated on a grid every ``grid_px`` pixels with the depth
+min-pooled over each grid cell (the nearest surface of the cell moves fastest), times ``flow_safety``.
+
+**Samples** split each keyframe interval evenly so that no pixel moves more than ``max_px_per_sample``
+between samples, and also fall on every multiple of ``grid_us`` (the LED footprint / noise grid). The
+schedule depends only on the config, the seed (through the trajectory) and the rendered depth, never on
+the synthesis window.
+
+**Intermediate samples** (``intermediate``):
+
+* ``"warp"`` (default): the pixels that can change between the two keyframes (where their log values
+  differ by more than ``change_eps_log``, dilated by the keyframe motion) get exact depth-based
+  correspondences between the keyframes once per pair, and each intermediate sample moves along them
+  linearly in time and blends the two keyframes (:mod:`evlc_sim.kernels.warp`); the other pixels keep
+  the earlier keyframe's value and step to the later one at the keyframe (a step below
+  ``change_eps_log``).
+* ``"render"``: every sample is rendered (exact, slow: the brute-force reference).
+* ``"interpolate"``: samples are the log-linear blend of the two keyframes (what the sensor would do with
+  keyframes alone; cheapest, its timing error grows with ``keyframe_px``).
+
+``evaluate.scene_sampling`` and ``tests/test_scene_events.py`` measure the event-timing error of
+``"warp"`` against ``"render"`` at a very high sample rate on a small image.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Literal
+
+import numpy as np
+
+from .calibration import CameraCalibration
+from .errors import EvlcError
+from .geometry import invert
+from .kernels import warp as kw
+from .mjscene import CameraRenderer, RenderedView, undistorted_rays
+
+
+@dataclass(frozen=True)
+class SceneEventsConfig:
+    """Scene-edge events: sampling of the rendered scene.
+
+    Attributes:
+        enabled: render the scene while the camera moves (False: the first render is kept constant).
+        max_px_per_sample: largest image motion between two scene samples (pixels).
+        keyframe_px: largest image motion between two rendered keyframes (pixels; ``"warp"`` and
+            ``"interpolate"``).
+        max_keyframe_interval_us: longest time between keyframes (slow motion).
+        min_keyframe_interval_us: shortest time between keyframes (very fast motion).
+        intermediate: how samples between keyframes are made (module docstring).
+        change_eps_log: log change between keyframes below which a pixel is not warped.
+        dilate_px: dilation of the changed-pixel mask (thin features narrower than the keyframe motion
+            that sweep over unchanged pixels need ``keyframe_px``).
+        grid_px: spacing of the flow-bound grid (pixels).
+        flow_safety: factor on the grid's flow bound.
+        depth_tol_m, depth_tol_frac: depth agreement (``tol_m + tol_frac * z``) for accepting a
+            keyframe-to-keyframe correspondence (otherwise the point is hidden in the other keyframe).
+    """
+
+    enabled: bool = True
+    max_px_per_sample: float = 0.5
+    keyframe_px: float = 6.0
+    max_keyframe_interval_us: int = 50000
+    min_keyframe_interval_us: int = 200
+    intermediate: Literal["warp", "render", "interpolate"] = "warp"
+    change_eps_log: float = 0.01
+    dilate_px: int = 2
+    grid_px: int = 16
+    flow_safety: float = 1.25
+    depth_tol_m: float = 0.02
+    depth_tol_frac: float = 0.01
+
+    def __post_init__(self) -> None:
+        if self.max_px_per_sample <= 0 or self.keyframe_px <= 0:
+            raise ValueError("max_px_per_sample and keyframe_px must be positive")
+        if not 0 < self.min_keyframe_interval_us <= self.max_keyframe_interval_us:
+            raise ValueError("need 0 < min_keyframe_interval_us <= max_keyframe_interval_us")
+
+
+def camera_twist(T_world_cam: np.ndarray, twist_body: np.ndarray, T_world_body: np.ndarray) -> np.ndarray:
+    """Camera-frame twist (6,) = [w (rad/s), v (m/s)] of a camera rigidly mounted on a moving body.
+
+    Args:
+        T_world_cam: (4, 4) camera pose.
+        twist_body: (6,) [angular velocity of the body in world (rad/s), linear velocity of the body
+            origin in world (m/s)].
+        T_world_body: (4, 4) body pose.
+    """
+    w = twist_body[:3]
+    v_cam_w = twist_body[3:] + np.cross(w, T_world_cam[:3, 3] - T_world_body[:3, 3])
+    R = T_world_cam[:3, :3]
+    return np.concatenate([R.T @ w, R.T @ v_cam_w])
+
+
+def _grid_flow(depth_m: np.ndarray, twist_cam: np.ndarray, calib: CameraCalibration, g: int,
+               conservative: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Image velocity (pixels/s) on a grid of ``g``-pixel cells: ``(du, dv)`` of shape (Hc, Wc).
+
+    ``conservative`` takes each cell's nearest depth and its corner farthest from the principal point (an
+    upper bound of the speed over the cell); otherwise the cell centre and its median depth.
+    """
+    H, W = depth_m.shape
+    g = max(1, min(g, H, W))
+    Hc, Wc = -(-H // g), -(-W // g)
+    pad = np.full((Hc * g, Wc * g), np.inf, np.float32)
+    pad[:H, :W] = depth_m
+    cells = pad.reshape(Hc, g, Wc, g)
+    if conservative:
+        z = cells.min(axis=(1, 3)).astype(np.float64)
+        uc = np.minimum(np.arange(Wc) * g + np.where(np.arange(Wc) * g < calib.cx, 0, g - 1), W - 1)
+        vc = np.minimum(np.arange(Hc) * g + np.where(np.arange(Hc) * g < calib.cy, 0, g - 1), H - 1)
+    else:
+        z = np.median(cells.transpose(0, 2, 1, 3).reshape(Hc, Wc, g * g), axis=2).astype(np.float64)
+        uc = np.minimum(np.arange(Wc) * g + (g - 1) / 2, W - 1)
+        vc = np.minimum(np.arange(Hc) * g + (g - 1) / 2, H - 1)
+    invz = np.where(np.isfinite(z), 1.0 / np.maximum(z, 1e-3), 0.0)
+    x = ((uc - calib.cx) / calib.fx)[None, :]
+    y = ((vc - calib.cy) / calib.fy)[:, None]
+    wx, wy, wz, vx, vy, vz = twist_cam
+    du = calib.fx * ((x * vz - vx) * invz + x * y * wx - (1 + x * x) * wy + y * wz)
+    dv = calib.fy * ((y * vz - vy) * invz + (1 + y * y) * wx - x * y * wy - x * wz)
+    return du, dv
+
+
+def flow_bound_px_s(depth_m: np.ndarray, twist_cam: np.ndarray, calib: CameraCalibration,
+                    grid_px: int = 16) -> float:
+    """Largest image speed (pixels/s) over the image: a bound over grid cells (nearest depth per cell).
+
+    Args:
+        depth_m: (H, W) rendered depth (metres, inf = nothing).
+        twist_cam: (6,) camera-frame [w (rad/s), v (m/s)].
+        calib: the camera (pinhole part used; distortion changes speeds by a few percent at most).
+        grid_px: grid spacing.
+    """
+    du, dv = _grid_flow(depth_m, twist_cam, calib, grid_px, conservative=True)
+    return float(np.sqrt(du * du + dv * dv).max())
+
+
+def flow_field_px_s(depth_m: np.ndarray, twist_cam: np.ndarray, calib: CameraCalibration,
+                    grid_px: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """Per-pixel image velocity ``(du, dv)``, (H, W) float32 pixels/s, from a grid upsampled bilinearly."""
+    import cv2
+
+    H, W = depth_m.shape
+    du, dv = _grid_flow(depth_m, twist_cam, calib, grid_px, conservative=False)
+    up = [cv2.resize(a.astype(np.float32), (W, H), interpolation=cv2.INTER_LINEAR) for a in (du, dv)]
+    return up[0], up[1]
+
+
+@dataclass
+class _Keyframe:
+    t_us: int
+    T_world_cam: np.ndarray
+    view: RenderedView
+    lux: np.ndarray  # (H*W,) float64 scene illuminance
+    flow_px_s: float
+
+
+class SceneSampler:
+    """Walks the scene-sample schedule of one sequence, one sample at a time.
+
+    Args:
+        renderer: event-camera renderer.
+        lux: scene illuminance scale (lux for a white surface facing the light).
+        cam_pose: ``t_us -> (4, 4)`` world-from-camera.
+        cam_twist: ``t_us -> (6,)`` camera-frame twist ``[w, v]``.
+        cfg: sampling config.
+        grid_us: every multiple of it is a sample time.
+        static: the camera never moves (one render, constant scene).
+
+    After construction ``t_us`` is 0 and ``lux`` the first sample; :meth:`advance` moves to the next
+    sample. ``lux`` arrays are never modified in place, and an unchanged scene keeps the same object (the
+    sensor then skips its full-frame comparison).
+    """
+
+    def __init__(self, renderer: CameraRenderer, lux: float, cam_pose: Callable[[float], np.ndarray],
+                 cam_twist: Callable[[float], np.ndarray], cfg: SceneEventsConfig, grid_us: int,
+                 static: bool) -> None:
+        self.r = renderer
+        self.scale = float(lux)
+        self.cam_pose = cam_pose
+        self.cam_twist = cam_twist
+        self.cfg = cfg
+        self.grid_us = int(grid_us)
+        self.static = static or not cfg.enabled
+        calib = renderer.calib
+        self.calib = calib
+        self.W, self.H = calib.width, calib.height
+        self._rays = None
+        self.stats = {"keyframes": 0, "samples": 0, "warped_pixels": 0, "fallback_pixels": 0,
+                      "render_s": 0.0, "warp_s": 0.0}
+        self._ka = self._keyframe(0)
+        self._kb: _Keyframe | None = None
+        self._times: list[int] = []  # remaining sample times up to and including the next keyframe
+        self._active: np.ndarray | None = None
+        self.t_us = 0
+        self.lux = self._ka.lux
+
+    # -- public -------------------------------------------------------------------------------------------
+    def advance(self) -> tuple[int, np.ndarray]:
+        """Move to the next sample; returns its time (us) and scene illuminance (H*W,) float64."""
+        if self.static:
+            self.t_us += self.grid_us
+            return self.t_us, self.lux
+        if not self._times:
+            self._next_keyframe()
+        t = self._times.pop(0)
+        kb = self._kb
+        assert kb is not None
+        if t == kb.t_us:
+            img = kb.lux
+            self._ka, self._kb, self._active = kb, None, None
+        else:
+            img = self._sample(t)
+        self.t_us, self.lux = t, img
+        self.stats["samples"] += 1
+        return t, img
+
+    def depth_view(self, t_us: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(T_world_cam, depth)`` of the rendered keyframe nearest to ``t_us`` (for occlusion tests)."""
+        k = self._ka
+        if self._kb is not None and abs(self._kb.t_us - t_us) < abs(k.t_us - t_us):
+            k = self._kb
+        return k.T_world_cam, k.view.depth_m
+
+    # -- internals ----------------------------------------------------------------------------------------
+    def _keyframe(self, t_us: int) -> _Keyframe:
+        import time
+
+        w0 = time.perf_counter()
+        T = self.cam_pose(t_us)
+        view = self.r.render(T)
+        lux = (self.scale * view.value.astype(np.float64)).ravel()
+        self.stats["keyframes"] += 1
+        self.stats["render_s"] += time.perf_counter() - w0
+        flow = 0.0 if self.static else flow_bound_px_s(view.depth_m, self.cam_twist(t_us), self.calib,
+                                                       self.cfg.grid_px) * self.cfg.flow_safety
+        return _Keyframe(int(t_us), T, view, lux, flow)
+
+    def _next_keyframe(self) -> None:
+        cfg = self.cfg
+        ka = self._ka
+        step_px = cfg.max_px_per_sample if cfg.intermediate == "render" else cfg.keyframe_px
+        dt = step_px / max(ka.flow_px_s, 1e-9) * 1e6
+        dt = int(round(min(max(dt, cfg.min_keyframe_interval_us), cfg.max_keyframe_interval_us)))
+        tb = ka.t_us + max(dt, 1)
+        n_sub = max(1, math.ceil(ka.flow_px_s * (tb - ka.t_us) * 1e-6 / cfg.max_px_per_sample - 1e-9))
+        n_sub = min(n_sub, tb - ka.t_us)
+        times = {int(round(ka.t_us + j * (tb - ka.t_us) / n_sub)) for j in range(1, n_sub + 1)}
+        g = self.grid_us
+        times.update(range((ka.t_us // g + 1) * g, tb, g))
+        self._times = sorted(t for t in times if ka.t_us < t <= tb)
+        self._kb = self._keyframe(tb)
+        self._active = None
+
+    def _sample(self, t: int) -> np.ndarray:
+        import time
+
+        ka, kb = self._ka, self._kb
+        assert kb is not None
+        alpha = (t - ka.t_us) / (kb.t_us - ka.t_us)
+        mode = self.cfg.intermediate
+        if mode == "render":
+            k = self._keyframe(t)
+            return k.lux
+        if mode == "interpolate":
+            e = 1e-3
+            return np.exp((1 - alpha) * np.log(ka.lux + e) + alpha * np.log(kb.lux + e)) - e
+        w0 = time.perf_counter()
+        if self._active is None:
+            self._prepare_pair(ka, kb)
+        pix, qa, oka, qb, okb = self._active
+        out = ka.lux.copy()
+        if len(pix):
+            vals = np.empty(len(pix))
+            nf = kw.interpolate_samples(pix, self.W, self.H, qa, oka, ka.lux, qb, okb, kb.lux, float(alpha), vals)
+            out[pix] = vals
+            self.stats["warped_pixels"] += len(pix)
+            self.stats["fallback_pixels"] += int(nf)
+        self.stats["warp_s"] += time.perf_counter() - w0
+        return out
+
+    def _prepare_pair(self, ka: _Keyframe, kb: _Keyframe) -> None:
+        """Active pixels of a keyframe pair and their depth-based correspondences both ways."""
+        pix = self._active_pixels(ka, kb)
+        if self._rays is None:
+            self._rays = np.ascontiguousarray(undistorted_rays(self.calib).reshape(-1, 2))
+        c = self.calib
+        n = len(pix)
+        qa, qb = np.empty((n, 2)), np.empty((n, 2))
+        oka, okb = np.empty(n, np.bool_), np.empty(n, np.bool_)
+        da, db = ka.view.depth_m.ravel(), kb.view.depth_m.ravel()
+        tol_m, tol_frac = self.cfg.depth_tol_m, self.cfg.depth_tol_frac
+        kw.correspondences(pix, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array, db,
+                           invert(ka.T_world_cam) @ kb.T_world_cam, da, tol_m, tol_frac, qa, oka)
+        kw.correspondences(pix, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array, da,
+                           invert(kb.T_world_cam) @ ka.T_world_cam, db, tol_m, tol_frac, qb, okb)
+        self._active = (pix, qa, oka, qb, okb)
+
+    def _active_pixels(self, ka: _Keyframe, kb: _Keyframe) -> np.ndarray:
+        """Pixels whose value can change between two keyframes (changed, dilated by the motion)."""
+        import cv2
+
+        e = 1e-3
+        d = np.abs(np.log(kb.lux + e) - np.log(ka.lux + e)) > self.cfg.change_eps_log
+        # The changed set already holds the pixels an edge sweeps over; the dilation adds the
+        # neighbours the bilinear samples and the flow bound's slack reach.
+        r = self.cfg.dilate_px
+        mask = cv2.dilate(d.reshape(self.H, self.W).astype(np.uint8), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
+        return np.flatnonzero(mask.ravel()).astype(np.int64)
+
+
+def check_intrinsics(calib: CameraCalibration) -> None:
+    """Raise EvlcError when the calibration cannot be rendered (non-square pixels, off-centre point)."""
+    if abs(calib.fx - calib.fy) > 1e-6 * calib.fx:
+        raise EvlcError(f"rendering needs square pixels (fx == fy), got fx={calib.fx}, fy={calib.fy}")
+    if abs(calib.cx - (calib.width - 1) / 2) > 1e-6 or abs(calib.cy - (calib.height - 1) / 2) > 1e-6:
+        raise EvlcError("rendering needs the principal point at the image centre ((W-1)/2, (H-1)/2)")
