@@ -335,6 +335,10 @@ class CameraRenderer:
     def close(self) -> None:
         """Free the GL context (also done when the object is collected)."""
         if self._ctx is not None:
+            # mjr_freeContext deletes GL objects of the *current* context: make ours current first, or
+            # another renderer's textures and buffers would go.
+            if self._gl is not None:
+                self._gl.make_current()
             self._ctx.free()
             self._ctx = None
         if self._gl is not None:
