@@ -192,9 +192,10 @@ class MujocoScene:
         mujoco = _mujoco()
         return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0
 
-    def renderer(self, calib: CameraCalibration, camera: str = "event_cam") -> "CameraRenderer":
+    def renderer(self, calib: CameraCalibration, camera: str = "event_cam",
+                 msaa_samples: int | None = None) -> "CameraRenderer":
         """A renderer for one camera of the recorder with the given calibration."""
-        return CameraRenderer(self, calib, camera)
+        return CameraRenderer(self, calib, camera, msaa_samples)
 
 
 @dataclass
@@ -217,13 +218,17 @@ class CameraRenderer:
         scene: the loaded scene.
         calib: the camera's calibration (resolution, intrinsics, distortion).
         camera: name of the MJCF camera it drives (its world pose is set per render).
+        msaa_samples: multisample anti-aliasing samples per pixel (None: the scene's
+            ``<quality offsamples>``, 0 in the shipped scenes). Without it edges are aliased: their
+            rendered position moves in whole pixels. 4 samples cost about 7x with software OpenGL.
 
     Raises:
         EvlcError: if the image is larger than the scene's offscreen framebuffer (the message gives the
             ``<visual><global offwidth offheight/>`` clause to add) or the camera does not exist.
     """
 
-    def __init__(self, scene: MujocoScene, calib: CameraCalibration, camera: str = "event_cam") -> None:
+    def __init__(self, scene: MujocoScene, calib: CameraCalibration, camera: str = "event_cam",
+                 msaa_samples: int | None = None) -> None:
         self._gl = None
         self._ctx = None
         mujoco = _mujoco()
@@ -247,7 +252,13 @@ class CameraRenderer:
         model.cam_fovy[self.cam_id] = math.degrees(2 * math.atan(H / 2 / self.f_render))
         self._gl = mujoco.GLContext(W, H)
         self._gl.make_current()
-        self._ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+        offsamples = int(model.vis.quality.offsamples)
+        if msaa_samples is not None:
+            model.vis.quality.offsamples = int(msaa_samples)
+        try:
+            self._ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+        finally:
+            model.vis.quality.offsamples = offsamples
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._ctx)
         self._ctx.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
         self._scn = mujoco.MjvScene(model, maxgeom=max(1000, 2 * model.ngeom))
@@ -334,14 +345,14 @@ class CameraRenderer:
 
     def close(self) -> None:
         """Free the GL context (also done when the object is collected)."""
-        if self._ctx is not None:
+        if getattr(self, "_ctx", None) is not None:
             # mjr_freeContext deletes GL objects of the *current* context: make ours current first, or
             # another renderer's textures and buffers would go.
             if self._gl is not None:
                 self._gl.make_current()
             self._ctx.free()
             self._ctx = None
-        if self._gl is not None:
+        if getattr(self, "_gl", None) is not None:
             self._gl.free()
             self._gl = None
 

@@ -23,11 +23,11 @@ the synthesis window.
 **Intermediate samples** (``intermediate``):
 
 * ``"warp"`` (default): the pixels that can change between the two keyframes (where their log values
-  differ by more than ``change_eps_log``, dilated by the keyframe motion) get exact depth-based
-  correspondences between the keyframes once per pair, and each intermediate sample moves along them
-  linearly in time and blends the two keyframes (:mod:`evlc_sim.kernels.warp`); the other pixels keep
-  the earlier keyframe's value and step to the later one at the keyframe (a step below
-  ``change_eps_log``).
+  differ by more than ``change_eps_log``, dilated by ``dilate_px``) are backward-warped with depth from
+  both keyframes to the sample's camera pose (:func:`evlc_sim.kernels.warp.warp_pixels`: a fixed-point
+  search for the visible surface, the nearer surface winning where the two keyframes disagree, a time
+  blend where they agree); the other pixels keep the earlier keyframe's value and step to the later one
+  at the keyframe (a step below ``change_eps_log``).
 * ``"render"``: every sample is rendered (exact, slow: the brute-force reference).
 * ``"interpolate"``: samples are the log-linear blend of the two keyframes (what the sensor would do with
   keyframes alone; cheapest, its timing error grows with ``keyframe_px``).
@@ -68,8 +68,10 @@ class SceneEventsConfig:
             that sweep over unchanged pixels need ``keyframe_px``).
         grid_px: spacing of the flow-bound grid (pixels).
         flow_safety: factor on the grid's flow bound.
-        depth_tol_m, depth_tol_frac: depth agreement (``tol_m + tol_frac * z``) for accepting a
-            keyframe-to-keyframe correspondence (otherwise the point is hidden in the other keyframe).
+        warp_iterations: fixed-point iterations of the backward warp.
+        warp_max_err_px: reprojection tolerance for accepting a warped value.
+        depth_tol_frac: relative depth difference at which the two keyframes' warps are taken to see
+            different surfaces (the nearer wins).
     """
 
     enabled: bool = True
@@ -82,8 +84,9 @@ class SceneEventsConfig:
     dilate_px: int = 2
     grid_px: int = 16
     flow_safety: float = 1.25
-    depth_tol_m: float = 0.02
-    depth_tol_frac: float = 0.01
+    warp_iterations: int = 3
+    warp_max_err_px: float = 0.5
+    depth_tol_frac: float = 0.02
 
     def __post_init__(self) -> None:
         if self.max_px_per_sample <= 0 or self.keyframe_px <= 0:
@@ -168,6 +171,7 @@ class _Keyframe:
     T_world_cam: np.ndarray
     view: RenderedView
     lux: np.ndarray  # (H*W,) float64 scene illuminance
+    depth: np.ndarray  # (H*W,) float64 depth (metres)
     flow_px_s: float
 
 
@@ -250,7 +254,7 @@ class SceneSampler:
         self.stats["render_s"] += time.perf_counter() - w0
         flow = 0.0 if self.static else flow_bound_px_s(view.depth_m, self.cam_twist(t_us), self.calib,
                                                        self.cfg.grid_px) * self.cfg.flow_safety
-        return _Keyframe(int(t_us), T, view, lux, flow)
+        return _Keyframe(int(t_us), T, view, lux, view.depth_m.astype(np.float64).ravel(), flow)
 
     def _next_keyframe(self) -> None:
         cfg = self.cfg
@@ -283,34 +287,26 @@ class SceneSampler:
             return np.exp((1 - alpha) * np.log(ka.lux + e) + alpha * np.log(kb.lux + e)) - e
         w0 = time.perf_counter()
         if self._active is None:
-            self._prepare_pair(ka, kb)
-        pix, qa, oka, qb, okb = self._active
+            self._active = self._active_pixels(ka, kb)
+        pix = self._active
         out = ka.lux.copy()
         if len(pix):
+            if self._rays is None:
+                self._rays = np.ascontiguousarray(undistorted_rays(self.calib).reshape(-1, 2))
+            c = self.calib
+            T_t = self.cam_pose(t)
+            T_tw = invert(T_t)
             vals = np.empty(len(pix))
-            nf = kw.interpolate_samples(pix, self.W, self.H, qa, oka, ka.lux, qb, okb, kb.lux, float(alpha), vals)
+            nf = kw.warp_pixels(
+                pix, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array,
+                ka.lux, ka.depth, invert(ka.T_world_cam) @ T_t, T_tw @ ka.T_world_cam,
+                kb.lux, kb.depth, invert(kb.T_world_cam) @ T_t, T_tw @ kb.T_world_cam,
+                float(alpha), self.cfg.warp_iterations, self.cfg.warp_max_err_px, self.cfg.depth_tol_frac, vals)
             out[pix] = vals
             self.stats["warped_pixels"] += len(pix)
             self.stats["fallback_pixels"] += int(nf)
         self.stats["warp_s"] += time.perf_counter() - w0
         return out
-
-    def _prepare_pair(self, ka: _Keyframe, kb: _Keyframe) -> None:
-        """Active pixels of a keyframe pair and their depth-based correspondences both ways."""
-        pix = self._active_pixels(ka, kb)
-        if self._rays is None:
-            self._rays = np.ascontiguousarray(undistorted_rays(self.calib).reshape(-1, 2))
-        c = self.calib
-        n = len(pix)
-        qa, qb = np.empty((n, 2)), np.empty((n, 2))
-        oka, okb = np.empty(n, np.bool_), np.empty(n, np.bool_)
-        da, db = ka.view.depth_m.ravel(), kb.view.depth_m.ravel()
-        tol_m, tol_frac = self.cfg.depth_tol_m, self.cfg.depth_tol_frac
-        kw.correspondences(pix, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array, db,
-                           invert(ka.T_world_cam) @ kb.T_world_cam, da, tol_m, tol_frac, qa, oka)
-        kw.correspondences(pix, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array, da,
-                           invert(kb.T_world_cam) @ ka.T_world_cam, db, tol_m, tol_frac, qb, okb)
-        self._active = (pix, qa, oka, qb, okb)
 
     def _active_pixels(self, ka: _Keyframe, kb: _Keyframe) -> np.ndarray:
         """Pixels whose value can change between two keyframes (changed, dilated by the motion)."""

@@ -133,3 +133,91 @@ def interpolate_samples(pix, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alpha, ou
                                   py + (1.0 - alpha) * (q_b[k, 1] - py))
         out[k] = acc / (wa + wb)
     return n_fallback
+
+
+@njit
+def _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val, dep, T_kt, T_tk, n_iter, max_err_px):
+    """Backward warp of flat target pixel ``i`` from one keyframe; ``(value, depth at t, accepted)``.
+
+    Fixed point on the target-frame depth ``z`` of the surface seen at ``i``: ``X_t = z ray(i)`` goes to the
+    keyframe, the keyframe depth at its projection gives the surface point there, and its target-frame z
+    is the next ``z``. Accepted when the final surface point reprojects within ``max_err_px`` of ``i``.
+    """
+    x = rays[i, 0]
+    y = rays[i, 1]
+    z = dep[i]
+    if not np.isfinite(z):
+        return 0.0, np.inf, False
+    u = np.nan
+    v = np.nan
+    Y0 = 0.0
+    Y1 = 0.0
+    Y2 = 1.0
+    for _ in range(n_iter):
+        K0 = T_kt[0, 0] * x * z + T_kt[0, 1] * y * z + T_kt[0, 2] * z + T_kt[0, 3]
+        K1 = T_kt[1, 0] * x * z + T_kt[1, 1] * y * z + T_kt[1, 2] * z + T_kt[1, 3]
+        K2 = T_kt[2, 0] * x * z + T_kt[2, 1] * y * z + T_kt[2, 2] * z + T_kt[2, 3]
+        u, v = _project(K0, K1, K2, fx, fy, cx, cy, dist)
+        if not (u >= -0.5 and u <= W - 0.5 and v >= -0.5 and v <= H - 0.5):
+            return 0.0, np.inf, False
+        j = min(max(int(u + 0.5), 0), W - 1) + W * min(max(int(v + 0.5), 0), H - 1)
+        zk = dep[j]
+        if not np.isfinite(zk):
+            return 0.0, np.inf, False
+        s = zk / K2
+        Y0 = T_tk[0, 0] * K0 * s + T_tk[0, 1] * K1 * s + T_tk[0, 2] * K2 * s + T_tk[0, 3]
+        Y1 = T_tk[1, 0] * K0 * s + T_tk[1, 1] * K1 * s + T_tk[1, 2] * K2 * s + T_tk[1, 3]
+        Y2 = T_tk[2, 0] * K0 * s + T_tk[2, 1] * K1 * s + T_tk[2, 2] * K2 * s + T_tk[2, 3]
+        if Y2 <= 1e-9:
+            return 0.0, np.inf, False
+        z = Y2
+    ex = fx * (Y0 / Y2 - x)
+    ey = fy * (Y1 / Y2 - y)
+    if ex * ex + ey * ey > max_err_px * max_err_px:
+        return 0.0, z, False
+    return _bilinear(val, W, H, u, v), z, True
+
+
+@njit
+def warp_pixels(pix, rays, W, H, fx, fy, cx, cy, dist,
+                val_a, dep_a, T_at, T_ta, val_b, dep_b, T_bt, T_tb, alpha, n_iter, max_err_px, depth_tol, out):
+    """Values at time t of the listed pixels, backward-warped from keyframes A (before) and B (after).
+
+    Args:
+        pix: (K,) int64 flat target pixel indices.
+        rays: (H*W, 2) float64 undistorted normalised coordinates of every pixel centre.
+        W, H: image size; fx, fy, cx, cy, dist: lens (OpenCV model, (5,) float64).
+        val_a, dep_a: (H*W,) float64 value and depth (metres, inf = no hit) of keyframe A.
+        T_at, T_ta: (4, 4) camera-A-from-camera-t and its inverse.
+        val_b, dep_b, T_bt, T_tb: the same for keyframe B.
+        alpha: (t - t_A) / (t_B - t_A) in [0, 1].
+        n_iter: fixed-point iterations; max_err_px: reprojection tolerance for accepting a warp.
+        depth_tol: relative depth difference above which the two warps saw different surfaces (the
+            nearer one is visible at t and wins).
+        out: (K,) float64 output values.
+
+    Returns:
+        Number of pixels that fell back to the per-pixel time blend (neither warp accepted).
+    """
+    n_fallback = 0
+    for k in range(len(pix)):
+        i = pix[k]
+        va, za, oka = _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val_a, dep_a, T_at, T_ta, n_iter,
+                                max_err_px)
+        vb, zb, okb = _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val_b, dep_b, T_bt, T_tb, n_iter,
+                                max_err_px)
+        if oka and okb:
+            if za < zb * (1.0 - depth_tol):  # B's surface is hidden behind A's at t
+                out[k] = va
+            elif zb < za * (1.0 - depth_tol):
+                out[k] = vb
+            else:
+                out[k] = (1.0 - alpha) * va + alpha * vb
+        elif oka:
+            out[k] = va
+        elif okb:
+            out[k] = vb
+        else:
+            n_fallback += 1
+            out[k] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
+    return n_fallback

@@ -1,0 +1,106 @@
+"""Adaptive scene sampling: flow bound, schedule, warp accuracy, and event timing against brute force."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from evlc_sim.geometry import invert, look_at, transform_points
+from evlc_sim.mjscene import MujocoScene, undistorted_rays
+from evlc_sim.scene_events import SceneEventsConfig, SceneSampler, flow_bound_px_s
+
+sampling = pytest.importorskip("evaluate.scene_sampling")
+ScrewMotion, small_camera = sampling.ScrewMotion, sampling.small_camera
+
+
+@pytest.fixture(scope="module")
+def objects():
+    return MujocoScene("objects", 16)
+
+
+def _motion():
+    T0 = look_at(np.array([-1.5, -2.6, 1.3]), np.array([0.0, 0.0, 0.6]))
+    return ScrewMotion(T0, w=[0.05, -0.1, 0.3], v=[0.7, 0.7, 0.1])
+
+
+def _image_motion_px(calib, depth, T0, T1):
+    """Exact image displacement (px) of the surface points seen at t0 when the camera moves to T1."""
+    rays = undistorted_rays(calib).reshape(-1, 2)
+    z = depth.ravel().astype(float)
+    ok = np.isfinite(z)
+    P0 = np.c_[rays[ok] * z[ok, None], z[ok]]
+    uv0 = calib.project(P0)
+    P1 = transform_points(invert(T1) @ T0, P0)
+    uv1 = calib.project(P1)
+    return np.linalg.norm(uv1 - uv0, axis=1)
+
+
+def test_flow_bound_bounds_the_measured_image_motion(objects):
+    calib = small_camera(320)
+    m = _motion()
+    r = objects.renderer(calib)
+    T0 = m.pose(0.0)
+    depth = r.render(T0).depth_m
+    bound = flow_bound_px_s(depth, m.cam_twist(0.0), calib, 16)
+    dt = 1e-3
+    measured = _image_motion_px(calib, depth, T0, m.pose(dt * 1e6)).max() / dt
+    assert measured <= bound * 1.02
+    assert measured >= 0.5 * bound  # and it is not a uselessly loose bound
+
+
+def test_schedule_keeps_motion_per_sample_and_is_deterministic(objects):
+    calib = small_camera(160)
+    m = _motion()
+    cfg = replace(SceneEventsConfig(), intermediate="interpolate")
+    runs = []
+    for _ in range(2):
+        s = SceneSampler(objects.renderer(calib), 600.0, m.pose, m.cam_twist, cfg, 1000, static=False)
+        times = [0]
+        while s.t_us < 30000:
+            times.append(s.advance()[0])
+        runs.append(times)
+    assert runs[0] == runs[1]
+    t = np.array(runs[0])
+    assert np.all(np.diff(t) > 0)
+    assert set(range(1000, 30001, 1000)) <= set(t.tolist())  # every grid point is a sample
+    # The motion between consecutive samples stays under max_px_per_sample (checked exactly on a few).
+    r = objects.renderer(calib)
+    for a, b in list(zip(t[:-1], t[1:]))[::7]:
+        d = r.render(m.pose(a)).depth_m
+        assert _image_motion_px(calib, d, m.pose(a), m.pose(b)).max() <= cfg.max_px_per_sample * 1.05
+
+
+def test_warped_samples_match_renders_better_than_interpolation(objects):
+    """Mid-keyframe samples against a render at the same time (log error), 320x180."""
+    calib = small_camera(320)
+    m = _motion()
+    r = objects.renderer(calib, msaa_samples=8)
+    errs = {}
+    for mode in ("warp", "interpolate"):
+        s = SceneSampler(r, 600.0, m.pose, m.cam_twist, replace(SceneEventsConfig(), intermediate=mode), 1000,
+                         static=False)
+        t, img = s.advance()
+        while t - s._ka.t_us < (s._kb.t_us - s._ka.t_us) // 2:
+            t, img = s.advance()
+        ref = 600.0 * r.render(m.pose(t)).value.ravel().astype(float)
+        errs[mode] = np.abs(np.log(img + 1) - np.log(ref + 1))
+    assert errs["warp"].mean() < 0.5 * errs["interpolate"].mean()
+    assert errs["warp"].mean() < 0.01
+
+
+def test_event_timing_against_brute_force_reference():
+    """Warp sampling vs every sample rendered at 0.05 px: the stated error (README, scene_events docs).
+
+    On 320x180 in the objects scene with 8x MSAA: the warp keeps >= 80 % of the reference's events with a
+    median pairing error under 2 ms (about half a pixel of image motion at the scene's ~360 px/s), and
+    is at least twice as close as log-linear interpolation between the same keyframes.
+    """
+    res = sampling.compare(width=320, duration_us=30000)
+    w, i = res["warp"], res["interpolate"]
+    assert res["reference"]["events"] > 1000
+    assert 0.8 <= w["count_ratio"] <= 1.1
+    assert w["dt_median_us"] < 2000
+    assert w["dt_median_us"] < 0.5 * i["dt_median_us"]
+    assert abs(w["count_ratio"] - 1) < abs(i["count_ratio"] - 1)
