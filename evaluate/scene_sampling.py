@@ -66,10 +66,10 @@ def _empty_input() -> LedInput:
 
 
 def run_sampler(scene, calib: CameraCalibration, motion: ScrewMotion, cfg: SceneEventsConfig,
-                duration_us: int, lux: float = 600.0, seed: int = 0, msaa: int = 8):
-    """Events of one sampler; returns (events, sampler stats, wall seconds)."""
-    sens = SensorConfig(width=calib.width, height=calib.height,
-                        biases=Biases(bias_diff_on=60, bias_diff_off=70, bias_hpf=60),
+                duration_us: int, lux: float = 600.0, seed: int = 0, msaa: int = 8,
+                biases: Biases = Biases(bias_diff_on=60, bias_diff_off=70, bias_hpf=60)):
+    """Events of one sampler (Medium biases by default); returns (events, sampler stats, wall seconds)."""
+    sens = SensorConfig(width=calib.width, height=calib.height, biases=biases,
                         threshold_noise_frac=0.0, latency_jitter_us=0.0)
     sensor = SensorModel(sens, np.random.default_rng(seed))
     r = scene.renderer(calib, msaa_samples=msaa)

@@ -14,15 +14,17 @@ from pathlib import Path
 from . import __version__
 from .errors import EvlcError
 
-SCENARIOS = ["static"]
+from .scenario import SCENARIOS
+
 SENSITIVITIES = ["low", "medium", "high"]
 
 
 def _add_generate_args(p: argparse.ArgumentParser, *, out_required: bool) -> None:
-    p.add_argument("--scenario", choices=SCENARIOS, default=None, help="motion scenario (default: static)")
+    p.add_argument("--scenario", choices=list(SCENARIOS), default=None, help="motion scenario (default: static)")
     p.add_argument("--sensitivity", choices=SENSITIVITIES, default=None,
                    help="bias preset of the paper's sensitivity table (default: medium)")
-    p.add_argument("--lux", type=float, default=None, help="scene illuminance in lux (default: 1200)")
+    p.add_argument("--lux", type=float, default=None,
+                   help="scene illuminance in lux; the paper's levels are 10, 600, 1200, 30000 (default: 1200)")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="length in seconds (default: 2)")
     p.add_argument("--seed", type=int, default=None, help="seed of every random draw (default: 0)")
     p.add_argument("--config", default=None, metavar="FILE", help="YAML config layered over the presets")
@@ -149,8 +151,8 @@ def run(argv: list[str] | None = None) -> int:
         from .io.sequence import Sequence
 
         cfg = resolve_config("static", "low", 1200.0, args.duration, args.seed)
-        print(f"generating the static scenario (4 LEDs on a 0.5 m board, tripod at {cfg.static.distance_m:g} m, "
-              f"low sensitivity, 1200 lux, {args.duration:g} s) into {args.out}")
+        print(f"generating the static scenario (4 LEDs on the AprilGrid board of scenes/wall_markers, tripod at "
+              f"{cfg.static.distance_m:g} m, low sensitivity, 1200 lux, {args.duration:g} s) into {args.out}")
         s = write_sequence(cfg, args.out, overwrite=True, progress=True)
         print(f"  {s['events']:,} events ({s['event_rate_mev_s']:.3f} Mev/s) in {s['wall_time_s']:.1f} s")
         with Sequence.open(args.out) as seq:

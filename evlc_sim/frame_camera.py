@@ -10,9 +10,9 @@ at the trigger edge and lasts ``exposure_us``. The image is formed in electrons:
    optical flow from the rendered depth and the camera twist (the same flow formula as the scene sampler,
    on a 16-pixel grid, bilinearly upsampled); ``n`` grows with the blur length (one tap per
    ``blur_px_per_tap`` pixels, at most ``max_blur_taps``); a still camera uses one tap;
-3. **signal**: ``electrons = E * exposure_s * electrons_per_lux_s``, clipped at the full well;
-4. **noise**: shot noise (Poisson, drawn as its Gaussian limit above 20 electrons) plus Gaussian read
-   noise ``read_noise_e``;
+3. **signal**: ``electrons = E * exposure_s * electrons_per_lux_s``;
+4. **noise**: shot noise (Poisson, drawn as its Gaussian limit above 20 electrons), then the charge
+   saturates at the full well, plus Gaussian read noise ``read_noise_e``;
 5. **8 bits**: ``DN = round(black_level_dn + electrons * 255 / full_well_e * gain)`` clipped to 0..255.
 
 ``electrons_per_lux_s`` folds the lens (f-number), pixel area and quantum efficiency into one number
@@ -82,7 +82,8 @@ def expose(lux_taps: list[np.ndarray], cfg: FrameCameraConfig, rng: np.random.Ge
     """
     e_lux = np.mean(np.stack(lux_taps), axis=0) if len(lux_taps) > 1 else np.asarray(lux_taps[0])
     scale = np.float32(cfg.exposure_us * 1e-6 * cfg.electrons_per_lux_s)
-    mean_e = np.minimum(e_lux.astype(np.float32) * scale, np.float32(cfg.full_well_e))
+    # The photo-charge saturates at the full well after the shot noise (a saturated pixel reads 255).
+    mean_e = np.minimum(e_lux.astype(np.float32) * scale, np.float32(4 * cfg.full_well_e))
     # Shot noise (Gaussian limit of the Poisson law) and read noise in one draw; Poisson where dim.
     sigma = np.sqrt(mean_e + np.float32(cfg.read_noise_e ** 2))
     electrons = mean_e + sigma * rng.standard_normal(mean_e.shape, dtype=np.float32)

@@ -1,0 +1,7 @@
+# Paper dataset table, Dynamic x High x 600 lx: 3 sequences, 221 s in all (73.7 s each on average).
+# Use: evlc-sim generate --config configs/scenarios/dynamic-high-600.yaml --out DIR [--duration S] [--seed N]
+scenario: dynamic
+sensitivity: high
+lux: 600
+duration_s: 73.7
+frame_camera: {exposure_us: 8000}

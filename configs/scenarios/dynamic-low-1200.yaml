@@ -1,0 +1,7 @@
+# Paper dataset table, Dynamic x Low x 1200 lx: 5 sequences, 356.1 s in all (71.2 s each on average).
+# Use: evlc-sim generate --config configs/scenarios/dynamic-low-1200.yaml --out DIR [--duration S] [--seed N]
+scenario: dynamic
+sensitivity: low
+lux: 1200
+duration_s: 71.2
+frame_camera: {exposure_us: 5000}

@@ -1,0 +1,7 @@
+# Paper dataset table, Dynamic x Low x 600 lx: 5 sequences, 356.1 s in all (71.2 s each on average).
+# Use: evlc-sim generate --config configs/scenarios/dynamic-low-600.yaml --out DIR [--duration S] [--seed N]
+scenario: dynamic
+sensitivity: low
+lux: 600
+duration_s: 71.2
+frame_camera: {exposure_us: 8000}

@@ -1,0 +1,7 @@
+# Paper dataset table, Rotation x High x 1200 lx: 4 sequences, 252 s in all (63.0 s each on average).
+# Use: evlc-sim generate --config configs/scenarios/rotation-high-1200.yaml --out DIR [--duration S] [--seed N]
+scenario: rotation
+sensitivity: high
+lux: 1200
+duration_s: 63.0
+frame_camera: {exposure_us: 5000}

@@ -1,0 +1,7 @@
+# Paper dataset table, Rotation x Low x 1200 lx: 4 sequences, 168.9 s in all (42.2 s each on average).
+# Use: evlc-sim generate --config configs/scenarios/rotation-low-1200.yaml --out DIR [--duration S] [--seed N]
+scenario: rotation
+sensitivity: low
+lux: 1200
+duration_s: 42.2
+frame_camera: {exposure_us: 5000}

@@ -1,0 +1,7 @@
+# Paper dataset table, Rotation x Medium x 600 lx: 4 sequences, 208.7 s in all (52.2 s each on average).
+# Use: evlc-sim generate --config configs/scenarios/rotation-medium-600.yaml --out DIR [--duration S] [--seed N]
+scenario: rotation
+sensitivity: medium
+lux: 600
+duration_s: 52.2
+frame_camera: {exposure_us: 8000}

@@ -1,0 +1,7 @@
+# Paper dataset table, Static x High x 600 lx: 23 sequences, 107.846 s in all (4.7 s each on average).
+# Use: evlc-sim generate --config configs/scenarios/static-high-600.yaml --out DIR [--duration S] [--seed N]
+scenario: static
+sensitivity: high
+lux: 600
+duration_s: 4.7
+frame_camera: {exposure_us: 8000}

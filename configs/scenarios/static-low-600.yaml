@@ -1,0 +1,7 @@
+# Paper dataset table, Static x Low x 600 lx: 27 sequences, 128.543 s in all (4.8 s each on average).
+# Use: evlc-sim generate --config configs/scenarios/static-low-600.yaml --out DIR [--duration S] [--seed N]
+scenario: static
+sensitivity: low
+lux: 600
+duration_s: 4.8
+frame_camera: {exposure_us: 8000}

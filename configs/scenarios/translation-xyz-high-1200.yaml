@@ -1,0 +1,7 @@
+# Paper dataset table, Translation x High x 1200 lx: 2 sequences, 90.2 s in all (45.1 s each on average).
+# Use: evlc-sim generate --config configs/scenarios/translation-xyz-high-1200.yaml --out DIR [--duration S] [--seed N]
+scenario: translation-xyz
+sensitivity: high
+lux: 1200
+duration_s: 45.1
+frame_camera: {exposure_us: 5000}

@@ -1,0 +1,7 @@
+# Paper dataset table, Translation x Low x 1200 lx: 6 sequences, 378.37 s in all (63.1 s each on average).
+# Use: evlc-sim generate --config configs/scenarios/translation-xyz-low-1200.yaml --out DIR [--duration S] [--seed N]
+scenario: translation-xyz
+sensitivity: low
+lux: 1200
+duration_s: 63.1
+frame_camera: {exposure_us: 5000}

@@ -1,0 +1,7 @@
+# Paper dataset table, Translation x Low x 600 lx: 6 sequences, 378.37 s in all (63.1 s each on average).
+# Use: evlc-sim generate --config configs/scenarios/translation-xyz-low-600.yaml --out DIR [--duration S] [--seed N]
+scenario: translation-xyz
+sensitivity: low
+lux: 600
+duration_s: 63.1
+frame_camera: {exposure_us: 8000}

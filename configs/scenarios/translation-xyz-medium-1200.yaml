@@ -1,0 +1,7 @@
+# Paper dataset table, Translation x Medium x 1200 lx: 4 sequences, 242.7 s in all (60.7 s each on average).
+# Use: evlc-sim generate --config configs/scenarios/translation-xyz-medium-1200.yaml --out DIR [--duration S] [--seed N]
+scenario: translation-xyz
+sensitivity: medium
+lux: 1200
+duration_s: 60.7
+frame_camera: {exposure_us: 5000}

@@ -1,0 +1,67 @@
+"""The frame camera: photon transfer, and ArUco detection in bright still vs dim moving frames."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import cv2
+import numpy as np
+import pytest
+
+from evlc_sim.calibration import default_calibration
+from evlc_sim.frame_camera import FrameCamera, FrameCameraConfig, expose
+from evlc_sim.geometry import look_at
+from evlc_sim.mjscene import MujocoScene
+from evlc_sim.scene_events import camera_twist
+
+
+def test_photon_transfer_mean_and_variance():
+    """Flat field: mean DN linear in lux x exposure; variance = shot (mean e-) + read noise, in DN^2."""
+    cfg = FrameCameraConfig(black_level_dn=0.0)
+    rng = np.random.default_rng(0)
+    k = 255.0 / cfg.full_well_e
+    for lux in (50.0, 400.0):
+        img = expose([np.full((256, 256), lux, np.float32)], cfg, rng).astype(float)
+        e = lux * cfg.exposure_us * 1e-6 * cfg.electrons_per_lux_s
+        assert img.mean() == pytest.approx(e * k, rel=0.02)
+        # Quantisation adds 1/12 DN^2.
+        assert img.var() == pytest.approx((e + cfg.read_noise_e ** 2) * k * k + 1 / 12, rel=0.1)
+    sat = expose([np.full((8, 8), 1e7, np.float32)], cfg, rng)
+    assert np.all(sat == 255)
+
+
+def _aruco_count(img: np.ndarray) -> int:
+    det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_6X6_250))
+    _, ids, _ = det.detectMarkers(img)
+    return 0 if ids is None else len(ids)
+
+
+@pytest.fixture(scope="module")
+def wall():
+    s = MujocoScene("wall_markers", 16)
+    return s, s.renderer(default_calibration().frame, "frame_cam")
+
+
+def _camera(wall, lux, moving):
+    s, r = wall
+    c = s.site_pose("aruco_center")[:3, 3]
+    T0 = look_at(c + np.array([-3.0, 0.2, 0.1]), c)
+    w = np.array([0.0, 0.0, 0.8]) if moving else np.zeros(3)   # a hand-held turn, rad/s
+    v = np.array([0.3, 1.2, 0.0]) if moving else np.zeros(3)   # walking, m/s
+    twist = lambda t: camera_twist(T0, np.concatenate([w, v]), T0)  # noqa: E731
+    return FrameCamera(r, lux, lambda t: T0, twist, FrameCameraConfig(), np.random.SeedSequence(1), not moving)
+
+
+def test_aruco_is_detected_in_bright_still_frames(wall):
+    cam = _camera(wall, 1200.0, moving=False)
+    counts = [_aruco_count(cam.frame(k, 1000.0 + k * 25000)) for k in range(3)]
+    assert min(counts) >= 30
+
+
+def test_aruco_fails_in_dim_moving_frames(wall):
+    cam = _camera(wall, 10.0, moving=True)
+    frame = cam.frame(0, 1000.0)
+    assert frame.mean() < 10  # 10 lux at 5 ms: a few DN
+    assert _aruco_count(frame) == 0
+    # Bright but moving: blurred, far fewer markers than still.
+    assert _aruco_count(_camera(wall, 1200.0, moving=True).frame(0, 1000.0)) < 15
