@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from evlc_sim import EVENT_DTYPE, EvlcError
 from evlc_sim.config import from_dict, load_yaml, merge, parse_override, preset, to_dict
@@ -77,3 +78,18 @@ def test_bad_yaml_is_user_error(tmp_path):
     p.write_text("- 1\n- 2\n")
     with pytest.raises(EvlcError, match="mapping"):
         load_yaml(p)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.integers(0, 50), max_size=40), st.lists(st.integers(0, 50), max_size=40))
+def test_merge_time_sorted_matches_stable_argsort(ta, tb):
+    from evlc_sim.events import make_events, merge_time_sorted
+
+    ta, tb = np.sort(np.array(ta, np.int64)), np.sort(np.array(tb, np.int64))
+    a = make_events(np.arange(len(ta)) % 7, np.zeros(len(ta)), ta, np.ones(len(ta)))
+    b = make_events(np.arange(len(tb)) % 5, np.ones(len(tb)), tb, np.zeros(len(tb)))
+    sa, sb = np.arange(len(ta), dtype=np.int32), -1 - np.arange(len(tb), dtype=np.int32)
+    ev, src = merge_time_sorted(a, sa, b, sb)
+    ref = np.concatenate([a, b])[np.argsort(np.concatenate([ta, tb]), kind="stable")]
+    ref_src = np.concatenate([sa, sb])[np.argsort(np.concatenate([ta, tb]), kind="stable")]
+    assert ev.tobytes() == ref.tobytes() and np.array_equal(src, ref_src)

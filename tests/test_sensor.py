@@ -2,6 +2,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from evlc_sim.events import is_time_sorted
 from evlc_sim.generate import SequenceGenerator, resolve_config
@@ -114,13 +115,78 @@ def test_generator_window_length_does_not_change_output():
 
 
 def test_preset_event_rates_ordered_and_decodable():
+    """The issue's check: static, 1200 lux, 4 LEDs at 3 m, 2 s: High > Medium > Low, every ID decoded."""
     from evlc_sim.decoder import DecoderConfig, TimeMapDecoder
+    from reference import prophesee_decode
 
     rates = {}
     for sens in ("low", "medium", "high"):
-        g = SequenceGenerator(resolve_config("static", sens, 1200, 0.1, 0))
-        ev = np.concatenate([g.step().events for _ in range(10)])
-        rates[sens] = len(ev)
-        ids = TimeMapDecoder(1280, 720, DecoderConfig(num_bits=16, gate="prophesee")).decode(ev)
-        assert set(ids[ids >= 0].tolist()) == {tx.led_id for tx in g.transmitters}
+        g = SequenceGenerator(resolve_config("static", sens, 1200, 2.0, 0))
+        dec = TimeMapDecoder(1280, 720, DecoderConfig(num_bits=16, gate="prophesee"))
+        n, decoded, head = 0, [], []
+        while not g.done:
+            ev = g.step().events
+            n += len(ev)
+            ids = dec.decode(ev)
+            decoded.append(ids[ids >= 0])
+            if g.t_us <= 40_000:
+                head.append(ev)
+        rates[sens] = n / 2.0
+        want = {tx.led_id for tx in g.transmitters}
+        decoded = np.concatenate(decoded)
+        assert set(decoded.tolist()) >= want
+        # Rare wrong IDs (a noise event inside a word flips a bit) stay below 0.1 % of the decodes.
+        assert np.mean(~np.isin(decoded, list(want))) < 1e-3
+        # The slow reference decoder (Prophesee's acceptance rule) decodes them all in the first 40 ms.
+        ref = prophesee_decode(np.concatenate(head), 1280, 16)
+        assert want <= set(int(v) for v in np.unique(ref) if v >= 0)
     assert rates["high"] > rates["medium"] > rates["low"]
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    gaps=st.lists(st.floats(5.0, 3000.0), min_size=2, max_size=30),
+    e_scene=st.floats(1.0, 3000.0),
+    e_led=st.floats(10.0, 1e5),
+    refr_us=st.floats(0.0, 200.0),
+    windows=st.integers(1, 5),
+    seed=st.integers(0, 2**31 - 1),
+)
+def test_sensor_properties(gaps, e_scene, e_led, refr_us, windows, seed):
+    """For random LED waveforms: sorted output, refractory output a subset (ESIM mode), ESIM invariant."""
+    from dataclasses import replace
+
+    t_edges = np.cumsum(np.asarray(gaps))
+    levels = (np.arange(len(t_edges)) % 2 == 0).astype(np.uint8)
+    t_end = float(t_edges[-1] + 20_000.0)
+    cfg0 = ideal_cfg()
+    ev0, m0 = single_pixel_run(cfg0, e_scene, e_led, t_edges, levels, t_end, windows=windows, seed=seed)
+    assert is_time_sorted(ev0)
+    # ESIM invariant: +-theta per event rebuilds the reference exactly and the settled log intensity
+    # within one threshold.
+    dark = cfg0.e_dark_lux
+    L0 = math.log(e_scene + dark)
+    rec = L0 + cfg0.theta_on_log * np.sum(ev0["p"] == 1) - cfg0.theta_off_log * np.sum(ev0["p"] == 0)
+    assert abs(rec - m0.st_r[0]) < 1e-9
+    L_end = math.log(e_scene + dark + (e_led if levels[-1] else 0.0))
+    assert abs(rec - L_end) <= max(cfg0.theta_on_log, cfg0.theta_off_log) + 1e-9
+    # ESIM refractory: a subset of the events without it.
+    cfg1 = replace(cfg0, mapping=replace(cfg0.mapping, refractory_us_at_zero=refr_us))
+    ev1, _ = single_pixel_run(cfg1, e_scene, e_led, t_edges, levels, t_end, windows=windows, seed=seed)
+    assert is_time_sorted(ev1)
+    s0 = set(map(tuple, np.stack([ev0["t"], ev0["p"]], 1).tolist()))
+    assert len(ev1) <= len(ev0)
+    assert all(tuple(r) in s0 for r in np.stack([ev1["t"], ev1["p"]], 1).tolist())
+
+
+@settings(max_examples=15, deadline=None)
+@given(windows=st.integers(2, 9), seed=st.integers(0, 2**31 - 1), e_scene=st.floats(5.0, 2000.0))
+def test_full_model_windowing_is_invisible(windows, seed, e_scene):
+    """With noise, jitter, hpf and reset refractory on: any cut into windows gives the same bytes."""
+    cfg = SensorConfig(width=4, height=2)
+    rng = np.random.default_rng(seed)
+    t_edges = np.cumsum(rng.uniform(100, 900, 40))
+    levels = (np.arange(40) % 2 == 0).astype(np.uint8)
+    whole, _ = single_pixel_run(cfg, e_scene, 5e4, t_edges, levels, 30_000, windows=1, seed=seed)
+    parts, _ = single_pixel_run(cfg, e_scene, 5e4, t_edges, levels, 30_000, windows=windows, seed=seed)
+    assert len(whole) > 0 and whole.tobytes() == parts.tobytes()

@@ -36,7 +36,7 @@ import math
 import numpy as np
 
 from ._jit import njit
-from .rng import normal, uniform
+from .rng import normal_pair
 
 # Indices into the float64 parameter vector built by evlc_sim.sensor.SensorModel.
 P_E_DARK = 0
@@ -109,39 +109,39 @@ def first_crossing(v0, r0, L, k1, k2, th_on, th_off):
     ustar = -math.log(ratio) / (k1 - k2)
     if ustar <= 0.0:
         return _NO_CROSSING, 0
-    dstar = d_eval(ustar, a, b, k1, k2)
-    if dstar >= th_on:
+    # d is monotone on [0, ustar]: rising towards its maximum (ON, a < 0 < b) or falling towards its
+    # minimum (OFF, b < 0 < a), concave resp. convex there.
+    if b > 0.0:
         level = th_on
         pol = 1
-    elif dstar <= -th_off:
+    else:
         level = -th_off
         pol = 0
-    else:
-        return _NO_CROSSING, 0
-    # Bracketed Newton on [0, ustar]; f = d - level changes sign there and is monotone.
-    lo = 0.0
-    hi = ustar
-    f_lo = d_eval(0.0, a, b, k1, k2) - level
+    # The crossing of a exp(-k1 u) + b (the b term not decaying) comes first: |d| is smaller with the
+    # decay. None there means none at all; otherwise Newton from it climbs monotonically to the root.
     arg = (level - b) / a
-    u = -math.log(arg) / k1 if 0.0 < arg < 1.0 else 0.5 * ustar
-    if not (lo < u < hi):
-        u = 0.5 * (lo + hi)
+    if not 0.0 < arg < 1.0:
+        return _NO_CROSSING, 0
+    u = -math.log(arg) / k1
+    if u >= ustar:
+        return _NO_CROSSING, 0
+    f_lo = a + b - level
     for _ in range(100):
         e1 = math.exp(-k1 * u)
         e2 = math.exp(-k2 * u)
         f = a * e1 + b * e2 - level
         if f == 0.0:
             return u, pol
-        if (f < 0.0) == (f_lo < 0.0):
-            lo = u
-            f_lo = f
-        else:
-            hi = u
+        if (f < 0.0) != (f_lo < 0.0):  # rounding put us past the root: bracket it
+            return _ramp_root(0.0, 0.0, a, b, k1, k2, level, 0.0, u, f_lo, f), pol
         fp = -a * k1 * e1 - b * k2 * e2
-        un = u - f / fp if fp != 0.0 else 0.5 * (lo + hi)
-        if not (lo < un < hi):
-            un = 0.5 * (lo + hi)
-        if abs(un - u) <= 1e-6:
+        un = u - f / fp if fp != 0.0 else ustar
+        if un >= ustar:
+            f_hi = d_eval(ustar, a, b, k1, k2) - level
+            if (f_hi < 0.0) == (f_lo < 0.0):
+                return _NO_CROSSING, 0
+            return _ramp_root(0.0, 0.0, a, b, k1, k2, level, u, ustar, f, f_hi), pol
+        if un - u <= 1e-4:  # the error left after a step below 1e-4 us is of order 1e-8 us
             return un, pol
         u = un
     return u, pol
@@ -201,7 +201,7 @@ def _ramp_root(c, m, a, b, k1, k2, level, lo, hi, f_lo, f_hi):
         un = u - f / fp if fp != 0.0 else 0.5 * (lo + hi)
         if not (lo < un < hi):
             un = 0.5 * (lo + hi)
-        if abs(un - u) <= 1e-6:
+        if abs(un - u) <= 1e-4:
             return un
         u = un
     return u
@@ -248,16 +248,13 @@ def first_crossing_ramp(v0, r0, L0, s, k1, k2, th_on, th_off, U):
 
 @njit
 def _draw_thresholds(i, n, th_on_px, th_off_px, params, key):
+    """ON and OFF thresholds of pixel ``i`` for its crossing number ``n`` (fixed pattern x temporal noise)."""
     sig = params[P_SIGMA_THETA]
     lo = params[P_MIN_THETA_FRAC]
     if sig == 0.0:
         return th_on_px[i], th_off_px[i]
-    u1 = max(uniform(key, np.uint64(2 * i), np.uint64(n)), 1e-300)
-    u2 = uniform(key, np.uint64(2 * i + 1), np.uint64(n))
-    rad = math.sqrt(-2.0 * math.log(u1))
-    f_on = max(lo, 1.0 + sig * rad * math.cos(2.0 * math.pi * u2))
-    f_off = max(lo, 1.0 + sig * rad * math.sin(2.0 * math.pi * u2))
-    return th_on_px[i] * f_on, th_off_px[i] * f_off
+    g_on, g_off = normal_pair(key, np.uint64(2 * i), np.uint64(n))
+    return th_on_px[i] * max(lo, 1.0 + sig * g_on), th_off_px[i] * max(lo, 1.0 + sig * g_off)
 
 
 @njit
@@ -338,7 +335,6 @@ def pixel_window_kernel(
     jit = params[P_LATENCY_JITTER]
     dark = params[P_E_DARK]
     floor = params[P_MIN_THETA_FRAC]
-    npix_total = np.uint64(st_t.shape[0])
     span = t1 - t0
     cursor = np.empty(64, dtype=np.int64)
     level = np.empty(64, dtype=np.uint8)
@@ -424,7 +420,7 @@ def pixel_window_kernel(
                         break
                     stamp = tc + lat
                     if jit > 0.0:
-                        stamp += jit * normal(key, npix_total * np.uint64(2) + np.uint64(i), np.uint64(n))
+                        stamp += jit * normal_pair(key, np.uint64(2 * i + 1), np.uint64(n))[0]
                     if stamp < tc:
                         stamp = tc
                     out_t[n_out] = np.int64(math.floor(stamp))

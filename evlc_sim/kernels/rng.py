@@ -46,6 +46,40 @@ def normal(key, stream, counter):
     return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
 
 
+def _quantile_table(n: int = 4096, u_min: float = 1e-4) -> np.ndarray:
+    """Standard normal quantiles at ``n + 1`` equally spaced probabilities in ``[u_min, 1 - u_min]``."""
+    from statistics import NormalDist
+
+    nd = NormalDist()
+    u = np.linspace(u_min, 1.0 - u_min, n + 1)
+    return np.array([nd.inv_cdf(float(x)) for x in u])
+
+
+#: Quantile table of :func:`normal_pair` (4096 bins, linear inside a bin, tails clipped at 3.72 sigma).
+_QTABLE = _quantile_table()
+_QBINS = 4096
+
+
+@njit
+def _q(bits32):
+    """Normal deviate from 32 random bits: 12 select the quantile bin, 20 interpolate inside it."""
+    k = bits32 >> np.uint64(20)
+    f = float(bits32 & np.uint64(0xFFFFF)) * (1.0 / 1048576.0)
+    return _QTABLE[k] + f * (_QTABLE[k + 1] - _QTABLE[k])
+
+
+@njit
+def normal_pair(key, stream, counter):
+    """Two independent approximately normal deviates from one hash of (key, stream, counter).
+
+    The quantile function is tabulated (4096 bins, linear interpolation), so the deviates are exact to
+    about 1e-3 sigma in the body and clipped at 3.72 sigma: cheap draws for per-event noise, where only
+    the first moments and the shape near the mean matter.
+    """
+    z = mix64(np.uint64(key) ^ mix64(np.uint64(stream) * _GOLDEN + np.uint64(counter)))
+    return _q(z & np.uint64(0xFFFFFFFF)), _q(z >> np.uint64(32))
+
+
 @njit
 def _normal_array(key, stream, counters, out):
     for i in range(counters.shape[0]):
