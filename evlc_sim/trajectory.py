@@ -1,25 +1,384 @@
-"""Camera trajectories: world-from-body poses as a function of time (microseconds).
+"""Camera trajectories: world-from-body poses and twists as functions of time (microseconds).
 
-Only the tripod trajectory exists so far; hand-held trajectories (translation, rotation, free walks with
-gait bounce and tremor) implement the same :class:`Trajectory` interface.
+A trajectory is designed for the *event camera* (its optical centre and viewing direction) and reported for
+the motion-capture rigid body: ``pose(t) = T_world_cam(t) @ inv(T_body_cam)``. Kinds (paper Sec. 3.2):
+
+- ``static``: a tripod at ``distance_m`` from ``target_m`` at ``azimuth_deg`` / ``elevation_deg``; exactly
+  constant (``is_static``), so the generator can reuse LED footprints.
+- ``translation-z``: hand-held walk along the optic axis towards the target, ``start_distance_m`` (15 m) to
+  ``end_distance_m`` (2 m) at ``speed_m_s``, starting from rest; if the sequence is longer than the walk the
+  person walks back (smooth turns), like a ping-pong.
+- ``translation-xyz``: three equal phases translating along the camera's X (right), Y (down) and Z (optic
+  axis) of the start pose by ``amplitude_m``, whole oscillation cycles under a smooth window, re-aiming at
+  the target.
+- ``rotation``: standing ``distance_m`` from floor markers, rotating the camera about its centre: yaw, pitch
+  and roll oscillations of ``rotation_amplitude_deg`` at ``rotation_rate_hz``.
+- ``dynamic``: a free walk at ``speed_m_s`` through ``waypoints_m``, or through seeded random waypoints in
+  the ``room_m`` rectangle that keep ``clearance_m`` from the walls and the ``obstacles_m`` rectangles,
+  looking at the nearest of ``look_targets_m`` ahead (else ahead, slightly down).
+
+Every hand-held kind adds, from :class:`HandConfig`: slow hand sway of position and angle (0.2-1 Hz), hand
+tremor of the angles (8-12 Hz, sub-degree) and, for the walking kinds (``translation-*``, ``dynamic``), the
+gait's vertical bounce at the step frequency. All components are C2 or smoother (quintic B-splines, sums of
+sinusoids, closed-form profiles), and the twists are their analytic derivatives.
+
+Orientation: yaw ``psi`` (about world z, 0 = looking along +x), pitch ``theta`` (positive = looking up) and
+roll ``phi`` (right-handed about the optic axis), ``R_world_cam = Rz(psi) Ry(-theta) Rx(phi) C0`` with ``C0``
+mapping the OpenCV camera (x right, y down, z forward) to (forward = +x, left = +y, up = +z). For zero roll
+the image's up direction is world up (image y points down).
 """
 
 from __future__ import annotations
 
-from typing import Protocol
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Literal, Protocol
 
 import numpy as np
+from scipy.interpolate import BSpline, make_interp_spline
+
+from .errors import EvlcError
+from .geometry import invert
+
+TrajectoryKind = Literal["static", "translation-z", "translation-xyz", "rotation", "dynamic"]
+WALKING_KINDS = ("translation-z", "translation-xyz", "dynamic")
+
+#: OpenCV camera axes expressed in the (forward, left, up) frame: columns are cam x, y, z.
+_C0 = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+_PAD_S = 1.0  # time margin beyond [0, duration] over which spline-based paths are defined
+_CTRL_HZ = 50.0  # control-point rate of the quintic splines of walking paths
 
 
 class Trajectory(Protocol):
-    """Anything that gives body poses at given times."""
+    """Anything that gives body poses and twists at given times."""
 
     #: True when the pose never changes (lets the generator reuse LED footprints).
     is_static: bool
 
     def pose(self, t_us: np.ndarray) -> np.ndarray:
-        """(N, 4, 4) world-from-body transforms at (N,) times in microseconds."""
+        """(N, 4, 4) float64 world-from-body transforms at (N,) times in microseconds."""
         ...
+
+    def twist(self, t_us: np.ndarray) -> np.ndarray:
+        """(N, 6) float64: [0:3] body angular velocity in the world frame (rad/s), [3:6] linear velocity of
+        the body origin in the world frame (m/s)."""
+        ...
+
+
+@dataclass(frozen=True)
+class HandConfig:
+    """Hand-held perturbations on top of the designed motion.
+
+    Attributes:
+        tremor_rms_deg: RMS of the hand tremor per rotation axis (yaw, pitch, roll), degrees.
+        tremor_hz: frequency band of the tremor, Hz (three sinusoids per axis drawn in it).
+        sway_rms_deg: RMS of the slow angular sway per axis, degrees.
+        sway_rms_m: RMS of the slow position sway per world axis, metres.
+        sway_hz: frequency band of the sway, Hz.
+        bounce_m: peak vertical gait bounce while walking, metres.
+        step_hz: step frequency of the gait (bounce frequency), Hz.
+    """
+
+    tremor_rms_deg: float = 0.08
+    tremor_hz: tuple[float, float] = (8.0, 12.0)
+    sway_rms_deg: float = 0.3
+    sway_rms_m: float = 0.005
+    sway_hz: tuple[float, float] = (0.2, 1.0)
+    bounce_m: float = 0.012
+    step_hz: float = 1.9
+
+
+@dataclass(frozen=True)
+class TrajectoryConfig:
+    """Where the recorder goes (the ``trajectory:`` section of a scenario).
+
+    Attributes:
+        kind: the motion scenario (see the module docstring).
+        target_m: world point (metres) the camera looks at (static, translation, rotation).
+        distance_m: camera centre to target for static, translation-xyz (start) and rotation, metres.
+        azimuth_deg: direction from the target to the camera about world z: 0 = along +y, 90 = along +x.
+        elevation_deg: angle of the camera above the target as seen from it (negative = below).
+        roll_deg: constant roll about the optic axis, degrees.
+        start_distance_m: translation-z: first distance to the target, metres.
+        end_distance_m: translation-z: nearest distance, metres.
+        turn_s: translation-z: time (about) from a standstill to 90 % of ``speed_m_s`` at the ends, s.
+        amplitude_m: translation-xyz: peak displacement along the start camera's X, Y, Z, metres.
+        speed_m_s: walking speed (translation-z, dynamic; the mean target speed of translation-xyz), m/s.
+        rotation_amplitude_deg: rotation: peak yaw, pitch and roll about the camera centre, degrees.
+        rotation_rate_hz: rotation: oscillation frequency of yaw, pitch and roll, Hz.
+        room_m: dynamic: walkable room rectangle (x_min, y_min, x_max, y_max) in world metres.
+        obstacles_m: dynamic: rectangles (x_min, y_min, x_max, y_max) the walk must avoid (boxes, tables).
+        clearance_m: dynamic: distance kept from walls and obstacles by the waypoints and the straight legs
+            between them; the smoothed path keeps at least half of it (checked).
+        waypoints_m: dynamic: (x, y) points walked through in order; empty = seeded random waypoints.
+        waypoint_spacing_m: dynamic: range of distances between random waypoints, metres.
+        eye_height_m: dynamic: height of the camera centre above the floor, metres.
+        look_targets_m: dynamic: world points to look at (e.g. the LED-carrying objects).
+        look_cone_deg: dynamic: a target is looked at only within this angle of the walking direction.
+        look_range_m: dynamic: and only within this horizontal distance, metres.
+        look_ahead_pitch_deg: dynamic: pitch when no target qualifies (looking ahead), degrees.
+        hand: hand-held perturbations (not applied to ``static``).
+    """
+
+    kind: TrajectoryKind = "static"
+    target_m: tuple[float, float, float] = (0.0, 0.0, 1.5)
+    distance_m: float = 3.0
+    azimuth_deg: float = 0.0
+    elevation_deg: float = 0.0
+    roll_deg: float = 0.0
+    start_distance_m: float = 15.0
+    end_distance_m: float = 2.0
+    turn_s: float = 1.0
+    amplitude_m: tuple[float, float, float] = (1.0, 0.5, 1.0)
+    speed_m_s: float = 1.2
+    rotation_amplitude_deg: tuple[float, float, float] = (25.0, 15.0, 20.0)
+    rotation_rate_hz: tuple[float, float, float] = (0.25, 0.2, 0.3)
+    room_m: tuple[float, float, float, float] = (-7.5, 0.0, 7.5, 10.0)
+    obstacles_m: tuple[tuple[float, float, float, float], ...] = ()
+    clearance_m: float = 0.6
+    waypoints_m: tuple[tuple[float, float], ...] = ()
+    waypoint_spacing_m: tuple[float, float] = (2.0, 4.0)
+    eye_height_m: float = 1.4
+    look_targets_m: tuple[tuple[float, float, float], ...] = ()
+    look_cone_deg: float = 70.0
+    look_range_m: float = 6.0
+    look_ahead_pitch_deg: float = -10.0
+    hand: HandConfig = field(default_factory=HandConfig)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Orientation helpers
+
+
+def view_direction(azimuth_deg: float, elevation_deg: float) -> np.ndarray:
+    """(3,) unit vector from the target towards the camera (0 azimuth = +y, positive elevation = above)."""
+    az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
+    return np.array([np.sin(az) * np.cos(el), np.cos(az) * np.cos(el), np.sin(el)])
+
+
+def _aim(d: np.ndarray, d_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Yaw and pitch (rad) of viewing directions ``d`` (N, 3) and their rates from ``d_dot`` (N, 3)."""
+    rho2 = d[:, 0] ** 2 + d[:, 1] ** 2
+    rho = np.sqrt(rho2)
+    yaw = np.arctan2(d[:, 1], d[:, 0])
+    pitch = np.arctan2(d[:, 2], rho)
+    yaw_dot = (d[:, 0] * d_dot[:, 1] - d[:, 1] * d_dot[:, 0]) / rho2
+    rho_dot = (d[:, 0] * d_dot[:, 0] + d[:, 1] * d_dot[:, 1]) / rho
+    pitch_dot = (rho * d_dot[:, 2] - d[:, 2] * rho_dot) / (rho2 + d[:, 2] ** 2)
+    return yaw, pitch, yaw_dot, pitch_dot
+
+
+def rotation_from_angles(yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) ``R_world_cam`` from (N,) yaw, pitch, roll in radians (module docstring convention)."""
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    cp, sp = np.cos(pitch), np.sin(pitch)
+    cr, sr = np.cos(roll), np.sin(roll)
+    n = len(yaw)
+    R = np.empty((n, 3, 3))
+    # Rz(yaw) @ Ry(-pitch) @ Rx(roll), multiplied out.
+    R[:, 0, 0] = cy * cp
+    R[:, 0, 1] = -sy * cr - cy * sp * sr
+    R[:, 0, 2] = sy * sr - cy * sp * cr
+    R[:, 1, 0] = sy * cp
+    R[:, 1, 1] = cy * cr - sy * sp * sr
+    R[:, 1, 2] = -cy * sr - sy * sp * cr
+    R[:, 2, 0] = sp
+    R[:, 2, 1] = cp * sr
+    R[:, 2, 2] = cp * cr
+    return R @ _C0
+
+
+def angular_velocity(yaw: np.ndarray, pitch: np.ndarray, rates: np.ndarray) -> np.ndarray:
+    """(N, 3) world-frame angular velocity (rad/s) of :func:`rotation_from_angles` given (N, 3) angle rates."""
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    cp, sp = np.cos(pitch), np.sin(pitch)
+    yd, pd, rd = rates[:, 0], rates[:, 1], rates[:, 2]
+    # yaw about z, then -pitch about the yawed y axis, then roll about the forward axis.
+    return np.stack([-sy * -pd + cy * cp * rd, cy * -pd + sy * cp * rd, yd + sp * rd], axis=1)
+
+
+def look_at_angles(eye: np.ndarray, target: np.ndarray) -> tuple[float, float]:
+    """Yaw and pitch (rad) of a camera at ``eye`` (3,) looking at ``target`` (3,)."""
+    d = (np.asarray(target, float) - np.asarray(eye, float))[None]
+    yaw, pitch, _, _ = _aim(d, np.zeros_like(d))
+    return float(yaw[0]), float(pitch[0])
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Smooth signals: callables t_s (N,) -> (value (N, D), derivative (N, D))
+
+Signal = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class _Sines:
+    """Sum of sinusoids per output dimension: ``amp`` (K, D), ``freq_hz`` (K, D), ``phase`` (K, D)."""
+
+    amp: np.ndarray
+    freq_hz: np.ndarray
+    phase: np.ndarray
+
+    @staticmethod
+    def random(rng: np.random.Generator, dims: int, rms: float, band_hz: tuple[float, float],
+               k: int = 3) -> "_Sines":
+        """``k`` sinusoids per dimension, equal amplitudes giving ``rms``, frequencies uniform in ``band_hz``."""
+        freq = rng.uniform(band_hz[0], band_hz[1], (k, dims))
+        phase = rng.uniform(0.0, 2 * np.pi, (k, dims))
+        amp = np.full((k, dims), rms * np.sqrt(2.0 / k))
+        return _Sines(amp, freq, phase)
+
+    def concat(self, other: "_Sines") -> "_Sines":
+        """One bank evaluating both sums (fewer passes)."""
+        return _Sines(np.concatenate([self.amp, other.amp]), np.concatenate([self.freq_hz, other.freq_hz]),
+                      np.concatenate([self.phase, other.phase]))
+
+    def peak(self) -> np.ndarray:
+        """(D,) bound on the absolute value per dimension."""
+        return np.abs(self.amp).sum(axis=0)
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k, d = self.amp.shape
+        w = (2 * np.pi * self.freq_hz).ravel()
+        arg = np.multiply.outer(t, w)
+        arg += self.phase.ravel()
+        # (K*D, D) matrices summing the K components of each dimension, weighted by amplitude (and w).
+        sel = np.tile(np.eye(d), (k, 1))
+        a = self.amp.ravel()[:, None] * sel
+        return np.sin(arg) @ a, np.cos(arg) @ (w[:, None] * a)
+
+
+@dataclass(frozen=True)
+class _Const:
+    value: np.ndarray  # (D,)
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        v = np.broadcast_to(self.value, (len(t), len(self.value))).copy()
+        return v, np.zeros_like(v)
+
+
+class _Spline:
+    """A B-spline in time (seconds) and its exact derivative."""
+
+    def __init__(self, spl: BSpline) -> None:
+        self.spl = spl
+        self.der = spl.derivative()
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.spl(t), self.der(t)
+
+
+@dataclass(frozen=True)
+class _Line:
+    """``origin + offset(t) * direction`` with a scalar offset signal."""
+
+    origin: np.ndarray
+    direction: np.ndarray
+    offset: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        s, s_dot = self.offset(t)
+        return self.origin + s[:, None] * self.direction, s_dot[:, None] * self.direction
+
+
+@dataclass(frozen=True)
+class _PingPong:
+    """Distance going smoothly from ``d0`` to ``d1`` and back, from rest, peak speed ``speed``.
+
+    ``d(t) = d0 + (d1 - d0) f(theta)`` with ``f = (arccos(c cos theta) - g0) / (pi - 2 g0)``, ``g0 =
+    arccos(c)``, ``theta = omega t``: a triangle wave whose corners are rounded (C-infinity for c < 1). The
+    speed is largest (``speed``) mid-leg and falls to zero at the ends over about ``turn_s``.
+    """
+
+    d0: float
+    d1: float
+    c: float
+    omega: float
+
+    @staticmethod
+    def make(d0: float, d1: float, speed: float, turn_s: float) -> "_PingPong":
+        length = abs(d1 - d0)
+        theta1 = np.pi * turn_s * speed / length  # phase at turn_s (omega ~ pi speed / length for c ~ 1)
+        # speed ratio sin(th) / sqrt(1 - c^2 cos^2 th) = 0.9 at th = theta1
+        c2 = (1 - np.sin(theta1) ** 2 / 0.81) / max(np.cos(theta1) ** 2, 1e-12) if theta1 < np.pi / 2 else 0.0
+        c = float(np.sqrt(np.clip(c2, 0.25, 1 - 1e-9)))
+        g0 = float(np.arccos(c))
+        omega = speed * (np.pi - 2 * g0) / (c * length)
+        return _PingPong(d0, d1, c, omega)
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        th = self.omega * t
+        g0 = np.arccos(self.c)
+        scale = (self.d1 - self.d0) / (np.pi - 2 * g0)
+        cos_th = np.cos(th)
+        f = np.arccos(self.c * cos_th) - g0
+        f_dot = self.c * np.sin(th) * self.omega / np.sqrt(1 - (self.c * cos_th) ** 2)
+        return self.d0 + scale * f, scale * f_dot
+
+
+@dataclass(frozen=True)
+class _AxisPhases:
+    """translation-xyz: offset along axis k in phase k of ``n_phases`` equal phases over ``duration_s``.
+
+    In each phase ``offset = A sin(2 pi n tau) sin^2(pi tau)`` with ``tau`` in [0, 1]: value, velocity and
+    acceleration are zero at the phase boundaries, so the whole path is C2.
+    """
+
+    origin: np.ndarray  # (3,)
+    axes: np.ndarray  # (3, 3): rows are the world directions of X, Y, Z
+    amplitude: np.ndarray  # (3,) coefficient A (the peak displacement is A times the window's peak)
+    cycles: np.ndarray  # (3,) int
+    duration_s: float
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        tp = self.duration_s / 3
+        pos = np.broadcast_to(self.origin, (len(t), 3)).copy()
+        vel = np.zeros((len(t), 3))
+        for k in range(3):
+            tau = (t - k * tp) / tp
+            inside = (tau > 0) & (tau < 1)
+            if not inside.any() or self.amplitude[k] == 0:
+                continue
+            tau = tau[inside]
+            a, n = self.amplitude[k], self.cycles[k]
+            s1, c1 = np.sin(2 * np.pi * n * tau), np.cos(2 * np.pi * n * tau)
+            w, w_dot = np.sin(np.pi * tau) ** 2, np.pi * np.sin(2 * np.pi * tau)
+            off = a * s1 * w
+            off_dot = a * (2 * np.pi * n * c1 * w + s1 * w_dot) / tp
+            pos[inside] += off[:, None] * self.axes[k]
+            vel[inside] += off_dot[:, None] * self.axes[k]
+        return pos, vel
+
+
+@dataclass(frozen=True)
+class _AimAt:
+    """Yaw and pitch aiming from an eye signal at a fixed target, plus a constant roll."""
+
+    eye: Signal
+    target: np.ndarray
+    roll: float
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        p, v = self.eye(t)
+        yaw, pitch, yd, pd = _aim(self.target - p, -v)
+        roll = np.full(len(t), self.roll)
+        return np.stack([yaw, pitch, roll], 1), np.stack([yd, pd, np.zeros(len(t))], 1)
+
+
+@dataclass(frozen=True)
+class _Add:
+    parts: tuple[Signal, ...]
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        vals = [p(t) for p in self.parts]
+        return sum(v for v, _ in vals), sum(d for _, d in vals)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Trajectories
+
+
+def _times_s(t_us: np.ndarray) -> np.ndarray:
+    return np.atleast_1d(np.asarray(t_us, dtype=np.float64)) * 1e-6
 
 
 class StaticTrajectory:
@@ -33,3 +392,297 @@ class StaticTrajectory:
     def pose(self, t_us: np.ndarray) -> np.ndarray:
         t = np.atleast_1d(np.asarray(t_us))
         return np.repeat(self.T_world_body[None], len(t), axis=0)
+
+    def twist(self, t_us: np.ndarray) -> np.ndarray:
+        return np.zeros((len(np.atleast_1d(np.asarray(t_us))), 6))
+
+
+class HandHeldTrajectory:
+    """Camera centre ``eye(t)`` and angles ``angles(t)`` (yaw, pitch, roll), mapped to the body.
+
+    Args:
+        eye: signal of the camera centre (N, 3) in world metres.
+        angles: signal of (yaw, pitch, roll) in radians (N, 3).
+        body_from_cam: (4, 4) ``T_body_cam``.
+    """
+
+    is_static = False
+
+    def __init__(self, eye: Signal, angles: Signal, body_from_cam: np.ndarray) -> None:
+        self.eye = eye
+        self.angles = angles
+        self.body_from_cam = np.asarray(body_from_cam, np.float64)
+        self._cam_from_body = invert(self.body_from_cam)
+
+    def camera_pose_twist(self, t_us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(N, 4, 4) ``T_world_cam`` and (N, 6) camera twist (world angular velocity, camera-centre velocity)."""
+        t = _times_s(t_us)
+        p, v = self.eye(t)
+        a, a_dot = self.angles(t)
+        T = np.zeros((len(t), 4, 4))
+        T[:, :3, :3] = rotation_from_angles(a[:, 0], a[:, 1], a[:, 2])
+        T[:, :3, 3] = p
+        T[:, 3, 3] = 1.0
+        w = angular_velocity(a[:, 0], a[:, 1], a_dot)
+        return T, np.concatenate([w, v], axis=1)
+
+    def pose_twist(self, t_us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Both :meth:`pose` and :meth:`twist` in one evaluation."""
+        T, tw = self.camera_pose_twist(t_us)
+        r = T[:, :3, :3] @ self._cam_from_body[:3, 3]  # camera centre -> body origin, world frame
+        tw[:, 3:] += np.cross(tw[:, :3], r)
+        return T @ self._cam_from_body, tw
+
+    def pose(self, t_us: np.ndarray) -> np.ndarray:
+        T, _ = self.camera_pose_twist(t_us)
+        return T @ self._cam_from_body
+
+    def twist(self, t_us: np.ndarray) -> np.ndarray:
+        return self.pose_twist(t_us)[1]
+
+
+def camera_pose(traj: Trajectory, t_us: np.ndarray, body_from_cam: np.ndarray) -> np.ndarray:
+    """(N, 4, 4) world-from-camera poses of a camera mounted at ``body_from_cam`` on ``traj``'s body."""
+    return traj.pose(t_us) @ np.asarray(body_from_cam, np.float64)
+
+
+def camera_twist(traj: Trajectory, t_us: np.ndarray, body_from_cam: np.ndarray) -> np.ndarray:
+    """(N, 6) twist of a camera at ``body_from_cam``: world angular velocity and camera-centre velocity."""
+    T = traj.pose(t_us)
+    tw = traj.twist(t_us)
+    r = T[:, :3, :3] @ np.asarray(body_from_cam, np.float64)[:3, 3]
+    out = tw.copy()
+    out[:, 3:] += np.cross(tw[:, :3], r)
+    return out
+
+
+def sample_poses(traj: Trajectory, duration_s: float, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """Body poses on a regular clock (motion capture): (P,) int64 t_us from 0 and (P, 4, 4) poses."""
+    t = np.arange(0, int(round(duration_s * 1e6)), 1e6 / rate_hz).round().astype(np.int64)
+    return t, traj.pose(t)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Builders
+
+
+def _check(cond: bool, msg: str) -> None:
+    if not cond:
+        raise EvlcError(f"trajectory: {msg}")
+
+
+def _hand(cfg: HandConfig, rng: np.random.Generator, walking: bool) -> tuple[list[Signal], list[Signal]]:
+    """Position and angle perturbation signals (drawn in a fixed order from ``rng``)."""
+    tremor = _Sines.random(rng, 3, np.radians(cfg.tremor_rms_deg), cfg.tremor_hz)
+    sway_ang = _Sines.random(rng, 3, np.radians(cfg.sway_rms_deg), cfg.sway_hz)
+    sway_pos = _Sines.random(rng, 3, cfg.sway_rms_m, cfg.sway_hz)
+    bounce_phase = rng.uniform(0, 2 * np.pi)
+    pos = sway_pos
+    if walking and cfg.bounce_m > 0:
+        pos = pos.concat(_Sines(np.array([[0.0, 0.0, cfg.bounce_m]]), np.full((1, 3), cfg.step_hz),
+                                np.full((1, 3), bounce_phase)))
+    return [pos], [tremor.concat(sway_ang)]
+
+
+def _fit_quintic(t: np.ndarray, values: np.ndarray) -> _Spline:
+    return _Spline(make_interp_spline(t, values, k=5))
+
+
+def make_trajectory(cfg: TrajectoryConfig, duration_s: float, rng: np.random.Generator,
+                    body_from_cam: np.ndarray) -> Trajectory:
+    """Build the trajectory of ``cfg`` over ``[0, duration_s]``.
+
+    Args:
+        cfg: the trajectory config.
+        duration_s: sequence length in seconds (the path is defined, smoothly, a little beyond it).
+        rng: the source of every random draw (same state -> same trajectory).
+        body_from_cam: (4, 4) ``T_body_cam`` of the event camera.
+
+    Raises:
+        EvlcError: for impossible geometry (e.g. zero distances, waypoints inside obstacles).
+    """
+    _check(duration_s > 0, f"duration must be positive, got {duration_s}")
+    target = np.asarray(cfg.target_m, np.float64)
+    roll = np.radians(cfg.roll_deg)
+    body_from_cam = np.asarray(body_from_cam, np.float64)
+    u = view_direction(cfg.azimuth_deg, cfg.elevation_deg)
+    _check(abs(cfg.elevation_deg) < 89.0, f"elevation_deg must be within (-89, 89), got {cfg.elevation_deg}")
+    if cfg.kind == "static":
+        _check(cfg.distance_m > 0, f"distance_m must be positive, got {cfg.distance_m}")
+        eye = target + cfg.distance_m * u
+        yaw, pitch = look_at_angles(eye, target)
+        T = np.eye(4)
+        T[:3, :3] = rotation_from_angles(np.array([yaw]), np.array([pitch]), np.array([roll]))[0]
+        T[:3, 3] = eye
+        return StaticTrajectory(T @ invert(body_from_cam))
+
+    pos_pert, ang_pert = _hand(cfg.hand, rng, walking=cfg.kind in WALKING_KINDS)
+    if cfg.kind == "translation-z":
+        _check(cfg.start_distance_m > 0 and cfg.end_distance_m > 0 and cfg.start_distance_m != cfg.end_distance_m,
+               f"start_distance_m and end_distance_m must be positive and differ, got {cfg.start_distance_m}, "
+               f"{cfg.end_distance_m}")
+        _check(cfg.speed_m_s > 0 and cfg.turn_s > 0, "speed_m_s and turn_s must be positive")
+        eye: Signal = _Line(target, u, _PingPong.make(cfg.start_distance_m, cfg.end_distance_m, cfg.speed_m_s,
+                                                      cfg.turn_s))
+        angles: Signal = _AimAt(eye, target, roll)
+    elif cfg.kind == "translation-xyz":
+        _check(cfg.distance_m > max(cfg.amplitude_m[2], 0) + 0.3,
+               f"distance_m ({cfg.distance_m}) must exceed the Z amplitude ({cfg.amplitude_m[2]}) by 0.3 m")
+        _check(min(cfg.amplitude_m) >= 0, f"amplitude_m must be non-negative, got {cfg.amplitude_m}")
+        yaw, pitch = look_at_angles(target + cfg.distance_m * u, target)
+        R0 = rotation_from_angles(np.array([yaw]), np.array([pitch]), np.array([roll]))[0]
+        amp = np.asarray(cfg.amplitude_m, np.float64)
+        tp = duration_s / 3
+        cycles = np.maximum(1, np.round(cfg.speed_m_s * tp / np.maximum(4 * amp, 1e-9))).astype(np.int64)
+        tau = np.linspace(0.0, 1.0, 20001)
+        peak = np.array([np.abs(np.sin(2 * np.pi * n * tau) * np.sin(np.pi * tau) ** 2).max() for n in cycles])
+        eye = _AxisPhases(target + cfg.distance_m * u, R0.T.copy(), amp / peak, cycles, duration_s)
+        angles = _AimAt(eye, target, roll)
+    elif cfg.kind == "rotation":
+        _check(cfg.distance_m > 0, f"distance_m must be positive, got {cfg.distance_m}")
+        eye_pt = target + cfg.distance_m * u
+        yaw, pitch = look_at_angles(eye_pt, target)
+        amp = np.radians(np.asarray(cfg.rotation_amplitude_deg, np.float64))
+        freq = np.asarray(cfg.rotation_rate_hz, np.float64)
+        phase = rng.uniform(0, 2 * np.pi, 3)
+        eye = _Const(eye_pt)
+        angles = _Add((_Const(np.array([yaw, pitch, roll])), _Sines(amp[None], freq[None], phase[None])))
+    elif cfg.kind == "dynamic":
+        eye, angles = _dynamic(cfg, duration_s, rng)
+    else:  # pragma: no cover - guarded by the Literal in the config loader
+        raise EvlcError(f"trajectory: unknown kind {cfg.kind!r}")
+    return HandHeldTrajectory(_Add((eye, *pos_pert)), _Add((angles, *ang_pert)), body_from_cam)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Dynamic free walks
+
+
+class _FreeSpace:
+    """The walkable area: inside ``room`` shrunk by ``margin``, outside ``obstacles`` grown by ``margin``."""
+
+    def __init__(self, room: tuple[float, float, float, float], obstacles: np.ndarray, margin: float) -> None:
+        self.room = np.asarray(room, np.float64)
+        self.obstacles = obstacles
+        self.margin = margin
+
+    def contains(self, xy: np.ndarray) -> np.ndarray:
+        """(N,) bool for (N, 2) points."""
+        m = self.margin
+        x, y = xy[:, 0], xy[:, 1]
+        ok = (x >= self.room[0] + m) & (x <= self.room[2] - m) & (y >= self.room[1] + m) & (y <= self.room[3] - m)
+        for ob in self.obstacles:
+            ok &= ~((x > ob[0] - m) & (x < ob[2] + m) & (y > ob[1] - m) & (y < ob[3] + m))
+        return ok
+
+    def segment_free(self, a: np.ndarray, b: np.ndarray, step_m: float = 0.05) -> bool:
+        n = max(2, int(np.ceil(np.linalg.norm(b - a) / step_m)) + 1)
+        return bool(self.contains(a + np.linspace(0, 1, n)[:, None] * (b - a)).all())
+
+
+def _random_waypoints(cfg: TrajectoryConfig, free: _FreeSpace, length_m: float,
+                      rng: np.random.Generator) -> np.ndarray:
+    """Seeded random walk of waypoints in ``free`` whose straight legs total at least ``length_m``."""
+    room = free.room
+    for _ in range(1000):
+        p = rng.uniform(room[:2], room[2:])
+        if free.contains(p[None])[0]:
+            break
+    else:
+        raise EvlcError("trajectory.room_m: no free space for the walk; reduce clearance_m or obstacles_m")
+    pts = [p]
+    heading = rng.uniform(-np.pi, np.pi)
+    total = 0.0
+    lo, hi = cfg.waypoint_spacing_m
+    while total < length_m or len(pts) < 4:
+        for attempt in range(300):
+            max_turn = np.radians(60.0 + 120.0 * min(1.0, attempt / 150))
+            h = heading + rng.uniform(-max_turn, max_turn)
+            step = rng.uniform(lo, hi)
+            q = pts[-1] + step * np.array([np.cos(h), np.sin(h)])
+            if free.contains(q[None])[0] and free.segment_free(pts[-1], q):
+                pts.append(q)
+                heading, total = h, total + step
+                break
+        else:
+            raise EvlcError("trajectory: the random walk got stuck; widen room_m, reduce obstacles_m or "
+                            "clearance_m, or shorten waypoint_spacing_m")
+    return np.array(pts)
+
+
+def _dynamic(cfg: TrajectoryConfig, duration_s: float, rng: np.random.Generator) -> tuple[Signal, Signal]:
+    """Eye and angle signals of a free walk (see :class:`TrajectoryConfig`)."""
+    _check(cfg.speed_m_s > 0, f"speed_m_s must be positive, got {cfg.speed_m_s}")
+    room = cfg.room_m
+    _check(room[2] - room[0] > 2 * cfg.clearance_m and room[3] - room[1] > 2 * cfg.clearance_m,
+           f"room_m {room} is too small for clearance_m {cfg.clearance_m}")
+    lo, hi = cfg.waypoint_spacing_m
+    _check(0 < lo <= hi, f"waypoint_spacing_m must be 0 < min <= max, got {cfg.waypoint_spacing_m}")
+    obstacles = np.asarray(cfg.obstacles_m, np.float64).reshape(-1, 4)
+    free = _FreeSpace(room, obstacles, cfg.clearance_m)
+    path_free = _FreeSpace(room, obstacles, cfg.clearance_m / 2)
+    v = cfg.speed_m_s
+    need_m = v * (duration_s + 2 * _PAD_S)
+    user = len(cfg.waypoints_m) > 0
+    for attempt in range(30):
+        if user:
+            pts = np.asarray(cfg.waypoints_m, np.float64)
+            _check(pts.ndim == 2 and pts.shape[1] == 2 and len(pts) >= 2,
+                   "waypoints_m must list at least 2 (x, y) points")
+            bad = np.flatnonzero(~free.contains(pts))
+            _check(len(bad) == 0, f"waypoints_m[{bad[0] if len(bad) else 0}] is outside the room or within "
+                                  f"clearance_m of an obstacle")
+        else:
+            pts = _random_waypoints(cfg, free, need_m * 1.1, rng)
+        chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        _check(np.all(np.diff(chord) > 1e-6), "waypoints_m has repeated consecutive points")
+        curve = make_interp_spline(chord, pts, k=3, bc_type="natural") if len(pts) > 2 else \
+            make_interp_spline(chord, pts, k=1)
+        # Arc length of the smoothed curve, then time = arc length / speed (the walk starts _PAD_S early).
+        ud = np.linspace(0.0, chord[-1], max(2000, int(chord[-1] * 100)))
+        sd = np.concatenate([[0.0], np.cumsum(
+            0.5 * (np.linalg.norm(curve(ud[1:], 1), axis=1) + np.linalg.norm(curve(ud[:-1], 1), axis=1))
+            * np.diff(ud))])
+        if sd[-1] < need_m:
+            _check(not user, f"waypoints_m path is {sd[-1]:.1f} m long; a {duration_s:g} s walk at "
+                             f"{v:g} m/s needs {need_m:.1f} m (with {_PAD_S:g} s margins): add waypoints")
+            continue
+        t_ctrl = np.arange(-_PAD_S, duration_s + _PAD_S + 1e-9, 1.0 / _CTRL_HZ)
+        u_ctrl = np.interp(v * (t_ctrl + _PAD_S), sd, ud)
+        xyz = np.concatenate([curve(u_ctrl), np.full((len(t_ctrl), 1), cfg.eye_height_m)], axis=1)
+        eye = _fit_quintic(t_ctrl, xyz)
+        t_chk = np.linspace(0.0, duration_s, max(200, int(duration_s * 100)))
+        if path_free.contains(eye(t_chk)[0][:, :2]).all():
+            break
+        if user:
+            bad = t_chk[np.argmin(path_free.contains(eye(t_chk)[0][:, :2]))]
+            raise EvlcError(f"trajectory: the smoothed path through waypoints_m comes within clearance_m / 2 "
+                            f"of a wall or obstacle at t = {bad:.2f} s, near {eye(np.array([bad]))[0][0, :2]}; "
+                            "add or move waypoints")
+    else:
+        raise EvlcError("trajectory: could not find a random walk clear of the obstacles in 30 attempts; "
+                        "reduce obstacles_m or clearance_m")
+
+    # Viewing angles at each waypoint: the nearest look target ahead, else straight ahead; splined in time.
+    t_wp = np.interp(chord, ud, sd) / v - _PAD_S
+    heading = curve(chord, 1)
+    yaw_h = np.arctan2(heading[:, 1], heading[:, 0])
+    targets = np.asarray(cfg.look_targets_m, np.float64).reshape(-1, 3)
+    yaw_wp = yaw_h.copy()
+    pitch_wp = np.full(len(pts), np.radians(cfg.look_ahead_pitch_deg))
+    cone = np.radians(cfg.look_cone_deg)
+    for i, p in enumerate(pts):
+        if not len(targets):
+            break
+        d = targets[:, :2] - p
+        dist = np.linalg.norm(d, axis=1)
+        off = np.angle(np.exp(1j * (np.arctan2(d[:, 1], d[:, 0]) - yaw_h[i])))
+        ok = (np.abs(off) <= cone) & (dist <= cfg.look_range_m) & (dist > 0.3)
+        if ok.any():
+            j = np.flatnonzero(ok)[np.argmin(dist[ok])]
+            yaw_wp[i], pitch_wp[i] = look_at_angles(np.array([*p, cfg.eye_height_m]), targets[j])
+    yaw_wp = np.unwrap(yaw_wp)
+    ang = np.stack([yaw_wp, pitch_wp, np.full(len(pts), np.radians(cfg.roll_deg))], axis=1)
+    angles = _Spline(make_interp_spline(t_wp, ang, k=3, bc_type="natural") if len(pts) > 2
+                     else make_interp_spline(t_wp, ang, k=1))
+    return eye, angles

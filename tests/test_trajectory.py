@@ -1,0 +1,255 @@
+"""Hand-held trajectories: analytic twists, C2 smoothness, seeding, walking speed, aiming, room limits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from evlc_sim.calibration import default_calibration
+from evlc_sim.config import from_dict
+from evlc_sim.errors import EvlcError
+from evlc_sim.trajectory import (
+    HandConfig,
+    StaticTrajectory,
+    TrajectoryConfig,
+    camera_pose,
+    camera_twist,
+    make_trajectory,
+    sample_poses,
+)
+
+BODY_FROM_CAM = default_calibration().event.body_from_cam
+HAND_KINDS = ["translation-z", "translation-xyz", "rotation", "dynamic"]
+ROOM = (-7.5, 0.0, 7.5, 10.0)
+OBSTACLES = ((-4.0, 3.0, -2.5, 4.0), (1.0, 5.0, 2.5, 6.5), (4.0, 2.0, 5.0, 3.0), (-1.0, 7.5, 0.5, 8.5))
+TARGETS = ((-3.25, 3.5, 1.0), (1.75, 5.75, 0.9), (4.5, 2.5, 1.1), (-0.25, 8.0, 0.8))
+
+
+def _cfg(kind: str, **kw) -> TrajectoryConfig:
+    if kind == "dynamic":
+        kw.setdefault("obstacles_m", OBSTACLES)
+        kw.setdefault("look_targets_m", TARGETS)
+    if kind == "rotation":
+        kw.setdefault("target_m", (0.0, 3.0, 0.0))
+        kw.setdefault("distance_m", 2.5)
+        kw.setdefault("elevation_deg", 55.0)
+    return TrajectoryConfig(kind=kind, **kw)
+
+
+def _make(kind: str, duration_s: float = 6.0, seed: int = 0, **kw):
+    return make_trajectory(_cfg(kind, **kw), duration_s, np.random.default_rng(seed), BODY_FROM_CAM)
+
+
+def _vee(W: np.ndarray) -> np.ndarray:
+    return np.stack([W[:, 2, 1] - W[:, 1, 2], W[:, 0, 2] - W[:, 2, 0], W[:, 1, 0] - W[:, 0, 1]], axis=1) / 2
+
+
+@pytest.mark.parametrize("kind", HAND_KINDS)
+def test_twist_matches_finite_differences(kind):
+    traj = _make(kind)
+    t_us = np.linspace(0.0, 6e6, 401)
+    h_us = 50.0
+    Tp, Tm, T = traj.pose(t_us + h_us), traj.pose(t_us - h_us), traj.pose(t_us)
+    dR = (Tp[:, :3, :3] - Tm[:, :3, :3]) / (2 * h_us * 1e-6)
+    w_fd = _vee(dR @ np.swapaxes(T[:, :3, :3], 1, 2))
+    v_fd = (Tp[:, :3, 3] - Tm[:, :3, 3]) / (2 * h_us * 1e-6)
+    tw = traj.twist(t_us)
+    assert tw.shape == (len(t_us), 6) and tw.dtype == np.float64
+    np.testing.assert_allclose(tw[:, :3], w_fd, atol=2e-5)
+    np.testing.assert_allclose(tw[:, 3:], v_fd, atol=2e-6)
+    # The rotation is not trivial, so the comparison means something.
+    assert np.abs(tw[:, :3]).max() > 0.01
+    # The event-camera twist helper matches the camera-centre finite differences too.
+    Cp, Cm = camera_pose(traj, t_us + h_us, BODY_FROM_CAM), camera_pose(traj, t_us - h_us, BODY_FROM_CAM)
+    np.testing.assert_allclose(camera_twist(traj, t_us, BODY_FROM_CAM)[:, 3:],
+                               (Cp[:, :3, 3] - Cm[:, :3, 3]) / (2 * h_us * 1e-6), atol=2e-6)
+
+
+def _accel_step(f, t0_s: float, t1_s: float, h_s: float) -> float:
+    """Largest change between consecutive finite-difference accelerations of ``f`` sampled every ``h_s``."""
+    t = np.arange(t0_s, t1_s, h_s)
+    x = f(t).reshape(len(t), -1)
+    a = (x[2:] - 2 * x[1:-1] + x[:-2]) / h_s**2
+    return float(np.abs(np.diff(a, axis=0)).max())
+
+
+def _smoothness_ratio(f, t0_s: float, t1_s: float, h_s: float = 2e-3) -> float:
+    """~0.5 when the acceleration is continuous (its steps halve with the step), ~1 when it jumps."""
+    return _accel_step(f, t0_s, t1_s, h_s / 2) / _accel_step(f, t0_s, t1_s, h_s)
+
+
+def test_smoothness_ratio_detects_an_acceleration_jump():
+    # Negative control of the C2 test below: a C1 function whose acceleration jumps at t = 0.5 s.
+    jump = _smoothness_ratio(lambda t: np.maximum(t - 0.5004, 0.0) ** 2, 0.0, 1.0)
+    smooth = _smoothness_ratio(lambda t: np.sin(3 * t) + 0.01 * np.sin(60 * t), 0.0, 1.0)
+    assert jump > 0.9 and smooth < 0.6
+
+
+@pytest.mark.parametrize("kind", HAND_KINDS)
+def test_poses_are_c2(kind):
+    # translation-z: long enough to include the turn at 2 m; translation-xyz: its phase boundaries.
+    duration = 15.0 if kind == "translation-z" else 6.0
+    traj = _make(kind, duration)
+    ratio = _smoothness_ratio(lambda t: traj.pose(t * 1e6)[:, :3, :], 0.0, duration)
+    assert ratio < 0.7
+
+
+@pytest.mark.parametrize("kind", HAND_KINDS)
+def test_same_seed_same_trajectory(kind):
+    t_us = np.linspace(0, 6e6, 1000)
+    a, b, c = (_make(kind, seed=s).pose(t_us) for s in (3, 3, 4))
+    assert np.array_equal(a, b)
+    assert np.abs(a - c).max() > 1e-4
+
+
+def test_static_is_constant_and_looks_at_target():
+    cfg = TrajectoryConfig(kind="static", target_m=(1.0, 0.0, 1.5), distance_m=7.0, azimuth_deg=30.0,
+                           elevation_deg=10.0)
+    traj = make_trajectory(cfg, 1.0, np.random.default_rng(0), BODY_FROM_CAM)
+    assert isinstance(traj, StaticTrajectory) and traj.is_static
+    T = camera_pose(traj, np.array([0, 5e5]), BODY_FROM_CAM)
+    assert np.array_equal(T[0], T[1]) and not traj.twist(np.zeros(3)).any()
+    to_target = np.asarray(cfg.target_m) - T[0, :3, 3]
+    assert np.linalg.norm(to_target) == pytest.approx(7.0)
+    assert T[0, :3, 2] @ to_target > 0 and np.linalg.norm(np.cross(T[0, :3, 2], to_target / 7.0)) < 1e-9
+    # Upright: image y (down) points away from world up, image x is horizontal.
+    assert T[0, 2, 1] < -0.9 and abs(T[0, 2, 0]) < 1e-12
+
+
+def _off_axis_deg(T_cam: np.ndarray, target) -> np.ndarray:
+    d = np.asarray(target) - T_cam[:, :3, 3]
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    return np.degrees(np.arccos(np.clip(np.einsum("ni,ni->n", d, T_cam[:, :3, 2]), -1, 1)))
+
+
+def _aim_tolerance_deg(hand: HandConfig, min_distance_m: float) -> float:
+    """Bound of the aiming error from the hand perturbations: 3 sinusoids per axis, peak = rms * sqrt(6)."""
+    ang = np.sqrt(2) * np.sqrt(6) * (hand.tremor_rms_deg + hand.sway_rms_deg)
+    pos = (np.sqrt(3) * np.sqrt(6) * hand.sway_rms_m + hand.bounce_m) / min_distance_m
+    return float(ang + np.degrees(pos))
+
+
+@pytest.mark.parametrize("kind", ["translation-z", "translation-xyz"])
+def test_translation_looks_at_target(kind):
+    traj = _make(kind, 12.0)
+    cfg = _cfg(kind)
+    T = camera_pose(traj, np.linspace(0, 12e6, 3000), BODY_FROM_CAM)
+    off = _off_axis_deg(T, cfg.target_m)
+    dmin = cfg.end_distance_m if kind == "translation-z" else cfg.distance_m - cfg.amplitude_m[2]
+    tol = _aim_tolerance_deg(cfg.hand, dmin)
+    assert tol < 3.0  # the stated tolerance for the default hand
+    assert off.max() <= tol
+    assert off.mean() > 0.05  # and the hand does perturb it
+    # Upright on average (no roll configured).
+    assert np.median(T[:, 2, 1]) < -0.99
+
+
+def test_translation_z_walks_from_15_to_2_m_at_walking_speed():
+    cfg = _cfg("translation-z")
+    traj = _make("translation-z", 30.0)
+    t_us = np.linspace(0, 30e6, 6001)
+    T = camera_pose(traj, t_us, BODY_FROM_CAM)
+    dist = np.linalg.norm(T[:, :3, 3] - np.asarray(cfg.target_m), axis=1)
+    assert dist[0] == pytest.approx(15.0, abs=0.05)
+    assert dist.min() == pytest.approx(2.0, abs=0.05) and dist.max() <= 15.05
+    t_near = t_us[np.argmin(dist[: 3000])] / 1e6  # first arrival at 2 m, then walks back
+    assert 13.0 / 1.2 - 0.5 < t_near < 13.0 / 1.2 + 1.5
+    speed = np.linalg.norm(camera_twist(traj, t_us, BODY_FROM_CAM)[:, 3:], axis=1)
+    cruise = (t_us / 1e6 > 2 * cfg.turn_s) & (t_us / 1e6 < t_near - 2 * cfg.turn_s)
+    assert speed[cruise].min() >= 1.0 and speed[cruise].max() <= 1.5
+    assert speed[0] < 0.1  # starts from rest
+
+
+def test_translation_xyz_moves_along_each_axis_in_turn():
+    cfg = _cfg("translation-xyz")
+    traj = _make("translation-xyz", 9.0)
+    t_us = np.linspace(0, 9e6, 1801)
+    T = camera_pose(traj, t_us, BODY_FROM_CAM)
+    T0 = T[0]
+    disp = (T[:, :3, 3] - T0[:3, 3]) @ T0[:3, :3]  # displacement in the start camera's axes
+    for k in range(3):
+        phase = (t_us >= k * 3e6) & (t_us < (k + 1) * 3e6)
+        assert np.abs(disp[phase, k]).max() == pytest.approx(cfg.amplitude_m[k], rel=0.15)
+        others = [j for j in range(3) if j != k]
+        assert np.abs(disp[phase][:, others]).max() < 0.1 * cfg.amplitude_m[k] + 0.05
+
+
+def test_rotation_turns_about_the_camera_centre():
+    cfg = _cfg("rotation")
+    traj = _make("rotation", 10.0)
+    t_us = np.linspace(0, 10e6, 2001)
+    T = camera_pose(traj, t_us, BODY_FROM_CAM)
+    nominal = np.asarray(cfg.target_m) + cfg.distance_m * np.array(
+        [0.0, np.cos(np.radians(cfg.elevation_deg)), np.sin(np.radians(cfg.elevation_deg))])
+    centre_dev = np.linalg.norm(T[:, :3, 3] - nominal, axis=1)
+    assert centre_dev.max() < np.sqrt(3) * np.sqrt(6) * cfg.hand.sway_rms_m + 1e-9  # ~2 cm
+    # The body (5-10 cm away) swings around the camera centre, so the rotation is about the camera.
+    body = traj.pose(t_us)[:, :3, 3]
+    assert np.ptp(body, axis=0).max() > 2 * centre_dev.max()
+    # The view sweeps most of the configured yaw amplitude each way.
+    off = _off_axis_deg(T, cfg.target_m)
+    assert off.max() > 0.8 * cfg.rotation_amplitude_deg[0]
+    w = np.linalg.norm(traj.twist(t_us)[:, :3], axis=1)
+    assert np.degrees(w.max()) > 20.0
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_dynamic_walk_stays_in_room_and_out_of_obstacles(seed):
+    cfg = _cfg("dynamic")
+    traj = _make("dynamic", 25.0, seed)
+    t_us = np.linspace(0, 25e6, 5001)
+    T = camera_pose(traj, t_us, BODY_FROM_CAM)
+    margin = cfg.clearance_m / 2 - np.sqrt(6) * cfg.hand.sway_rms_m * np.sqrt(2)
+    for p in (T[:, :3, 3], traj.pose(t_us)[:, :3, 3]):  # camera centre and motion-capture body
+        x, y = p[:, 0], p[:, 1]
+        assert (x > ROOM[0] + margin - 0.1).all() and (x < ROOM[2] - margin + 0.1).all()
+        assert (y > ROOM[1] + margin - 0.1).all() and (y < ROOM[3] - margin + 0.1).all()
+        for ob in OBSTACLES:
+            inside = (x > ob[0] - margin + 0.1) & (x < ob[2] + margin - 0.1) & \
+                     (y > ob[1] - margin + 0.1) & (y < ob[3] + margin - 0.1)
+            assert not inside.any()
+    speed = np.linalg.norm(camera_twist(traj, t_us, BODY_FROM_CAM)[:, 3:], axis=1)
+    assert speed.min() >= 1.0 and speed.max() <= 1.5
+    assert np.abs(T[:, 2, 3] - cfg.eye_height_m).max() < 0.05  # hand height plus the gait bounce
+    # It goes places: the walk covers several metres of the room.
+    assert np.ptp(T[:, 0, 3]) + np.ptp(T[:, 1, 3]) > 4.0
+
+
+def test_dynamic_looks_at_nearby_targets():
+    cfg = _cfg("dynamic")
+    hits = 0
+    for seed in range(4):
+        traj = _make("dynamic", 25.0, seed)
+        T = camera_pose(traj, np.linspace(0, 25e6, 501), BODY_FROM_CAM)
+        off = np.min([_off_axis_deg(T, tg) for tg in cfg.look_targets_m], axis=0)
+        hits += int((off < 15.0).sum())
+    assert hits > 0.2 * 4 * 501
+
+
+def test_dynamic_user_waypoints():
+    wps = ((-5.0, 2.0), (0.0, 2.0), (4.5, 3.5), (5.0, 7.5), (0.0, 8.0), (-5.0, 7.0), (-5.5, 4.0))
+    traj = _make("dynamic", 20.0, waypoints_m=wps, obstacles_m=())
+    p = camera_pose(traj, np.linspace(0, 20e6, 20001), BODY_FROM_CAM)[:, :2, 3]
+    for w in wps[1:-1]:  # the walk starts 1 s before t = 0 at the first waypoint
+        assert np.linalg.norm(p - np.asarray(w), axis=1).min() < 0.05
+    with pytest.raises(EvlcError, match="waypoints_m"):
+        _make("dynamic", 20.0, waypoints_m=((-5.0, 2.0), (-3.0, 3.5), (5.0, 4.0)))  # (-3, 3.5) in a box
+    with pytest.raises(EvlcError, match="needs"):
+        _make("dynamic", 60.0, waypoints_m=wps, obstacles_m=())
+
+
+def test_config_from_yaml_mapping_is_strict():
+    cfg = from_dict(TrajectoryConfig, {"kind": "dynamic", "obstacles_m": [[0, 0, 1, 1]],
+                                       "hand": {"tremor_rms_deg": 0.2}})
+    assert cfg.obstacles_m == ((0.0, 0.0, 1.0, 1.0),) and cfg.hand.tremor_rms_deg == 0.2
+    with pytest.raises(EvlcError, match="unknown"):
+        from_dict(TrajectoryConfig, {"kind": "rotation", "speed": 1.0})
+    with pytest.raises(EvlcError):
+        from_dict(TrajectoryConfig, {"kind": "sideways"})
+
+
+def test_sample_poses_is_the_mocap_clock():
+    traj = _make("dynamic", 2.0)
+    t, T = sample_poses(traj, 2.0, 100.0)
+    assert t.dtype == np.int64 and len(t) == 200 and t[1] == 10_000
+    np.testing.assert_array_equal(T, traj.pose(t))
