@@ -54,6 +54,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tolerance", type=float, default=0.1, help="interval tolerance as a fraction of p")
     p.add_argument("--num-bits", type=int, default=None, help="word length (default: from the sequence, else 16)")
 
+    p = sub.add_parser("view", help="render event frames with GT boxes and the trajectory to a PNG or MP4")
+    p.add_argument("sequence", metavar="DIR")
+    p.add_argument("--out", required=True, metavar="FILE", help="output .png (one frame) or .mp4 (video)")
+    p.add_argument("--t0-ms", type=float, default=None, help="start of the span in ms (default: first event)")
+    p.add_argument("--t1-ms", type=float, default=None, help="end of the span in ms (default: last event)")
+    p.add_argument("--window-ms", type=float, default=10.0, help="accumulation window per frame (default: 10)")
+    p.add_argument("--fps", type=float, default=30.0,
+                   help="video frames per second of sequence time, so it plays in real time (default: 30)")
+    p.add_argument("--no-boxes", action="store_true", help="do not draw the GT boxes")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
     p = sub.add_parser("info", help="summarise a sequence folder")
     p.add_argument("sequence", metavar="DIR")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -137,6 +148,14 @@ def run(argv: list[str] | None = None) -> int:
         print(f"wrote {args.out}: {s['events']:,} events in {s['duration_s']:g} s "
               f"({s['event_rate_mev_s']:.3f} Mev/s), {s['annotation_boxes']} LED boxes, "
               f"{s['wall_time_s']:.1f} s wall time")
+        return 0
+    if args.command == "view":
+        from .view import ViewConfig, write_view
+
+        vc = ViewConfig(args.t0_ms, args.t1_ms, args.window_ms, args.fps, boxes=not args.no_boxes)
+        r = write_view(args.sequence, args.out, vc, progress=not args.quiet)
+        print(f"wrote {r['out']}: {r['frames']} frame{'s' if r['frames'] != 1 else ''} of "
+              f"{r['width']}x{r['height']}, {r['t0_us'] / 1e3:g}-{r['t1_us'] / 1e3:g} ms")
         return 0
     if args.command == "localize":
         res = _localize(args.sequence, args, args.out)
