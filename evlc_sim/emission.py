@@ -7,9 +7,17 @@ the beam half-angle), ``d`` the distance and ``fx, fy`` the focal lengths in pix
 through the aperture, ``I / d**2 * pi D**2 / 4``, focused on one pixel of area ``a``, compared with the image
 illuminance of a Lambertian surface, ``E * T / (4 N**2)``, with ``N = f / D``; the aperture cancels.)
 
-The PSF is a Gaussian core integrated exactly over each pixel plus a Moffat halo (glare) that makes close or
-bright LEDs light many more pixels, as on the real sensor. The footprint keeps the pixels where the LED
-changes the log intensity by at least ``cutoff_log``.
+The PSF is a Gaussian core integrated exactly over each pixel, a Moffat halo (glare) that makes close or
+bright LEDs light many more pixels, and diffraction spikes (the paper's "sharp tails from the center of the
+LED"): the straight edges of the iris blades diffract a small share of the light into ``streak_count`` rays
+at fixed image angles (an aperture of n straight edges gives n rays for even n, 2n for odd n). Each ray is a
+line of Gaussian cross-section whose linear density falls as ``(1 + s / s0) ** -falloff`` with the distance
+``s`` from the centre (falloff 2 is the far field of a straight edge, a 1/s^2 law). Because the spikes fall
+more slowly than the halo (1/s^3), they dominate far from the centre, and the length over which they change
+the log intensity by more than the cut-off grows with the LED's irradiance (as ``sqrt`` of it for falloff 2):
+a far or dim LED shows none, a close one long tails. The footprint keeps the pixels where the LED
+changes the log intensity by at least ``cutoff_log``; the rays are rasterised only as far as they can
+reach that cut-off, so LEDs whose spikes cannot fire cost nothing extra.
 """
 
 from __future__ import annotations
@@ -34,6 +42,14 @@ class LedOpticsConfig:
         psf_sigma_px: standard deviation of the Gaussian PSF core in pixels.
         halo_fraction: share of the LED's flux in the glare halo.
         halo_radius_px: scale of the halo (Moffat alpha, beta = 1.5) in pixels.
+        streak_count: number of diffraction-spike rays (0 = none).
+        streak_angle_deg: image angle of the first ray (x right, y down, degrees); the others follow
+            every ``360 / streak_count`` degrees.
+        streak_fraction: share of the LED's flux in all rays together.
+        streak_width_px: Gaussian cross-section of a ray (1 sigma, pixels).
+        streak_scale_px: distance ``s0`` over which a ray's density starts to fall (pixels).
+        streak_falloff: exponent of the ray's fall-off with distance (> 1).
+        streak_max_length_px: longest ray kept in the footprint (pixels).
         cutoff_log: smallest log-intensity change that keeps a pixel in the footprint.
         box_cutoff_log: smallest log-intensity change a pixel needs to be inside the annotation box.
         max_radius_px: largest footprint radius in pixels.
@@ -45,10 +61,39 @@ class LedOpticsConfig:
     psf_sigma_px: float = 0.8
     halo_fraction: float = 0.01
     halo_radius_px: float = 2.0
+    streak_count: int = 6
+    streak_angle_deg: float = 15.0
+    streak_fraction: float = 0.002
+    streak_width_px: float = 0.6
+    streak_scale_px: float = 1.5
+    streak_falloff: float = 2.0
+    streak_max_length_px: int = 300
     cutoff_log: float = 0.05
     box_cutoff_log: float = 0.1
     max_radius_px: int = 40
     near_m: float = 0.05
+
+    def __post_init__(self) -> None:
+        if self.streak_count < 0 or self.streak_fraction < 0 or self.halo_fraction < 0:
+            raise ValueError("optics: streak_count, streak_fraction and halo_fraction must be >= 0")
+        if self.halo_fraction + self.streak_fraction >= 1:
+            raise ValueError(
+                f"optics: halo_fraction + streak_fraction must be < 1, got "
+                f"{self.halo_fraction} + {self.streak_fraction}"
+            )
+        if self.streak_falloff <= 1 or self.streak_width_px <= 0 or self.streak_scale_px <= 0:
+            raise ValueError("optics: need streak_falloff > 1, streak_width_px > 0 and streak_scale_px > 0")
+
+    @property
+    def streak_share(self) -> float:
+        """Share of the flux in the spikes (0 when there are no rays)."""
+        return self.streak_fraction if self.streak_count > 0 else 0.0
+
+    @property
+    def streak_angles_rad(self) -> np.ndarray:
+        """(streak_count,) image angles of the rays in radians."""
+        k = np.arange(self.streak_count)
+        return np.radians(self.streak_angle_deg + k * 360.0 / max(self.streak_count, 1))
 
 
 @dataclass
@@ -126,8 +171,9 @@ def psf_weights(du: np.ndarray, dv: np.ndarray, cfg: LedOpticsConfig) -> np.ndar
         du, dv: pixel-centre offsets from the sub-pixel LED centre, in pixels (any equal shapes).
 
     Returns:
-        Array of the same shape: Gaussian core integrated over the pixel area plus the halo sampled at
-        the pixel centre.
+        Array of the same shape: Gaussian core integrated over the pixel area plus the halo and the
+        diffraction spikes sampled at the pixel centre (each part integrates to its share of 1 over the
+        plane).
     """
     s = cfg.psf_sigma_px * math.sqrt(2.0)
     gx = 0.5 * (erf((du + 0.5) / s) - erf((du - 0.5) / s))
@@ -135,7 +181,69 @@ def psf_weights(du: np.ndarray, dv: np.ndarray, cfg: LedOpticsConfig) -> np.ndar
     a = cfg.halo_radius_px
     beta = 1.5
     halo = (beta - 1) / (math.pi * a * a) * (1 + (du * du + dv * dv) / (a * a)) ** (-beta)
-    return (1 - cfg.halo_fraction) * gx * gy + cfg.halo_fraction * halo
+    core = (1 - cfg.halo_fraction - cfg.streak_share) * gx * gy
+    return core + cfg.halo_fraction * halo + cfg.streak_share * streak_weights(du, dv, cfg)
+
+
+def streak_weights(du: np.ndarray, dv: np.ndarray, cfg: LedOpticsConfig) -> np.ndarray:
+    """Density of the diffraction spikes at offsets (du, dv), normalised to 1 over the plane.
+
+    Each of the ``streak_count`` rays carries ``1 / streak_count`` of it: linear density
+    ``(falloff - 1) / s0 * (1 + s / s0) ** -falloff`` along the ray (``s >= 0``), times a unit Gaussian
+    across it.
+
+    Args:
+        du, dv: pixel-centre offsets from the LED centre in pixels (equal shapes).
+
+    Returns:
+        Array of the same shape (per pixel, i.e. per unit area).
+    """
+    du = np.asarray(du, np.float64)
+    dv = np.asarray(dv, np.float64)
+    out = np.zeros(np.broadcast(du, dv).shape)
+    n = cfg.streak_count
+    if n == 0:
+        return out
+    s0, fall, sig = cfg.streak_scale_px, cfg.streak_falloff, cfg.streak_width_px
+    norm = (fall - 1) / s0 / (math.sqrt(2 * math.pi) * sig) / n
+    for phi in cfg.streak_angles_rad:
+        c, sn = math.cos(phi), math.sin(phi)
+        along = du * c + dv * sn
+        across = dv * c - du * sn
+        w = norm * (1 + np.maximum(along, 0.0) / s0) ** (-fall) * np.exp(-0.5 * (across / sig) ** 2)
+        out += np.where(along >= 0, w, 0.0)
+    return out
+
+
+def streak_length_px(total_lux: float, need_lux: float, cfg: LedOpticsConfig) -> float:
+    """Distance along a ray at which the spike's peak illuminance falls to ``need_lux`` (0 if never)."""
+    n = cfg.streak_count
+    if n == 0 or cfg.streak_fraction <= 0 or total_lux <= 0:
+        return 0.0
+    s0, fall, sig = cfg.streak_scale_px, cfg.streak_falloff, cfg.streak_width_px
+    peak = total_lux * cfg.streak_fraction * (fall - 1) / s0 / (math.sqrt(2 * math.pi) * sig) / n
+    if peak <= need_lux:
+        return 0.0
+    return min(s0 * ((peak / need_lux) ** (1 / fall) - 1), float(cfg.streak_max_length_px))
+
+
+def _ray_pixels(u: float, v: float, phi: float, s_from: float, s_to: float, half_width: float,
+                width: int, height: int) -> np.ndarray:
+    """Flat indices of the pixels within ``half_width`` of a ray between distances ``s_from`` and ``s_to``."""
+    c, sn = math.cos(phi), math.sin(phi)
+    x_major = abs(c) >= abs(sn)
+    # Walk the major axis one pixel at a time; cover the band across it on the minor axis.
+    cm, cn = (c, sn) if x_major else (sn, c)
+    p_m, p_n = (u, v) if x_major else (v, u)
+    a, b = p_m + s_from * cm, p_m + s_to * cm
+    major = np.arange(math.floor(min(a, b)), math.ceil(max(a, b)) + 1)
+    centre = p_n + (major - p_m) * cn / cm
+    hw = int(math.ceil(half_width / abs(cm))) + 1
+    minor = np.round(centre)[:, None].astype(np.int64) + np.arange(-hw, hw + 1)[None, :]
+    major = np.broadcast_to(major[:, None], minor.shape)
+    xs, ys = (major, minor) if x_major else (minor, major)
+    ok = (xs >= 0) & (xs < width) & (ys >= 0) & (ys < height)
+    return (ys[ok] * width + xs[ok]).astype(np.int64)
 
 
 def footprint(
@@ -168,14 +276,22 @@ def footprint(
     u, v = float(uv[0]), float(uv[1])
     x0, x1 = max(int(math.floor(u)) - r, 0), min(int(math.floor(u)) + r + 1, width - 1)
     y0, y1 = max(int(math.floor(v)) - r, 0), min(int(math.floor(v)) + r + 1, height - 1)
-    if x1 < x0 or y1 < y0:
+    parts = []
+    if x1 >= x0 and y1 >= y0:
+        XX, YY = np.meshgrid(np.arange(x0, x1 + 1), np.arange(y0, y1 + 1))
+        parts.append((YY * width + XX).ravel().astype(np.int64))
+    # Diffraction spikes reaching beyond the square: rasterise each ray as far as it can pass the cut-off.
+    length = streak_length_px(total_lux, need, cfg)
+    if length > r:
+        for phi in cfg.streak_angles_rad:
+            parts.append(_ray_pixels(u, v, float(phi), r - 1.0, length + 1.0, 3.0 * cfg.streak_width_px,
+                                     width, height))
+    if not parts:
         return np.zeros(0, np.int64), np.zeros(0)
-    xs = np.arange(x0, x1 + 1)
-    ys = np.arange(y0, y1 + 1)
-    XX, YY = np.meshgrid(xs, ys)
-    w = total_lux * psf_weights(XX - u, YY - v, cfg)
-    pix = (YY * width + XX).ravel()
-    w = w.ravel()
+    pix = np.unique(np.concatenate(parts)) if len(parts) > 1 else parts[0]
+    if len(pix) == 0:
+        return np.zeros(0, np.int64), np.zeros(0)
+    w = total_lux * psf_weights((pix % width) - u, (pix // width) - v, cfg)
     keep = np.log1p(w / scene_lux[pix]) >= cut
     return pix[keep].astype(np.int64), w[keep]
 

@@ -1,0 +1,99 @@
+"""LED optics: PSF energy, diffraction-spike streaks in the footprint and the boxes, streak events."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from evlc_sim.emission import LedOpticsConfig, footprint, footprint_box, psf_weights, streak_weights
+from evlc_sim.generate import SequenceGenerator, resolve_config
+
+W, H = 1280, 720
+UV = np.array([640.3, 360.7])
+
+
+def _box(total_lux, cfg, scene_lux=720.0):
+    scene = np.full(W * H, scene_lux)
+    pix, _ = footprint(UV, total_lux, scene, W, H, cfg, cfg.box_cutoff_log)
+    return footprint_box(pix, W)
+
+
+def _width(box):
+    return (box[2] - box[0], box[3] - box[1])
+
+
+def test_psf_energy_is_normalised():
+    # A large streak share makes an error in the spikes' normalisation visible.
+    cfg = LedOpticsConfig(streak_fraction=0.2, halo_fraction=0.05, streak_angle_deg=10.0)
+    half = 400
+    d = np.arange(-half, half + 1, dtype=np.float64)
+    du, dv = np.meshgrid(d - 0.3, d + 0.2)
+    s0, a = cfg.streak_scale_px, cfg.streak_falloff
+    # Share of each ray inside the square: 1 - (1 + R / s0) ** (1 - a), R = distance to the square's edge.
+    rays = []
+    for phi in cfg.streak_angles_rad:
+        R = half / max(abs(math.cos(phi)), abs(math.sin(phi)))
+        rays.append(1 - (1 + R / s0) ** (1 - a))
+    expect_streak = float(np.mean(rays))
+    # Sampling the rays at pixel centres near their start loses about 1 % of them.
+    assert streak_weights(du, dv, cfg).sum() == pytest.approx(expect_streak, rel=0.015)
+    # Moffat beta = 1.5 inside radius R holds 1 - (1 + R^2 / a^2) ** -0.5 (a disc inside the square).
+    total = psf_weights(du, dv, cfg).sum()
+    halo_in = 1 - (1 + half**2 / cfg.halo_radius_px**2) ** -0.5
+    expect = (1 - cfg.halo_fraction - cfg.streak_fraction) + cfg.halo_fraction * halo_in \
+        + cfg.streak_fraction * expect_streak
+    assert total == pytest.approx(expect, abs=0.015 * cfg.streak_fraction + 5e-4) and total <= 1.0
+    # Turning the spikes off keeps the total: their share goes back to the core.
+    c0 = dataclasses.replace(cfg, streak_count=0)
+    assert psf_weights(du, dv, c0).sum() == pytest.approx(1 - cfg.halo_fraction * (1 - halo_in), abs=2e-3)
+
+
+def test_close_bright_led_gets_streaks_beyond_the_psf_box():
+    cfg = LedOpticsConfig()
+    plain = dataclasses.replace(cfg, streak_count=0)
+    close = 3e8  # about 0.5 m from the camera
+    bs, bp = _box(close, cfg), _box(close, plain)
+    assert _width(bs)[0] > 1.3 * _width(bp)[0] and _width(bs)[1] > 1.3 * _width(bp)[1]
+    assert bs[0] <= bp[0] and bs[1] <= bp[1] and bs[2] >= bp[2] and bs[3] >= bp[3]
+    # The spikes point where the config says: the pixel farthest from the centre lies on a ray.
+    pix, w = footprint(UV, close, np.full(W * H, 720.0), W, H, cfg, cfg.box_cutoff_log)
+    du, dv = pix % W - UV[0], pix // W - UV[1]
+    k = int(np.argmax(du * du + dv * dv))
+    ang = math.degrees(math.atan2(dv[k], du[k])) % 360
+    rays = np.degrees(cfg.streak_angles_rad) % 360
+    assert np.min(np.abs((ang - rays + 180) % 360 - 180)) < 3.0
+
+
+def test_far_dim_led_has_no_streaks_and_length_grows_with_irradiance():
+    cfg = LedOpticsConfig()
+    plain = dataclasses.replace(cfg, streak_count=0)
+    assert _box(1e6, cfg) == _box(1e6, plain)  # about 8 m away: the spikes stay under the cut-off
+    widths = [_width(_box(t, cfg))[0] - _width(_box(t, plain))[0] for t in (1e6, 3e7, 3e8, 1e9)]
+    assert widths[0] == 0 and all(b > a for a, b in zip(widths, widths[1:]))
+
+
+def test_footprint_stays_small_without_streaks_firing():
+    cfg = LedOpticsConfig()
+    plain = dataclasses.replace(cfg, streak_count=0)
+    scene = np.full(W * H, 720.0)
+    p1, _ = footprint(UV, 1e6, scene, W, H, cfg)
+    p0, _ = footprint(UV, 1e6, scene, W, H, plain)
+    assert len(p1) <= len(p0) + 8
+
+
+def test_streak_pixels_fire_events():
+    over = ["static.distance_m=1.0", "static.board_size_m=0.2", "noise.enabled=false"]
+    g = SequenceGenerator(resolve_config("static", "high", 20.0, 0.03, 0, overrides=over))
+    ev = np.concatenate([g.step().events for _ in range(3)])
+    cfg = g.cfg.optics
+    _, scene_lux, imgs = g._footprints(0.0)
+    cut = 2.5 * g.cfg.sensor.theta_on_log
+    # Pixels the LED changes by well over a threshold only because of the spikes.
+    with_streaks, _ = footprint(imgs.uv[0], imgs.total_lux[0], scene_lux, W, H, cfg, cut)
+    plain, _ = footprint(imgs.uv[0], imgs.total_lux[0], scene_lux, W, H,
+                         dataclasses.replace(cfg, streak_count=0), cut)
+    only = np.setdiff1d(with_streaks, plain)
+    assert len(only) >= 30
+    fired = np.isin(only, ev["y"].astype(np.int64) * W + ev["x"])
+    assert fired.mean() > 0.9
