@@ -327,7 +327,8 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
         for sub in ("prophesee0", "basler0", "references", "gt"):
             (tmp / sub).mkdir()
         src_path = tmp / layout.GT_EVENT_SOURCE
-        with EventsWriter(tmp / layout.EVENTS, cam.width, cam.height, writer=f"evlc-sim {__version__}") as w, \
+        with EventsWriter(tmp / layout.EVENTS, cam.width, cam.height, writer=f"evlc-sim {__version__}",
+                          allow_unsorted=cfg.readout.misstamps) as w, \
                 h5py.File(src_path, "w") as fs:
             src_ds = fs.create_dataset("source", shape=(0,), maxshape=(None,), dtype=np.int32,
                                        chunks=(1 << 16,), compression="gzip", shuffle=True)
@@ -373,7 +374,8 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
             "frames": int(len(frames)),
             "annotation_boxes": len(ann),
             "sensor_model": cfg.sensor.summary(),
-            "readout": {k: v for k, v in gen.readout.stats.to_dict().items() if k != "drop_spans_us"},
+            "readout": {k: v for k, v in gen.readout.stats.to_dict().items()
+                        if k not in ("drop_spans_us", "misstamp_spans_us")},
             "noise": {k: v for k, v in gen.noise.ground_truth().items()
                       if k in ("background_events_on", "background_events_off", "hot_pixel_events")},
             "wall_time_s": round(wall, 3),

@@ -3,7 +3,8 @@
 Events arrive (pixel stamps, time-sorted) and are served one after another with a service time of
 ``1 / bandwidth``: the output stamp of event k is ``max(arrival_k, out_(k-1) + service)``, so bursts leave
 late. The FIFO holds ``capacity`` events; an arrival that finds it full is dropped, and dropping continues
-(in a burst) until the queue drains to ``resume`` events. State persists across calls.
+(in a burst) until the queue drains to ``resume`` events. State persists across calls. The first event
+kept after a dropping burst is flagged (the readout's mis-stamp model starts its corrupted spans there).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from .rng import uniform
 
 
 @njit
-def fifo_kernel(t_arr, service_us, capacity, resume, ring, state, out_t, keep):
+def fifo_kernel(t_arr, service_us, capacity, resume, ring, state, out_t, keep, first_after):
     """Serve time-sorted arrivals through the FIFO.
 
     Args:
@@ -27,6 +28,7 @@ def fifo_kernel(t_arr, service_us, capacity, resume, ring, state, out_t, keep):
         state: (4,) float64 in place: [last output time, ring head, ring count, dropping flag].
         out_t: (N,) float64 output stamps (us) of kept events.
         keep: (N,) bool, False for dropped events.
+        first_after: (N,) bool, True for the first kept event after a dropping burst.
 
     Returns:
         Number of dropped events in this call.
@@ -42,8 +44,11 @@ def fifo_kernel(t_arr, service_us, capacity, resume, ring, state, out_t, keep):
         while count > 0 and ring[head] <= a:
             head = (head + 1) % capacity
             count -= 1
+        first_after[k] = False
         if dropping and count <= resume:
             dropping = False
+            # Kept below: the queue is at most ``resume < capacity`` long.
+            first_after[k] = True
         if not dropping and count >= capacity:
             dropping = True
         if dropping:
