@@ -102,13 +102,9 @@ def merge_time_sorted(ev_a: np.ndarray, src_a: np.ndarray, ev_b: np.ndarray,
         return ev_a, src_a
     if len(ev_a) == 0:
         return ev_b, src_b
-    from .kernels.stream import merge_order
+    from .kernels.stream import merge_events
 
-    pa, pb = merge_order(np.ascontiguousarray(ev_a["t"]), np.ascontiguousarray(ev_b["t"]))
     ev = np.empty(len(ev_a) + len(ev_b), dtype=ev_a.dtype)
     src = np.empty(len(ev), dtype=np.result_type(src_a, src_b))
-    ev[pa] = ev_a
-    ev[pb] = ev_b
-    src[pa] = src_a
-    src[pb] = src_b
+    merge_events(ev_a, np.asarray(src_a, src.dtype), ev_b, np.asarray(src_b, src.dtype), ev, src)
     return ev, src

@@ -30,7 +30,7 @@ from .io.events_h5 import EventsWriter
 from .io.sequence import write_led_map, write_poses
 from .kernels.rng import derive_key
 from .noise import NoiseConfig, NoiseModel
-from .protocol import ProtocolConfig, Transmitter
+from .protocol import ProtocolConfig, Transmitter, TransmitterBank
 from .readout import Readout, ReadoutConfig
 from .scene import StaticSceneConfig, StaticWallScene
 from .sensor import LedInput, SensorConfig, SensorModel, check_sensor_config
@@ -180,6 +180,7 @@ class SequenceGenerator:
             for l in self.scene.leds
         ]
         self.led_ids = np.array([l.led_id for l in self.scene.leds], dtype=np.int32)
+        self._bank = TransmitterBank(self.transmitters, cfg.protocol)
         self._rng_pose = rng_pose
         self.sensor = SensorModel(cfg.sensor, rng_sensor)
         self.readout = Readout(cfg.readout, derive_key(rng_readout))
@@ -239,15 +240,10 @@ class SequenceGenerator:
             # A static camera needs no footprint update inside the window: one interval.
             b = t1_us if self.trajectory.is_static else min(a + g, t1_us)
             pix, cptr, cled, cw, scene_lux = self._led_input_geometry(a)
-            edges = [tx.edges(cfg.protocol, a, b) for tx in self.transmitters]
-            eptr = np.zeros(len(edges) + 1, np.int64)
-            eptr[1:] = np.cumsum([len(e[0]) for e in edges])
-            et = np.concatenate([e[0] for e in edges]) if edges else np.zeros(0)
-            elev = np.concatenate([e[1] for e in edges]).astype(np.uint8) if edges else np.zeros(0, np.uint8)
+            eptr, et, elev = self._bank.edges(a, b)
             level0 = self._led_level.copy()
-            for j, (_, lev) in enumerate(edges):
-                if len(lev):
-                    self._led_level[j] = lev[-1]
+            has = eptr[1:] > eptr[:-1]
+            self._led_level[has] = elev[eptr[1:][has] - 1]
             inp = LedInput(pix, cptr, cled, cw, eptr, et, elev, level0, self.led_ids)
             ev, src = self.sensor.process(inp, scene_lux, a, b)
             # Background activity and hot pixels join the pixels' stream before the readout.

@@ -161,3 +161,49 @@ class Transmitter:
         k = np.abs(in_word[:, None] - starts[None, :])
         k = np.minimum(k, period - k)
         return rise, sym_all[np.argmin(k, axis=1)]
+
+
+class TransmitterBank:
+    """All transmitters of a scene, with their edges for a window computed in one kernel call.
+
+    Args:
+        transmitters: the LEDs' transmitters (they must share one jitter sigma and key, as the generator
+            makes them).
+        cfg: the protocol.
+    """
+
+    def __init__(self, transmitters: list[Transmitter], cfg: ProtocolConfig) -> None:
+        self.transmitters = list(transmitters)
+        self.cfg = cfg
+        jit = {(tx.jitter_us, tx.jitter_key) for tx in self.transmitters}
+        if len(jit) > 1:
+            raise EvlcError("TransmitterBank needs one jitter sigma and key for all transmitters")
+        self.jitter_us, self.jitter_key = jit.pop() if jit else (0.0, 0)
+        words = [word_edges(tx.led_id, cfg) for tx in self.transmitters]
+        n_per = 2 * (cfg.num_bits + 1)
+        self._offsets = np.array([w[0] for w in words], dtype=np.int64).reshape(len(words), n_per)
+        self._periods = np.array([w[1] for w in words], dtype=np.int64)
+        self._phases = np.array([tx.phase_us for tx in self.transmitters], dtype=np.float64)
+        self._rates = np.array([1.0 + tx.drift_ppm * 1e-6 for tx in self.transmitters], dtype=np.float64)
+        self._ids = np.array([tx.led_id for tx in self.transmitters], dtype=np.int64)
+        self._eptr = np.zeros(len(self.transmitters) + 1, dtype=np.int64)
+        self._cap = 1024
+
+    def edges(self, t0_us: float, t1_us: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every LED's edges in ``[t0_us, t1_us)``, equal to ``Transmitter.edges`` for each.
+
+        Returns:
+            ``(eptr, t_us, level)``: (J+1,) int64 CSR offsets per LED, (M,) float64 edge times increasing
+            within each LED, (M,) uint8 levels after each edge.
+        """
+        from .kernels.protocol import bank_edges
+
+        while True:
+            out_t = np.empty(self._cap, dtype=np.float64)
+            out_lev = np.empty(self._cap, dtype=np.uint8)
+            n = bank_edges(self._offsets, self._periods, self._phases, self._rates, self._ids,
+                           float(self.jitter_us), np.uint64(self.jitter_key), float(self.cfg.base_period_us),
+                           float(t0_us), float(t1_us), self._eptr, out_t, out_lev)
+            if n >= 0:
+                return self._eptr.copy(), out_t[:n], out_lev[:n]
+            self._cap *= 4

@@ -114,6 +114,10 @@ class Readout:
         """Pass one window's events; returns those stamped before ``t1_us`` (the rest come later)."""
         cfg = self.cfg
         self.stats.offered += len(ev)
+        if (not cfg.erc_enabled and cfg.bandwidth_mev_s <= 0 and len(self._pending) == 0
+                and (len(ev) == 0 or ev["t"][-1] < t1_us)):
+            # An ideal readout: events pass unchanged (their stamps are already below t1_us).
+            return ev, src
         if cfg.erc_enabled and len(ev):
             keep = np.empty(len(ev), np.bool_)
             target = max(1, int(cfg.erc_target_mev_s * cfg.erc_period_us))

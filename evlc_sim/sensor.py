@@ -275,11 +275,13 @@ class SensorModel:
             self._seen[pix] = e1
         self._live = pix[~settled]
         t, pxl, pol, src = (np.concatenate([q[f] for q in parts]) for f in range(4))
-        order = kp.sort_order(t, pxl, pol)
-        t, pxl, pol, src = t[order], pxl[order], pol[order], src[order]
-        cut = int(np.searchsorted(t, t1_us, side="left"))
-        self._pending = (t[cut:], pxl[cut:], pol[cut:], src[cut:])
-        return self._as_events(t[:cut], pxl[:cut], pol[:cut]), src[:cut]
+        n = len(t)
+        ev = np.empty(n, dtype=EVENT_DTYPE)
+        src_out = np.empty(n, dtype=np.int32)
+        pend = (np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.uint8), np.empty(n, np.int32))
+        cut = kp.emit_sorted(t, pxl, pol, src, int(math.ceil(t1_us)), self.cfg.width, ev, src_out, *pend)
+        self._pending = tuple(a[: n - cut].copy() for a in pend)
+        return ev[:cut], src_out[:cut]
 
     def _as_events(self, t: np.ndarray, pix: np.ndarray, p: np.ndarray) -> np.ndarray:
         ev = np.empty(len(t), dtype=EVENT_DTYPE)

@@ -95,3 +95,24 @@ def test_windowed_decoding_equals_whole(seed, cuts):
     bounds = np.searchsorted(ev["t"], sorted(cuts))
     parts = [dec.decode(chunk) for chunk in np.split(ev, bounds)]
     assert np.array_equal(np.concatenate(parts), whole)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    ids=st.lists(st.integers(0, 2**16 - 1), min_size=1, max_size=12),
+    t0=st.floats(-20_000, 20_000),
+    span=st.floats(0, 30_000),
+    jitter=st.sampled_from([0.0, 0.7, 3.0]),
+    seed=st.integers(0, 2**31 - 1),
+)
+def test_transmitter_bank_equals_each_transmitter(ids, t0, span, jitter, seed):
+    from evlc_sim.protocol import TransmitterBank
+
+    cfg = ProtocolConfig()
+    rng = np.random.default_rng(seed)
+    txs = [Transmitter(i, k // 5, float(rng.uniform(-5000, 5000)), float(rng.normal(0, 50)), jitter, seed)
+           for k, i in enumerate(ids)]
+    eptr, t, lev = TransmitterBank(txs, cfg).edges(t0, t0 + span)
+    for j, tx in enumerate(txs):
+        tt, ll = tx.edges(cfg, t0, t0 + span)
+        assert np.array_equal(tt, t[eptr[j]:eptr[j + 1]]) and np.array_equal(ll, lev[eptr[j]:eptr[j + 1]])

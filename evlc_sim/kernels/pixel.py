@@ -101,49 +101,50 @@ def first_crossing(v0, r0, L, k1, k2, th_on, th_off):
         if b <= -th_off and d0 > -th_off and a != 0.0:
             return -math.log((-th_off - b) / a) / k1, 0
         return _NO_CROSSING, 0
-    if a == 0.0:
+    # With a and b of one sign d decays monotonically to 0: no crossing. Otherwise d has one extremum
+    # u* > 0 or none, is monotone on [0, u*]: rising towards its maximum (ON, a < 0 < b, concave) or
+    # falling towards its minimum (OFF, b < 0 < a, convex).
+    if a * b >= 0.0:
         return _NO_CROSSING, 0
-    ratio = -b * k2 / (a * k1)
-    if ratio <= 0.0:
-        return _NO_CROSSING, 0
-    ustar = -math.log(ratio) / (k1 - k2)
-    if ustar <= 0.0:
-        return _NO_CROSSING, 0
-    # d is monotone on [0, ustar]: rising towards its maximum (ON, a < 0 < b) or falling towards its
-    # minimum (OFF, b < 0 < a), concave resp. convex there.
     if b > 0.0:
         level = th_on
         pol = 1
     else:
         level = -th_off
         pol = 0
-    # The crossing of a exp(-k1 u) + b (the b term not decaying) comes first: |d| is smaller with the
-    # decay. None there means none at all; otherwise Newton from it climbs monotonically to the root.
+    # The crossing of a exp(-k1 u) + b (the b term not decaying) comes first, since the decay makes |d|
+    # smaller: none there means none at all; otherwise Newton from it climbs monotonically to the root
+    # (the curve is concave/convex on that side), and a derivative of the wrong sign means we passed u*.
     arg = (level - b) / a
     if not 0.0 < arg < 1.0:
         return _NO_CROSSING, 0
     u = -math.log(arg) / k1
-    if u >= ustar:
-        return _NO_CROSSING, 0
     f_lo = a + b - level
+    neg_lo = f_lo < 0.0
     for _ in range(100):
         e1 = math.exp(-k1 * u)
         e2 = math.exp(-k2 * u)
         f = a * e1 + b * e2 - level
         if f == 0.0:
             return u, pol
-        if (f < 0.0) != (f_lo < 0.0):  # rounding put us past the root: bracket it
+        if (f < 0.0) != neg_lo:  # rounding put us past the root: bracket it
             return _ramp_root(0.0, 0.0, a, b, k1, k2, level, 0.0, u, f_lo, f), pol
         fp = -a * k1 * e1 - b * k2 * e2
-        un = u - f / fp if fp != 0.0 else ustar
-        if un >= ustar:
-            f_hi = d_eval(ustar, a, b, k1, k2) - level
-            if (f_hi < 0.0) == (f_lo < 0.0):
+        if (fp <= 0.0) if pol == 1 else (fp >= 0.0):
+            # Past the extremum: the crossing exists only if the extremum reaches the level.
+            ratio = -b * k2 / (a * k1)
+            ustar = -math.log(ratio) / (k1 - k2)
+            if not ustar > 0.0:
                 return _NO_CROSSING, 0
-            return _ramp_root(0.0, 0.0, a, b, k1, k2, level, u, ustar, f, f_hi), pol
-        if un - u <= 1e-4:  # the error left after a step below 1e-4 us is of order 1e-8 us
-            return un, pol
-        u = un
+            f_hi = d_eval(ustar, a, b, k1, k2) - level
+            if (f_hi < 0.0) == neg_lo and f_hi != 0.0:
+                return _NO_CROSSING, 0
+            return _ramp_root(0.0, 0.0, a, b, k1, k2, level, 0.0, ustar, f_lo, f_hi), pol
+        du = -f / fp
+        fpp = a * k1 * k1 * e1 + b * k2 * k2 * e2
+        if du * du * abs(fpp) <= 2e-6 * abs(fp):  # the next step would be below 1e-6 us
+            return u + du, pol
+        u = u + du
     return u, pol
 
 
@@ -361,6 +362,9 @@ def pixel_window_kernel(
             if cw[c0 + c] > wmax:
                 wmax = cw[c0 + c]
                 src = led_source[j]
+        # The pixel's state in locals (written back at the end; left untouched if the buffers fill).
+        x_t = st_t[i]; x_v = st_v[i]; x_r = st_r[i]; x_L = st_L[i]; x_k1 = st_k1[i]
+        x_last = st_last[i]; x_n = st_n[i]; x_on = st_thon[i]; x_off = st_thoff[i]
         # One LED on a constant scene (the common case): the input takes two values, computed once.
         one = nc == 1 and not ramp
         L_off = L_on = k1_off = k1_on = 0.0
@@ -369,14 +373,10 @@ def pixel_window_kernel(
             L_on = math.log(es0 + cw[c0] + dark)
             k1_off = 1.0 / tau_of(es0, params)
             k1_on = 1.0 / tau_of(es0 + cw[c0], params)
-            if (not math.isnan(st_t[i]) and L_on - L_off < floor * min(th_on_px[i], th_off_px[i])
-                    and L_off <= st_v[i] <= L_on and L_off <= st_r[i] <= L_on
-                    and (st_L[i] == L_off or st_L[i] == L_on)):
+            if (not math.isnan(x_t) and L_on - L_off < floor * min(th_on_px[i], th_off_px[i])
+                    and L_off <= x_v <= L_on and L_off <= x_r <= L_on and (x_L == L_off or x_L == L_on)):
                 settled[k] = True
                 continue
-        # Snapshot for roll-back if the buffers fill while processing this pixel.
-        s_t = st_t[i]; s_v = st_v[i]; s_r = st_r[i]; s_L = st_L[i]; s_k1 = st_k1[i]
-        s_last = st_last[i]; s_n = st_n[i]; s_on = st_thon[i]; s_off = st_thoff[i]
         n_start = n_out
         te, cn = _next_edge(c0, nc, cled, cursor, eptr, et, t1)
         if one:
@@ -385,36 +385,35 @@ def pixel_window_kernel(
             s = 0.0
         else:
             L, s, k1 = _segment(ramp, es0, ls0, sl, t0, t0, te, e_led, params)
-        if math.isnan(st_t[i]):
-            st_t[i] = t0; st_v[i] = L; st_r[i] = L; st_L[i] = L; st_k1[i] = k1
-            st_last[i] = -1e300
-            st_thon[i], st_thoff[i] = _draw_thresholds(i, st_n[i], th_on_px, th_off_px, params, key)
-        elif ramp or L != st_L[i] or k1 != st_k1[i]:
-            v, r = advance_state(st_v[i], st_r[i], st_L[i], 0.0, st_k1[i], k2, t0 - st_t[i])
-            st_t[i] = t0; st_v[i] = v; st_r[i] = r; st_L[i] = L; st_k1[i] = k1
+        if math.isnan(x_t):
+            x_t = t0; x_v = L; x_r = L; x_L = L; x_k1 = k1
+            x_last = -1e300
+            x_on, x_off = _draw_thresholds(i, x_n, th_on_px, th_off_px, params, key)
+        elif ramp or L != x_L or k1 != x_k1:
+            x_v, x_r = advance_state(x_v, x_r, x_L, 0.0, x_k1, k2, t0 - x_t)
+            x_t = t0; x_L = L; x_k1 = k1
         overflow = False
         while True:
             # Crossings of the current segment before te.
             while True:
-                if reset_mode and st_t[i] < st_last[i] + refr:
-                    t_rel = st_last[i] + refr  # end of the reset: the reference restarts at V
+                if reset_mode and x_t < x_last + refr:
+                    t_rel = x_last + refr  # end of the reset: the reference restarts at V
                     if t_rel >= te:
                         break
-                    du = t_rel - st_t[i]
-                    v = v_at(st_v[i], st_L[i], s, st_k1[i], du)
-                    st_t[i] = t_rel; st_v[i] = v; st_r[i] = v; st_L[i] += s * du
+                    du = t_rel - x_t
+                    x_v = v_at(x_v, x_L, s, x_k1, du)
+                    x_t = t_rel; x_r = x_v; x_L += s * du
                 if s == 0.0:
-                    u, pol = first_crossing(st_v[i], st_r[i], st_L[i], st_k1[i], k2, st_thon[i], st_thoff[i])
+                    u, pol = first_crossing(x_v, x_r, x_L, x_k1, k2, x_on, x_off)
                 else:
-                    u, pol = first_crossing_ramp(st_v[i], st_r[i], st_L[i], s, st_k1[i], k2, st_thon[i],
-                                                 st_thoff[i], te - st_t[i])
-                if u < 0.0 or st_t[i] + u >= te:
+                    u, pol = first_crossing_ramp(x_v, x_r, x_L, s, x_k1, k2, x_on, x_off, te - x_t)
+                if u < 0.0 or x_t + u >= te:
                     break
-                tc = st_t[i] + u
-                vc = v_at(st_v[i], st_L[i], s, st_k1[i], u)
-                n = st_n[i]
-                st_n[i] = n + 1
-                if tc - st_last[i] >= refr:
+                tc = x_t + u
+                vc = v_at(x_v, x_L, s, x_k1, u)
+                n = x_n
+                x_n = n + 1
+                if tc - x_last >= refr:
                     if n_out >= cap:
                         overflow = True
                         break
@@ -428,12 +427,12 @@ def pixel_window_kernel(
                     out_p[n_out] = pol
                     out_src[n_out] = src
                     n_out += 1
-                    st_last[i] = tc
-                st_t[i] = tc
-                st_v[i] = vc
-                st_r[i] = vc
-                st_L[i] += s * u
-                st_thon[i], st_thoff[i] = _draw_thresholds(i, n + 1, th_on_px, th_off_px, params, key)
+                    x_last = tc
+                x_t = tc
+                x_v = vc
+                x_r = vc
+                x_L += s * u
+                x_on, x_off = _draw_thresholds(i, n + 1, th_on_px, th_off_px, params, key)
             if overflow or cn < 0:
                 break
             # Apply the input change at te.
@@ -449,29 +448,28 @@ def pixel_window_kernel(
                     if level[c]:
                         e_led += cw[c0 + c]
             if changed or ramp:
-                v, r = advance_state(st_v[i], st_r[i], st_L[i], s, st_k1[i], k2, t_change - st_t[i])
+                x_v, x_r = advance_state(x_v, x_r, x_L, s, x_k1, k2, t_change - x_t)
                 if one:
                     L = L_on if lev else L_off
                     k1 = k1_on if lev else k1_off
                 else:
                     L, s, k1 = _segment(ramp, es0, ls0, sl, t0, t_change, te, e_led, params)
-                st_t[i] = t_change; st_v[i] = v; st_r[i] = r; st_L[i] = L; st_k1[i] = k1
+                x_t = t_change; x_L = L; x_k1 = k1
             cn = cn_next
         if overflow:
-            st_t[i] = s_t; st_v[i] = s_v; st_r[i] = s_r; st_L[i] = s_L; st_k1[i] = s_k1
-            st_last[i] = s_last; st_n[i] = s_n; st_thon[i] = s_on; st_thoff[i] = s_off
             return n_start, k
         if ramp:
             # The scene is known up to t1 only: end the ramp there, the input stays at its t1 value.
-            v, r = advance_state(st_v[i], st_r[i], st_L[i], s, st_k1[i], k2, t1 - st_t[i])
-            L = math.log(e_scene_end[k] + e_led + dark)
-            st_t[i] = t1; st_v[i] = v; st_r[i] = r; st_L[i] = L
-            st_k1[i] = 1.0 / tau_of(e_scene_end[k] + e_led, params)
-        blind = reset_mode and st_t[i] < st_last[i] + refr
-        if blind:
+            x_v, x_r = advance_state(x_v, x_r, x_L, s, x_k1, k2, t1 - x_t)
+            x_t = t1
+            x_L = math.log(e_scene_end[k] + e_led + dark)
+            x_k1 = 1.0 / tau_of(e_scene_end[k] + e_led, params)
+        st_t[i] = x_t; st_v[i] = x_v; st_r[i] = x_r; st_L[i] = x_L; st_k1[i] = x_k1
+        st_last[i] = x_last; st_n[i] = x_n; st_thon[i] = x_on; st_thoff[i] = x_off
+        if reset_mode and x_t < x_last + refr:
             settled[k] = False
         else:
-            u, pol = first_crossing(st_v[i], st_r[i], st_L[i], st_k1[i], k2, st_thon[i], st_thoff[i])
+            u, pol = first_crossing(x_v, x_r, x_L, x_k1, k2, x_on, x_off)
             settled[k] = u < 0.0
     return n_out, pix.shape[0]
 
@@ -563,3 +561,37 @@ def init_steady_state(e_scene, skip, st_t, st_v, st_r, st_L, st_k1, st_thon, st_
         st_t[i] = t0; st_v[i] = L; st_r[i] = L; st_L[i] = L
         st_k1[i] = 1.0 / tau_of(e_scene[i], params)
         st_thon[i], st_thoff[i] = _draw_thresholds(i, 0, th_on_px, th_off_px, params, key)
+
+
+@njit
+def emit_sorted(t, pix, p, src, t1, width, ev_out, src_out, pend_t, pend_pix, pend_p, pend_src):
+    """Sort events by (t, pix, p) and split them at ``t1``: earlier ones as records, later ones pending.
+
+    Args:
+        t, pix, p, src: (N,) int64 stamps, int64 flat pixels, uint8 polarities, int32 sources.
+        t1: window end (us); width: sensor width (pixels).
+        ev_out: (N,) EVENT_DTYPE records; src_out: (N,) int32.
+        pend_t, pend_pix, pend_p, pend_src: (N,) outputs for the events stamped at or after ``t1``.
+
+    Returns:
+        Number of events written to ``ev_out`` (the other ``N - n`` are in the pending arrays).
+    """
+    order = sort_order(t, pix, p)
+    n = 0
+    m = 0
+    for q in range(t.shape[0]):
+        i = order[q]
+        if t[i] < t1:
+            ev_out[n]["t"] = t[i]
+            ev_out[n]["x"] = pix[i] % width
+            ev_out[n]["y"] = pix[i] // width
+            ev_out[n]["p"] = p[i]
+            src_out[n] = src[i]
+            n += 1
+        else:
+            pend_t[m] = t[i]
+            pend_pix[m] = pix[i]
+            pend_p[m] = p[i]
+            pend_src[m] = src[i]
+            m += 1
+    return n

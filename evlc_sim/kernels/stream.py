@@ -2,32 +2,27 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from ._jit import njit
 
 
 @njit
-def merge_order(t_a, t_b):
-    """Positions that interleave two time-sorted streams into one (ties: ``a`` first).
+def merge_events(ev_a, src_a, ev_b, src_b, ev_out, src_out):
+    """Merge two time-sorted EVENT_DTYPE streams and their sources (ties: ``a`` first).
 
     Args:
-        t_a: (N,) int64 sorted stamps; t_b: (M,) int64 sorted stamps.
-
-    Returns:
-        (N,) int64 and (M,) int64 output positions of the events of ``a`` and ``b``.
+        ev_a, src_a: (N,) records and int32 sources; ev_b, src_b: (M,) likewise.
+        ev_out, src_out: (N + M,) outputs.
     """
-    n = t_a.shape[0]
-    m = t_b.shape[0]
-    pa = np.empty(n, dtype=np.int64)
-    pb = np.empty(m, dtype=np.int64)
+    n = ev_a.shape[0]
+    m = ev_b.shape[0]
     i = 0
     j = 0
     while i < n or j < m:
-        if j >= m or (i < n and t_a[i] <= t_b[j]):
-            pa[i] = i + j
+        if j >= m or (i < n and ev_a[i]["t"] <= ev_b[j]["t"]):
+            ev_out[i + j] = ev_a[i]
+            src_out[i + j] = src_a[i]
             i += 1
         else:
-            pb[j] = i + j
+            ev_out[i + j] = ev_b[j]
+            src_out[i + j] = src_b[j]
             j += 1
-    return pa, pb
