@@ -1,0 +1,152 @@
+"""What every event reader shares: the millisecond index and windowed access on top of ``read``.
+
+:class:`MsIndexBuilder` builds the index from timestamps in arrival order; :class:`EventSource` gives
+``index_at``, ``window`` and ``iter_windows`` to any reader that implements ``read(i0, i1)`` and
+``_t_chunk(i0, i1)`` and sets ``n_events``, ``n_backwards``, ``_ms`` and ``_ms_t0``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import EvlcError
+
+
+def index_path(path: Path) -> Path:
+    """Where the index of a foreign event file is kept: beside it, else in the user cache."""
+    beside = path.with_name(path.name + ".evlc-index.npz")
+    if os.access(path.parent, os.W_OK):
+        return beside
+    key = hashlib.sha1(str(path.resolve()).encode()).hexdigest()[:16]
+    cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "evlc-sim" / "index"
+    return cache / f"{key}.npz"
+
+
+class MsIndexBuilder:
+    """Build ``/ms_to_idx`` incrementally from chunks of timestamps in arrival order.
+
+    Entry ``k`` is the index of the first event whose *running maximum* of ``t`` is ``>= t0_us + 1000 k``.
+    For time-sorted events this is DSEC's index (first event with ``t >= 1000 k``); with out-of-order stamps
+    a window read stays one contiguous block of the file. Also counts ``n_backwards``, the events whose
+    ``t`` is below the running maximum of the events before them.
+
+    Args:
+        t0_us: time of entry 0 (0 for evlc-sim files; the first millisecond of the data for real files).
+    """
+
+    def __init__(self, t0_us: int = 0) -> None:
+        self.t0_us = int(t0_us)
+        self.n = 0
+        self.n_backwards = 0
+        self.t_max = np.iinfo(np.int64).min
+        self._parts: list[np.ndarray] = []
+        self._next_ms = 0
+
+    def add(self, t: np.ndarray) -> None:
+        """Account for the next (N,) int64 timestamps."""
+        if len(t) == 0:
+            return
+        cm = np.maximum.accumulate(t)
+        np.maximum(cm, self.t_max, out=cm)
+        self.n_backwards += int(np.count_nonzero(t < cm))
+        last_ms = (int(cm[-1]) - self.t0_us) // 1000
+        if last_ms >= self._next_ms:
+            ms = np.arange(self._next_ms, last_ms + 1, dtype=np.int64)
+            self._parts.append(self.n + np.searchsorted(cm, self.t0_us + ms * 1000, side="left").astype(np.uint64))
+            self._next_ms = last_ms + 1
+        self.n += len(t)
+        self.t_max = int(cm[-1])
+
+    def finish(self, t_end_us: int | None = None) -> np.ndarray:
+        """(K,) uint64 index covering the data (and up to ``t_end_us`` if given)."""
+        end = max(t_end_us if t_end_us is not None else self.t0_us, self.t_max + 1 if self.n else self.t0_us)
+        end_ms = (end - self.t0_us + 999) // 1000
+        parts = list(self._parts)
+        if end_ms >= self._next_ms:
+            parts.append(np.full(end_ms - self._next_ms + 1, self.n, dtype=np.uint64))
+        return np.concatenate(parts) if parts else np.zeros(1, np.uint64)
+
+
+class EventSource:
+    """Windowed access over an indexed event stream (base of :class:`EventsFile` and :class:`RawFile`).
+
+    Attributes:
+        path: the file.
+        n_events: number of (usable) events.
+        n_backwards: events stamped below the running maximum of the events before them.
+        notes: decisions the reader took about this file, for ``evlc-sim info``.
+    """
+
+    path: Path
+    n_events: int
+    n_backwards: int
+    notes: list[str]
+    _ms: np.ndarray
+    _ms_t0: int
+
+    def read(self, i0: int, i1: int) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _t_chunk(self, i0: int, i1: int) -> np.ndarray:
+        return self.read(i0, i1)["t"]
+
+    @property
+    def t_first_us(self) -> int | None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    @property
+    def t_last_us(self) -> int | None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def index_at(self, t_us: int) -> int:
+        """Index of the first event whose running maximum of ``t`` is ``>= t_us`` (first ``t >= t_us`` for
+        time-sorted files)."""
+        if self.n_events == 0:
+            return 0
+        k = (int(t_us) - self._ms_t0) // 1000
+        if k < 0:
+            return 0
+        ms = self._ms
+        if k + 1 < len(ms):
+            lo, hi = int(ms[k]), int(ms[k + 1])
+        elif k < len(ms):
+            lo, hi = int(ms[k]), self.n_events
+        else:
+            lo, hi = int(ms[-1]), self.n_events
+        lo, hi = min(lo, self.n_events), min(hi, self.n_events)
+        if hi <= lo:
+            return lo
+        t = self._t_chunk(lo, hi)
+        if self.n_backwards:
+            t = np.maximum.accumulate(t)
+        return lo + int(np.searchsorted(t, t_us, side="left"))
+
+    def window(self, t0_us: int, t1_us: int) -> np.ndarray:
+        """Events with ``t0_us <= t < t1_us`` (by running maximum of ``t`` if stamps go backwards)."""
+        return self.read(self.index_at(t0_us), self.index_at(t1_us))
+
+    def iter_windows(self, window_us: int, t0_us: int | None = None, t1_us: int | None = None,
+                     ) -> Iterator[tuple[int, int, np.ndarray]]:
+        """Yield ``(t0, t1, events)`` for consecutive windows of ``window_us`` covering the file.
+
+        Memory is bounded by the largest window; indices are found once per window.
+        """
+        if window_us <= 0:
+            raise EvlcError(f"window length must be positive, got {window_us} us")
+        if self.n_events == 0:
+            return
+        start = (self.t_first_us if t0_us is None else t0_us)
+        stop = (self.t_last_us + 1 if t1_us is None else t1_us)
+        i0 = self.index_at(start)
+        a = start
+        while a < stop:
+            b = min(a + window_us, stop)
+            i1 = self.index_at(b)
+            yield a, b, self.read(i0, i1)
+            i0, a = i1, b
+
