@@ -85,3 +85,69 @@ def ideal_led_events(t_edges, levels, x=0, y=0):
     t = np.floor(np.asarray(t_edges)).astype(np.int64)
     p = np.asarray(levels, dtype=np.uint8)
     return make_events(np.full(len(t), x), np.full(len(t), y), t, p)
+
+
+def evt3_decode_reference(words, width=1280, height=720):
+    """Decode EVT 3.0 words one by one in plain Python, following the format page literally.
+
+    Returns:
+        (events as a list of (x, y, t, p), triggers as a list of (t, value, id)).
+    """
+    evs, trig = [], []
+    th = tl = loops = y = base_x = vpol = 0
+    have_th = False
+    cd = True
+    for w in (int(v) for v in words):
+        typ, payload = w >> 12, w & 0xFFF
+        if typ == 0x8:
+            if have_th and payload < th and th - payload >= 4095 - 10:
+                loops += 1
+            th, tl, have_th = payload, 0, True
+            continue
+        if not have_th:
+            continue
+        t = loops * (1 << 24) + th * 4096 + tl
+        if typ == 0x6:
+            tl = payload
+        elif typ in (0x0, 0x1):
+            y, cd = payload & 0x7FF, typ == 0x0
+        elif typ == 0x2 and cd:
+            x = payload & 0x7FF
+            if x < width and y < height:
+                evs.append((x, y, t, (payload >> 11) & 1))
+        elif typ == 0x3:
+            base_x, vpol = payload & 0x7FF, (payload >> 11) & 1
+        elif typ in (0x4, 0x5):
+            nb = 12 if typ == 0x4 else 8
+            for b in range(nb):
+                if cd and (payload >> b) & 1 and base_x + b < width and y < height:
+                    evs.append((base_x + b, y, t, vpol))
+            base_x += nb
+        elif typ == 0xA:
+            trig.append((t, payload & 1, (payload >> 8) & 0xF))
+    return evs, trig
+
+
+def evt2_decode_reference(words, width=1280, height=720):
+    """Decode EVT 2.0 words one by one in plain Python (see :func:`evt3_decode_reference`)."""
+    evs, trig = [], []
+    th = loops = 0
+    have_th = False
+    for w in (int(v) for v in words):
+        typ = w >> 28
+        if typ == 0x8:
+            v = w & 0x0FFFFFFF
+            if have_th and v < th and th - v >= (1 << 28) - 1 - 10:
+                loops += 1
+            th, have_th = v, True
+            continue
+        if not have_th:
+            continue
+        t = loops * (1 << 34) + th * 64 + ((w >> 22) & 0x3F)
+        if typ in (0, 1):
+            x, y = (w >> 11) & 0x7FF, w & 0x7FF
+            if x < width and y < height:
+                evs.append((x, y, t, typ))
+        elif typ == 0xA:
+            trig.append((t, w & 1, (w >> 8) & 0x1F))
+    return evs, trig
