@@ -26,11 +26,13 @@ class Annotations:
         led_id: (B,) int64 LED id of each box.
         frame: (B,) int64 CVAT frame number (ON-trigger index in synthetic data).
         box: (B, 4) float64 (xtl, ytl, xbr, ybr) in CVAT pixel-edge coordinates.
+        start_frame: the task's ``<meta><task><start_frame>`` when the file has one.
     """
 
     led_id: np.ndarray
     frame: np.ndarray
     box: np.ndarray
+    start_frame: int | None = None
 
     def __len__(self) -> int:
         return len(self.led_id)
@@ -88,7 +90,7 @@ def read_cvat(path: Path) -> Annotations:
     """
     try:
         root = ET.parse(path).getroot()
-    except (ET.ParseError, OSError) as exc:
+    except (ET.ParseError, OSError, UnicodeDecodeError) as exc:
         raise EvlcError(f"{path}: not a CVAT XML annotation file ({exc})") from None
     if root.tag != "annotations":
         raise EvlcError(f"{path}: root element is <{root.tag}>, expected <annotations> (CVAT for video 1.1)")
@@ -107,6 +109,12 @@ def read_cvat(path: Path) -> Annotations:
             except (TypeError, ValueError):
                 raise EvlcError(f"{path}: a box of {label} lacks frame or coordinates") from None
             ids.append(led)
+    start = root.findtext("meta/task/start_frame")
+    try:
+        start_frame = int(start) if start is not None else None
+    except ValueError:
+        start_frame = None
     if not ids:
-        return Annotations.empty()
-    return Annotations(np.asarray(ids, np.int64), np.asarray(frames, np.int64), np.asarray(boxes, np.float64))
+        return Annotations(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 4)), start_frame)
+    return Annotations(np.asarray(ids, np.int64), np.asarray(frames, np.int64), np.asarray(boxes, np.float64),
+                       start_frame)

@@ -17,6 +17,8 @@ from . import layout
 from .atomic import atomic_path, atomic_write_text
 from .cvat import Annotations, read_cvat
 from .events_h5 import EventsFile
+from .raw import RawFile
+from .source import EventSource
 
 
 def write_led_map(path: Path, leds: dict[int, np.ndarray]) -> None:
@@ -53,31 +55,79 @@ def write_poses(path: Path, t_us: np.ndarray, T_world_body: np.ndarray, calib: C
                      T_body_event_cam=calib.event.body_from_cam, T_body_frame_cam=calib.frame.body_from_cam)
 
 
+#: Names tried, in order, for the time and the pose arrays of a foreign pose ``.npz``.
+POSE_TIME_KEYS = ("t_us", "timestamps_us", "t", "ts", "timestamp", "timestamps", "time", "times", "stamp", "stamps")
+POSE_MATRIX_KEYS = ("T_world_body", "T_world_cam", "poses", "pose", "T", "H", "matrices", "transforms")
+
+
+def _find_one(folder: Path, patterns: tuple[str, ...]) -> Path | None:
+    """The single file matching the first pattern that matches anything (in ``folder`` and one level down)."""
+    for pat in patterns:
+        hits = sorted(p for p in list(folder.glob(pat)) + list(folder.glob(f"*/{pat}"))
+                      if p.is_file() and not p.name.startswith(".tmp-"))
+        if len(hits) == 1:
+            return hits[0]
+        if len(hits) > 1:
+            raise EvlcError(f"{folder}: several files match {pat} ({', '.join(h.name for h in hits[:4])}); keep one")
+    return None
+
+
 class Sequence:
-    """One sequence folder. Opening reads only small files; events are read in windows on demand.
+    """One sequence folder, synthetic or real E-VLC. Opening reads only small files; events are read in
+    windows on demand.
+
+    The real release leaves several things open; the loader decides each explicitly and records the
+    decision in :attr:`notes` (shown by ``evlc-sim info``): event dtypes and the x/y wording (see
+    :class:`EventsFile`), a ``.raw`` instead of ``events.hdf5``, the pose ``.npz`` keys, time unit and the
+    direction of the matrices (checked against the LED map and the annotations), CVAT frame numbers that do
+    not start at zero (renumbered to the ON-trigger index), frames or annotations that are missing, and the
+    calibration (a given file, ``calibration.yaml``, or the documented default).
 
     Use :meth:`open`; close with :meth:`close` or a ``with`` block.
     """
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, calibration: Calibration | None = None) -> None:
         self.path = path
-        self._events: EventsFile | None = None
+        self._events: EventSource | None = None
+        self._calib_given = calibration
         self.notes: list[str] = []  # decisions the loader took about this folder, for ``info``
+        self.events_path: Path = path / layout.EVENTS
 
     @classmethod
-    def open(cls, path: str | Path) -> "Sequence":
+    def open(cls, path: str | Path, *, calibration: str | Path | Calibration | None = None) -> "Sequence":
         """Open a sequence folder.
 
+        Args:
+            path: the folder (``<seq>/prophesee0/events.hdf5`` or a ``.raw`` in it or in ``prophesee0/``).
+            calibration: a calibration file (evlc-sim ``calibration.yaml`` or Kalibr-like camchain) or a
+                :class:`Calibration`, overriding the folder's.
+
         Raises:
-            EvlcError: if the folder does not exist or holds no ``prophesee0/events.hdf5``.
+            EvlcError: if the folder does not exist, holds no event file, or its event file is unusable.
         """
         path = Path(path)
         if not path.is_dir():
             raise EvlcError(f"{path}: no such sequence folder")
+        calib = None
+        if calibration is not None:
+            from .export import read_calibration_file
+
+            calib = calibration if isinstance(calibration, Calibration) else read_calibration_file(calibration)
+        seq = cls(path, calib)
+        if calibration is not None and not isinstance(calibration, Calibration):
+            seq.notes.append(f"calibration from {calibration}")
         if not (path / layout.EVENTS).is_file():
-            hint = " (an unfinished evlc-sim output?)" if path.name.startswith(".tmp-") else ""
-            raise EvlcError(f"{path}: not a sequence folder: {layout.EVENTS} is missing{hint}")
-        seq = cls(path)
+            raws = sorted(p for p in list(path.glob("prophesee0/*.raw")) or list(path.glob("*.raw"))
+                          if not p.name.startswith(".tmp-"))
+            if not raws:
+                hint = " (an unfinished evlc-sim output?)" if path.name.startswith(".tmp-") else ""
+                raise EvlcError(f"{path}: not a sequence folder: {layout.EVENTS} is missing and there is no .raw "
+                                f"file{hint}")
+            if len(raws) > 1:
+                raise EvlcError(f"{path}: several .raw files ({', '.join(r.name for r in raws)}) and no "
+                                f"{layout.EVENTS}; keep one, or convert one with evlc-sim convert")
+            seq.events_path = raws[0]
+            seq.notes.append(f"events read from {raws[0].relative_to(path)} ({layout.EVENTS} is absent)")
         seq.events  # open now, so a corrupt event file is reported at open time
         return seq
 
@@ -104,9 +154,12 @@ class Sequence:
         if not p.is_file():
             return None
         try:
-            return yaml.safe_load(p.read_text())
+            data = yaml.safe_load(p.read_text())
         except yaml.YAMLError as exc:
             raise EvlcError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
+        if not isinstance(data, dict):
+            raise EvlcError(f"{p}: not an evlc-sim sequence.yaml (expected a mapping)")
+        return data
 
     @property
     def is_synthetic(self) -> bool:
@@ -114,40 +167,82 @@ class Sequence:
 
     @cached_property
     def calibration(self) -> Calibration:
-        """``calibration.yaml``, or the documented default when the folder has none (real E-VLC)."""
+        """The given calibration, else ``calibration.yaml``, else the documented default (real E-VLC)."""
+        if self._calib_given is not None:
+            return self._calib_given
         p = self.path / layout.CALIBRATION
         if not p.is_file():
-            self.notes.append("no calibration.yaml: using the documented default calibration")
+            self.notes.append("no calibration.yaml: using the documented default calibration "
+                              "(evlc_sim.calibration.default_calibration; give --calibration FILE to override)")
             return default_calibration()
-        try:
-            data = yaml.safe_load(p.read_text())
-        except yaml.YAMLError as exc:
-            raise EvlcError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
-        return Calibration.from_dict(data, where=str(p))
+        from .export import read_calibration_file
+
+        return read_calibration_file(p)
 
     @property
-    def events(self) -> EventsFile:
-        """The event file, opened on first use."""
+    def events(self) -> EventSource:
+        """The event file (``events.hdf5`` or ``.raw``), opened on first use."""
         if self._events is None:
             cam = self.calibration.event
-            self._events = EventsFile(self.path / layout.EVENTS, cam.width, cam.height)
+            if self.events_path.suffix.lower() == ".raw":
+                self._events = RawFile(self.events_path, cam.width, cam.height)
+            else:
+                self._events = EventsFile(self.events_path, cam.width, cam.height)
+            self.notes.extend(self._events.notes)
         return self._events
 
     def iter_events(self, window_us: int, t0_us: int | None = None, t1_us: int | None = None,
                     ) -> Iterator[tuple[int, int, np.ndarray]]:
-        """Yield ``(t0, t1, events)`` windows (see :meth:`EventsFile.iter_windows`)."""
+        """Yield ``(t0, t1, events)`` windows (see :meth:`EventSource.iter_windows`)."""
         return self.events.iter_windows(window_us, t0_us, t1_us)
 
     @cached_property
     def triggers(self) -> tuple[np.ndarray, np.ndarray]:
         """Trigger edges ``(t_us, type)``."""
-        return self.events.triggers()
+        ev = self.events
+        if isinstance(ev, RawFile):
+            ch = ev.trigger_channels
+            if len(ch) > 1:
+                self.notes.append(f"RAW triggers on channels {ch}; using channel {ch[0]}")
+                return ev.triggers(ch[0])
+        t, kind = ev.triggers()
+        if len(t) == 0:
+            self.notes.append("no triggers: no frame or annotation times")
+        elif not np.all(kind == 1) and not np.any(kind == 1):
+            self.notes.append("no ON trigger edges (type 1)")
+        if len(t) > 1 and np.any(np.diff(t) < 0):
+            order = np.argsort(t, kind="stable")
+            self.notes.append(f"{int(np.sum(np.diff(t) < 0))} trigger times go backwards; sorted")
+            t, kind = t[order], kind[order]
+        return t, kind
 
     @property
     def on_triggers_us(self) -> np.ndarray:
         """(M,) int64 times of the ON trigger edges (120 Hz)."""
         t, kind = self.triggers
         return t[kind == 1]
+
+    @cached_property
+    def video_path(self) -> Path | None:
+        """The frame video (``basler0/frames.mp4``, else the one ``.mp4`` in the folder), or None."""
+        p = self.path / layout.FRAMES_MP4
+        return p if p.is_file() else _find_one(self.path, ("*.mp4",))
+
+    @cached_property
+    def video_frame_count(self) -> int | None:
+        """Frames in the video (from its container), or None without a video."""
+        if self.video_path is None:
+            return None
+        import cv2
+
+        cap = cv2.VideoCapture(str(self.video_path))
+        try:
+            if not cap.isOpened():
+                self.notes.append(f"{self.video_path.name}: cannot be opened as a video; frames ignored")
+                return None
+            return int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+        finally:
+            cap.release()
 
     @cached_property
     def frame_times_us(self) -> np.ndarray:
@@ -161,24 +256,161 @@ class Sequence:
                 return np.array([int(v) for v in text.split()], dtype=np.int64)
             except ValueError as exc:
                 raise EvlcError(f"{p}: expected one integer timestamp (us) per line ({exc})") from None
-        return self.on_triggers_us[0::3]
+        times = self.on_triggers_us[0::3]
+        if len(times):
+            self.notes.append("frame times: the first of every three ON triggers (E-VLC convention)")
+        n_video = self.video_frame_count
+        if n_video is not None and n_video != len(times):
+            self.notes.append(f"video has {n_video} frames but the triggers give {len(times)} frame times; "
+                              f"frame k is matched to trigger time k for k < {min(n_video, len(times))}")
+            times = times[:n_video]
+        return times
 
     @cached_property
     def led_map(self) -> dict[int, np.ndarray]:
         """LED id -> (3,) world position in metres, from ``references/*.json``."""
-        return read_led_maps(self.path / "references")
+        leds = read_led_maps(self.path / "references")
+        if not leds:
+            self.notes.append("no LED map in references/*.json")
+        return leds
+
+    @cached_property
+    def pose_path(self) -> Path | None:
+        """``gt_pose.npz``, else the one ``.npz`` in the folder, or None."""
+        p = self.path / layout.GT_POSE
+        return p if p.is_file() else _find_one(self.path, ("*.npz",))
 
     @cached_property
     def gt_poses(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """``(t_us, T_world_body)``: (P,) int64 and (P, 4, 4) float64, or None without ``gt_pose.npz``."""
-        p = self.path / layout.GT_POSE
-        if not p.is_file():
+        """``(t_us, T_world_body)``: (P,) int64 and (P, 4, 4) float64, or None without a pose file."""
+        p = self.pose_path
+        if p is None:
             return None
         try:
             with np.load(p) as z:
-                return np.asarray(z["t_us"], np.int64), np.asarray(z["T_world_body"], np.float64)
-        except (KeyError, ValueError, OSError) as exc:
-            raise EvlcError(f"{p}: not a gt_pose.npz with keys t_us and T_world_body ({exc})") from None
+                arrays = {k: np.asarray(z[k]) for k in z.files}
+        except (ValueError, OSError, EOFError) as exc:
+            raise EvlcError(f"{p}: not a readable .npz file ({exc})") from None
+        if self.is_synthetic and "t_us" in arrays and "T_world_body" in arrays:
+            t, T = arrays["t_us"], arrays["T_world_body"]
+            if t.ndim != 1 or T.shape != (len(t), 4, 4):
+                raise EvlcError(f"{p}: t_us and T_world_body have shapes {t.shape} and {T.shape}")
+            return t.astype(np.int64), T.astype(np.float64)
+        return self._foreign_poses(p, arrays)
+
+    def _foreign_poses(self, p: Path, arrays: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        shapes = ", ".join(f"{k} {v.shape}" for k, v in arrays.items())
+        mkey = next((k for k in POSE_MATRIX_KEYS if k in arrays and arrays[k].ndim == 3
+                     and arrays[k].shape[1:] == (4, 4)), None)
+        mkey = mkey or next((k for k, v in arrays.items() if v.ndim == 3 and v.shape[1:] == (4, 4)), None)
+        if mkey is not None:
+            T = arrays[mkey].astype(np.float64)
+            how = f"key {mkey!r}"
+        elif "R" in arrays and ("T" in arrays or "t" in arrays):
+            R, tr = arrays["R"], arrays["T"] if "T" in arrays else arrays["t"]
+            tr = tr.reshape(len(tr), -1) if tr.ndim >= 2 else tr
+            if R.ndim != 3 or R.shape[1:] != (3, 3) or tr.shape != (len(R), 3):
+                raise EvlcError(f"{p}: R and T must be (P, 3, 3) and (P, 3); found {shapes}")
+            T = np.tile(np.eye(4), (len(R), 1, 1))
+            T[:, :3, :3], T[:, :3, 3] = R, tr
+            how = "keys 'R' (P,3,3) and 'T' (P,3)"
+        else:
+            raise EvlcError(f"{p}: no pose matrices found (arrays: {shapes}); expected a (P, 4, 4) array "
+                            f"(e.g. {POSE_MATRIX_KEYS[0]}) or R (P, 3, 3) with T (P, 3)")
+        if not np.all(np.isfinite(T)):
+            bad = ~np.all(np.isfinite(T), axis=(1, 2))
+            self.notes.append(f"poses: {int(bad.sum())} of {len(T)} matrices hold NaN (lost tracking); dropped")
+        else:
+            bad = np.zeros(len(T), bool)
+        tkey = next((k for k in POSE_TIME_KEYS if k in arrays and arrays[k].ndim == 1 and len(arrays[k]) == len(T)),
+                    None)
+        if tkey is not None:
+            t = arrays[tkey].astype(np.float64)
+            step = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+            if 0 < step < 1.0:
+                t, unit = t * 1e6, "s"
+            elif 1.0 <= step < 100:
+                t, unit = t * 1e3, "ms"
+            else:
+                unit = "us"
+            t = np.rint(t).astype(np.int64)
+            self.notes.append(f"poses: {len(T)} matrices from {how}, times from {tkey!r} read as {unit}")
+        else:
+            on = self.on_triggers_us
+            if len(on) == len(T):
+                t = on.copy()
+                self.notes.append(f"poses: {len(T)} matrices from {how}, no time array: one per ON trigger")
+            else:
+                t0 = int(on[0]) if len(on) else int(self.events.t_first_us or 0)
+                t = t0 + np.arange(len(T), dtype=np.int64) * 10_000
+                self.notes.append(f"poses: {len(T)} matrices from {how}, no time array: assumed 100 Hz from "
+                                  f"t = {t0} us")
+        t, T = t[~bad], T[~bad]
+        if len(t) > 1 and np.any(np.diff(t) < 0):
+            order = np.argsort(t, kind="stable")
+            t, T = t[order], T[order]
+            self.notes.append("poses: times were not increasing; sorted")
+        if len(T) == 0:
+            raise EvlcError(f"{p}: no usable pose (all matrices hold NaN)")
+        if self.led_map:
+            span = float(np.median(np.linalg.norm(T[:, :3, 3], axis=1)))
+            led_span = float(np.median([np.linalg.norm(v) for v in self.led_map.values()]))
+            if led_span > 0 and span > 100 * led_span:
+                T = T.copy()
+                T[:, :3, 3] /= 1000.0
+                self.notes.append("poses: translations are about 1000x the LED map's; read as millimetres")
+        T = self._pose_direction(t, T)
+        return t, T
+
+    def _pose_direction(self, t: np.ndarray, T: np.ndarray) -> np.ndarray:
+        """Choose between T (world-from-body) and its inverse by how well the LEDs land in the image and in
+        their annotation boxes."""
+        leds = self.led_map
+        if not leds:
+            self.notes.append("poses: direction not checkable (no LED map); taken as world-from-body")
+            return T
+        inv = np.linalg.inv(T)
+        cam = self.calibration.event
+        ids = np.array(sorted(leds))
+        P = np.stack([leds[i] for i in ids])
+        ann = self.annotations
+        on = self.on_triggers_us
+        sample = np.unique(np.linspace(0, len(T) - 1, min(len(T), 60)).astype(int))
+
+        def score(M: np.ndarray) -> tuple[float, int]:
+            vis, hits = 0.0, 0
+            T_bc = cam.body_from_cam
+            for k in sample:
+                T_cw = np.linalg.inv(M[k] @ T_bc)
+                pc = (T_cw[:3, :3] @ P.T).T + T_cw[:3, 3]
+                uv = cam.project(pc)
+                ok = (pc[:, 2] > 0) & (uv[:, 0] >= 0) & (uv[:, 0] < cam.width) & (uv[:, 1] >= 0) \
+                    & (uv[:, 1] < cam.height)
+                vis += ok.mean()
+                if len(ann) and len(on):
+                    j = int(np.argmin(np.abs(on - t[k])))
+                    if abs(int(on[j]) - int(t[k])) > 20_000:
+                        continue
+                    for b_id, b in zip(ann.led_id[ann.frame == j], ann.box[ann.frame == j]):
+                        m = np.flatnonzero(ids == b_id)
+                        if len(m) and ok[m[0]]:
+                            u, v = uv[m[0]] + 0.5
+                            hits += int(b[0] - 20 <= u <= b[2] + 20 and b[1] - 20 <= v <= b[3] + 20)
+            return vis / len(sample), hits
+
+        s_fwd, s_inv = score(T), score(inv)
+        fwd_key, inv_key = (s_fwd[1], s_fwd[0]), (s_inv[1], s_inv[0])
+        if inv_key > fwd_key:
+            self.notes.append(f"poses: matrices read as body-from-world and inverted (LEDs in view {s_inv[0]:.2f} vs "
+                              f"{s_fwd[0]:.2f}, annotation boxes hit {s_inv[1]} vs {s_fwd[1]})")
+            return inv
+        if fwd_key == inv_key:
+            self.notes.append("poses: direction not decidable from the LED map and annotations; taken as "
+                              "world-from-body")
+        else:
+            self.notes.append(f"poses: matrices are world-from-body (LEDs in view {s_fwd[0]:.2f} vs {s_inv[0]:.2f} "
+                              f"inverted, annotation boxes hit {s_fwd[1]} vs {s_inv[1]})")
+        return T
 
     def gt_camera_pose(self, t_us: np.ndarray, camera: str = "event") -> np.ndarray:
         """(N, 4, 4) world-from-camera GT poses at ``t_us``, interpolated (linear position, slerp rotation).
@@ -206,12 +438,51 @@ class Sequence:
         return Tb @ cam.body_from_cam
 
     @cached_property
-    def annotations(self) -> Annotations:
-        """LED boxes from ``annotation.yaml`` (empty when absent)."""
+    def annotation_path(self) -> Path | None:
+        """``annotation.yaml`` (CVAT XML), else the one ``*.xml`` / ``annotation*`` file, or None."""
         p = self.path / layout.ANNOTATION
-        if not p.is_file():
-            return Annotations.empty()
-        return read_cvat(p)
+        return p if p.is_file() else _find_one(self.path, ("annotation*.y*ml", "annotation*.xml", "*.xml"))
+
+    @cached_property
+    def annotations_raw(self) -> Annotations:
+        """The boxes as stored (CVAT frame numbers as in the file)."""
+        p = self.annotation_path
+        return Annotations.empty() if p is None else read_cvat(p)
+
+    @cached_property
+    def annotations(self) -> Annotations:
+        """LED boxes with ``frame`` = 0-based ON-trigger index (empty when absent).
+
+        Real CVAT files may number frames from a task offset: the offset is the file's ``start_frame``
+        when every box is at or after it, else the first box's frame when frames cannot be trigger
+        indices (the first is beyond the number of ON triggers), else 0. Boxes that then fall outside
+        the triggers are dropped and counted.
+        """
+        ann = self.annotations_raw
+        if len(ann) == 0:
+            if self.annotation_path is None:
+                self.notes.append("no annotation file")
+            return ann
+        n_on = len(self.on_triggers_us)
+        f0 = int(ann.frame.min())
+        off = 0
+        if ann.start_frame and 0 < ann.start_frame <= f0:
+            off = ann.start_frame
+            self.notes.append(f"annotations: CVAT frames start at start_frame {off}; renumbered from 0")
+        elif f0 >= n_on > 0 or (n_on == 0 and f0 > 0):
+            off = f0
+            self.notes.append(f"annotations: CVAT frames start at {f0} (>= {n_on} ON triggers, so not trigger "
+                              "indices); the first annotated frame is taken as ON trigger 0")
+        idx = ann.frame - off
+        keep = (idx >= 0) & (idx < n_on)
+        if not np.all(keep):
+            self.notes.append(f"annotations: {int((~keep).sum())} of {len(ann)} boxes refer to frames beyond the "
+                              f"{n_on} ON triggers; dropped")
+        out = Annotations(ann.led_id[keep], idx[keep], ann.box[keep], ann.start_frame)
+        covered = len(np.unique(out.frame))
+        if n_on and covered < n_on and not self.is_synthetic:
+            self.notes.append(f"annotations: boxes at {covered} of {n_on} ON triggers")
+        return out
 
     def summary(self) -> dict[str, Any]:
         """Duration, event count and rate, LEDs, triggers, frames, annotations (for ``evlc-sim info``)."""
@@ -222,24 +493,27 @@ class Sequence:
         out: dict[str, Any] = {
             "path": str(self.path),
             "synthetic": self.is_synthetic,
+            "events_file": str(self.events_path.relative_to(self.path)),
             "events": int(ev.n_events),
             "t_first_us": t0,
             "t_last_us": t1,
             "duration_s": round(dur_s, 6),
             "event_rate_mev_s": round(ev.n_events / dur_s / 1e6, 4) if dur_s > 0 else None,
+            "events_backwards": int(ev.n_backwards),
             "leds": sorted(self.led_map),
             "triggers_on": int(np.sum(trig_k == 1)),
             "triggers_total": int(len(trig_t)),
             "frames": int(len(self.frame_times_us)),
-            "frames_video": (self.path / layout.FRAMES_MP4).is_file(),
+            "frames_video": self.video_path is not None,
             "annotation_boxes": len(self.annotations),
             "gt_poses": 0 if self.gt_poses is None else int(len(self.gt_poses[0])),
         }
         if self.meta:
-            out["scenario"] = self.meta.get("config", {}).get("scenario")
-            out["sensitivity"] = self.meta.get("config", {}).get("sensitivity")
-            out["lux"] = self.meta.get("config", {}).get("lux")
-            out["seed"] = self.meta.get("config", {}).get("seed")
+            cfg = self.meta.get("config", {}) or {}
+            out["scenario"] = cfg.get("scenario")
+            out["sensitivity"] = cfg.get("sensitivity")
+            out["lux"] = cfg.get("lux")
+            out["seed"] = cfg.get("seed")
         self.calibration  # records a note if the default is used
-        out["notes"] = list(self.notes)
+        out["notes"] = list(dict.fromkeys(self.notes))
         return out
