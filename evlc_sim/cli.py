@@ -46,6 +46,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("generate", help="synthesise one sequence in the E-VLC layout")
     _add_generate_args(p, out_required=True)
+    p.add_argument("--raw", action="store_true",
+                   help="also write the events as Prophesee EVT 3.0 (prophesee0/events.raw)")
 
     p = sub.add_parser("localize", help="decode LEDs and estimate camera poses on a sequence folder")
     p.add_argument("sequence", metavar="DIR")
@@ -54,9 +56,41 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tolerance", type=float, default=0.1, help="interval tolerance as a fraction of p")
     p.add_argument("--num-bits", type=int, default=None, help="word length (default: from the sequence, else 16)")
 
-    p = sub.add_parser("info", help="summarise a sequence folder")
+    p = sub.add_parser("info", help="summarise a sequence folder (synthetic or real E-VLC)")
     p.add_argument("sequence", metavar="DIR")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.add_argument("--calibration", default=None, metavar="FILE",
+                   help="calibration (evlc-sim calibration.yaml or Kalibr-like camchain) for a real sequence")
+
+    p = sub.add_parser("convert", help="convert events between Prophesee RAW and the E-VLC HDF5 layout",
+                       description="Convert an event file: .raw (EVT 3.0 / 2.0) to .hdf5 or .h5 (E-VLC layout "
+                                   "with /ms_to_idx), or the reverse (EVT 3.0 by default). Streams in chunks.")
+    p.add_argument("input", metavar="IN", help="a .raw, .hdf5 or .h5 file")
+    p.add_argument("--out", required=True, metavar="FILE", help="output file (.hdf5/.h5 or .raw)")
+    p.add_argument("--evt", choices=["3.0", "2.0"], default=None,
+                   help="RAW encoding of the output (default 3.0), or of an input whose header names none")
+    p.add_argument("--width", type=int, default=1280, help="sensor width (default: 1280)")
+    p.add_argument("--height", type=int, default=720, help="sensor height (default: 720)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing output")
+    p.add_argument("--quiet", action="store_true", help="no progress")
+
+    p = sub.add_parser("export", help="export GT/estimated trajectories (TUM), LED map, annotations, calibration",
+                       description="Export a sequence for other tools: --tum (GT event-camera trajectory for "
+                                   "evo), --estimate-tum (from localize --out JSON), --markers (Prophesee "
+                                   "active-marker JSON), --cvat (CVAT XML), --kalibr (Kalibr-like YAML), or "
+                                   "--out DIR for all of them.")
+    p.add_argument("sequence", metavar="DIR")
+    p.add_argument("--out", default=None, metavar="DIR", help="write every export into DIR")
+    p.add_argument("--tum", default=None, metavar="FILE", help="GT event-camera trajectory, TUM format")
+    p.add_argument("--estimate", default=None, metavar="JSON",
+                   help="localize results (default with --out: DIR/localization.json when present)")
+    p.add_argument("--estimate-tum", default=None, metavar="FILE", help="estimated trajectory, TUM format")
+    p.add_argument("--markers", default=None, metavar="FILE", help="LED map as Prophesee active-marker JSON")
+    p.add_argument("--marker-scale", type=float, default=1.0,
+                   help="multiply marker coordinates (1 = metres, 1000 = millimetres as in Prophesee's samples)")
+    p.add_argument("--cvat", default=None, metavar="FILE", help="annotations as CVAT-for-video 1.1 XML")
+    p.add_argument("--kalibr", default=None, metavar="FILE", help="calibration as Kalibr-like camchain YAML")
+    p.add_argument("--calibration", default=None, metavar="FILE", help="calibration to use for a real sequence")
     return ap
 
 
@@ -76,6 +110,8 @@ def _print_info(s: dict) -> None:
         ("triggers", f"{s['triggers_on']} ON of {s['triggers_total']} edges"),
         ("frames", f"{s['frames']} timestamps" + (", video present" if s["frames_video"] else ", no video")),
         ("LED boxes", str(s["annotation_boxes"])),
+        ("event file", s.get("events_file", "-")
+         + (f", {s['events_backwards']:,} out-of-order stamps" if s.get("events_backwards") else "")),
         ("GT poses", str(s["gt_poses"])),
     ]
     for n in s["notes"]:
@@ -118,22 +154,90 @@ def _localize(path: str, args: argparse.Namespace | None = None, out: str | None
     return res
 
 
+def _export(args: argparse.Namespace) -> int:
+    from .io import export as ex
+    from .io.sequence import Sequence
+
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        if out.exists() and not out.is_dir():
+            raise EvlcError(f"--out {out} exists and is not a folder")
+        out.mkdir(parents=True, exist_ok=True)
+
+    def target(given: str | None, name: str) -> Path | None:
+        return Path(given) if given else (out / name if out is not None else None)
+
+    tum, est_tum = target(args.tum, "gt_event_cam.tum"), target(args.estimate_tum, "estimate_event_cam.tum")
+    markers, cvat = target(args.markers, "active_markers.json"), target(args.cvat, "annotation.xml")
+    kalibr = target(args.kalibr, "camchain.yaml")
+    estimate = Path(args.estimate) if args.estimate else None
+    if estimate is None and est_tum is not None and (Path(args.sequence) / "localization.json").is_file():
+        estimate = Path(args.sequence) / "localization.json"
+    if not any((tum, est_tum, markers, cvat, kalibr)):
+        raise EvlcError("nothing to export: give --out DIR or at least one of --tum, --estimate-tum, --markers, "
+                        "--cvat, --kalibr")
+    with Sequence.open(args.sequence, calibration=args.calibration) as seq:
+        if tum is not None:
+            if seq.gt_poses is None and out is not None and not args.tum:
+                print("GT trajectory: skipped (no pose file)")
+            else:
+                print(f"GT trajectory: {ex.export_gt_tum(seq, tum)} poses -> {tum}")
+        if est_tum is not None:
+            if estimate is None:
+                if args.estimate_tum:
+                    raise EvlcError("--estimate-tum needs --estimate RESULTS.json (from evlc-sim localize --out)")
+            else:
+                try:
+                    res = json.loads(estimate.read_text())
+                except (OSError, ValueError) as exc:
+                    raise EvlcError(f"{estimate}: cannot read localize results ({exc})") from None
+                t, T, oriented = ex.estimate_poses(res, str(estimate))
+                from .io.atomic import atomic_write_text
+
+                atomic_write_text(est_tum, ex.tum_lines(t, T))
+                note = "" if oriented else " (positions only: identity orientation, use evo_ape -r trans_part)"
+                print(f"estimated trajectory: {len(t)} poses -> {est_tum}{note}")
+        if markers is not None:
+            ex.write_active_markers(markers, seq.led_map, args.marker_scale)
+            print(f"LED map: {len(seq.led_map)} LEDs -> {markers}")
+        if cvat is not None:
+            print(f"annotations: {ex.export_cvat(seq, cvat)} boxes -> {cvat}")
+        if kalibr is not None:
+            ex.write_kalibr(kalibr, seq.calibration)
+            print(f"calibration -> {kalibr}")
+    return 0
+
+
 def run(argv: list[str] | None = None) -> int:
     """Parse ``argv`` and run; raises :class:`EvlcError` on user errors."""
     args = build_parser().parse_args(argv)
     if args.command == "info":
+        import warnings
+
         from .io.sequence import Sequence
 
-        with Sequence.open(args.sequence) as seq:
-            s = seq.summary()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # every warning is also a note in the summary
+            with Sequence.open(args.sequence, calibration=args.calibration) as seq:
+                s = seq.summary()
         print(json.dumps(s, indent=1)) if args.json else _print_info(s)
         return 0
+    if args.command == "convert":
+        from .io.convert import convert
+
+        r = convert(args.input, args.out, args.width, args.height, evt=args.evt, overwrite=args.overwrite,
+                    progress=not args.quiet)
+        extra = "".join(f"; {n}" for n in r["notes"] if "index" not in n and "dtypes" not in n)
+        print(f"wrote {args.out}: {r['events']:,} events, {r['triggers']} trigger edges{extra}")
+        return 0
+    if args.command == "export":
+        return _export(args)
     if args.command == "generate":
         from .generate import resolve_config, write_sequence
 
         cfg = resolve_config(args.scenario, args.sensitivity, args.lux, args.duration, args.seed, args.config,
                              args.set)
-        s = write_sequence(cfg, args.out, overwrite=args.overwrite, progress=not args.quiet)
+        s = write_sequence(cfg, args.out, overwrite=args.overwrite, progress=not args.quiet, raw=args.raw)
         print(f"wrote {args.out}: {s['events']:,} events in {s['duration_s']:g} s "
               f"({s['event_rate_mev_s']:.3f} Mev/s), {s['annotation_boxes']} LED boxes, "
               f"{s['wall_time_s']:.1f} s wall time")

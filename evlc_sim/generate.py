@@ -312,8 +312,10 @@ class SequenceGenerator:
 
 
 def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = False,
-                   progress: bool = False) -> dict[str, Any]:
+                   progress: bool = False, raw: bool = False) -> dict[str, Any]:
     """Generate ``cfg`` into the folder ``out`` (built under a temporary name, renamed when complete).
+
+    With ``raw``, the events and triggers are also written as Prophesee EVT 3.0 (``prophesee0/events.raw``).
 
     Returns:
         Summary statistics (also stored in ``sequence.yaml``).
@@ -378,6 +380,10 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
                       if k in ("background_events_on", "background_events_off", "hot_pixel_events")},
             "wall_time_s": round(wall, 3),
         }
+        if raw:
+            from .io.convert import hdf5_to_raw
+
+            hdf5_to_raw(tmp / layout.EVENTS, tmp / layout.EVENTS_RAW, cam.width, cam.height)
         write_yaml(tmp / layout.SEQUENCE, {
             "format": "evlc-sim sequence", "format_version": layout.FORMAT_VERSION,
             "evlc_sim_version": __version__, "seed": cfg.seed, "config": to_dict(cfg), "summary": summary,

@@ -128,10 +128,8 @@ def read_active_markers(path: str | Path, scale: float = 1.0) -> dict[int, np.nd
 
 def export_cvat(seq, path: str | Path) -> int:
     """Write the sequence's boxes as CVAT XML with ``frame`` = 0-based ON-trigger index; returns boxes."""
-    ann = seq.annotations
-    idx = seq.annotation_trigger_index
-    keep = idx >= 0
-    out = Annotations(ann.led_id[keep], idx[keep], ann.box[keep])
+    ann = seq.annotations  # already renumbered to trigger indices by the Sequence
+    out = Annotations(ann.led_id, ann.frame, ann.box)
     cam = seq.calibration.event
     write_cvat(Path(path), out, n_frames=len(seq.on_triggers_us), width=cam.width, height=cam.height, name=seq.name)
     return len(out)

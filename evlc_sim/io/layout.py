@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 EVENTS = "prophesee0/events.hdf5"
+EVENTS_RAW = "prophesee0/events.raw"
 FRAMES_MP4 = "basler0/frames.mp4"
 FRAME_TIMES = "basler0/timestamps.txt"
 ANNOTATION = "annotation.yaml"

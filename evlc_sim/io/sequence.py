@@ -64,7 +64,7 @@ def _find_one(folder: Path, patterns: tuple[str, ...]) -> Path | None:
     """The single file matching the first pattern that matches anything (in ``folder`` and one level down)."""
     for pat in patterns:
         hits = sorted(p for p in list(folder.glob(pat)) + list(folder.glob(f"*/{pat}"))
-                      if p.is_file() and not p.name.startswith(".tmp-"))
+                      if p.is_file() and not p.name.startswith(".tmp-") and not p.name.endswith(".evlc-index.npz"))
         if len(hits) == 1:
             return hits[0]
         if len(hits) > 1:

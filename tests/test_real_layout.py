@@ -1,0 +1,194 @@
+"""The real E-VLC layout and its quirks, built from a small synthetic sequence (the release may not be
+redistributed): the loader opens or refuses each variant as documented and says what it decided."""
+
+import json
+import shutil
+import warnings
+
+import h5py
+import numpy as np
+import pytest
+
+from evlc_sim import EvlcError
+from evlc_sim.cli import main
+from evlc_sim.io.cvat import read_cvat
+from evlc_sim.io.sequence import Sequence
+
+
+def _events(src):
+    with Sequence.open(src) as s:
+        return s.events.read(0, s.events.n_events), s.triggers
+
+
+def make_real(src, dst, *, t_dtype="float64", xy_dtype="int32", p_dtype="bool", swap_xy=False,
+              frame_offset=33441, pose="inverted_R_T", raw=False, bad_xy=0, backwards=0, keep_calibration=False,
+              drop_annotation=False):
+    """Rewrite the synthetic sequence ``src`` into ``dst`` the way the real release could look."""
+    ev, (trig_t, trig_k) = _events(src)
+    ev = ev.copy()
+    dst.mkdir(parents=True)
+    (dst / "prophesee0").mkdir()
+    if backwards:
+        idx = np.linspace(len(ev) // 10, len(ev) - 10, backwards).astype(int)
+        ev["t"][idx] -= 700  # mis-stamped 0.7 ms early
+    if raw:
+        from evlc_sim.io.raw import RawWriter
+
+        with RawWriter(dst / "prophesee0" / "recording_2025-02-20.raw", triggers=(trig_t, trig_k)) as w:
+            w.append(ev)
+    else:
+        with h5py.File(dst / "prophesee0" / "events.hdf5", "w") as h:
+            x = ev["x"].astype(xy_dtype)
+            y = ev["y"].astype(xy_dtype)
+            if bad_xy:
+                x[:bad_xy] = 5000
+            for k, v in (("x", y if swap_xy else x), ("y", x if swap_xy else y), ("t", ev["t"].astype(t_dtype)),
+                         ("p", ev["p"].astype(p_dtype))):
+                h.create_dataset(f"raw_events/{k}", data=v, maxshape=(None,), compression="gzip")
+            h["trigger/t"] = trig_t.astype(t_dtype)
+            h["trigger/type"] = trig_k.astype(np.int64)
+    shutil.copytree(src / "references", dst / "references")
+    if keep_calibration:
+        shutil.copy(src / "calibration.yaml", dst / "calibration.yaml")
+    # Annotations with a CVAT task offset and no start_frame.
+    if not drop_annotation:
+        text = (src / "annotation.yaml").read_text()
+        import re
+
+        text = re.sub(r'frame="(\d+)"', lambda m: f'frame="{int(m.group(1)) + frame_offset}"', text)
+        text = re.sub(r"<start_frame>0</start_frame>", "", text)
+        (dst / "annotation.yaml").write_text(text)
+    with np.load(src / "gt_pose.npz") as z:
+        t_us, T = z["t_us"], z["T_world_body"]
+    if pose == "inverted_R_T":  # body-from-world as R and T, times in float seconds
+        Ti = np.linalg.inv(T)
+        np.savez(dst / "pose_250220_121732.npz", R=Ti[:, :3, :3], T=Ti[:, :3, 3], timestamps=t_us / 1e6)
+    elif pose == "matrices":
+        np.savez(dst / "pose.npz", poses=T, t=t_us)
+    elif pose == "bad":
+        np.savez(dst / "pose.npz", something=np.zeros(3))
+    return ev
+
+
+@pytest.fixture(scope="module")
+def truth(static_sequence):
+    with Sequence.open(static_sequence) as s:
+        return {"events": s.events.read(0, s.events.n_events), "ann": s.annotations,
+                "T": s.gt_camera_pose(s.gt_poses[0]), "t": s.gt_poses[0]}
+
+
+def test_real_layout_float_times_offset_frames_inverted_poses(static_sequence, tmp_path, truth):
+    dst = tmp_path / "250220_121732"
+    make_real(static_sequence, dst)
+    calib = static_sequence / "calibration.yaml"
+    with Sequence.open(dst, calibration=calib) as s:
+        assert not s.is_synthetic
+        ev = s.events.read(0, s.events.n_events)
+        assert ev.tobytes() == truth["events"].tobytes()
+        # Poses: R/T keys, float seconds, body-from-world -> inverted back.
+        assert np.allclose(s.gt_camera_pose(truth["t"]), truth["T"], atol=1e-6)
+        # CVAT frames offset by 33441 are renumbered to trigger indices.
+        a, b = s.annotations, truth["ann"]
+        assert np.array_equal(a.frame, b.frame) and np.array_equal(a.led_id, b.led_id)
+        notes = " | ".join(s.summary()["notes"])
+    for needle in ("float64", "rounded to integers", "x is the column", "'R' (P,3,3)", "read as s",
+                   "inverted", "start at 33441", "calibration from", "index built on first use"):
+        assert needle in notes, needle
+    # Second open reuses the stored index.
+    with Sequence.open(dst, calibration=calib) as s:
+        assert any("index read from" in n for n in s.notes)
+
+
+def test_real_layout_swapped_xy_and_pose_matrices(static_sequence, tmp_path, truth):
+    dst = tmp_path / "swapped"
+    make_real(static_sequence, dst, swap_xy=True, t_dtype="int64", xy_dtype="uint16", p_dtype="int8",
+              pose="matrices", frame_offset=0)
+    with Sequence.open(dst, calibration=static_sequence / "calibration.yaml") as s:
+        assert s.events.swap_xy
+        assert s.events.read(0, s.events.n_events).tobytes() == truth["events"].tobytes()
+        assert np.allclose(s.gt_camera_pose(truth["t"]), truth["T"], atol=1e-9)
+        notes = " | ".join(s.summary()["notes"])
+    assert "exchanged" in notes and "world-from-body" in notes and "times from 't' read as us" in notes
+
+
+def test_real_layout_raw_only_with_backwards_stamps(static_sequence, tmp_path, truth):
+    dst = tmp_path / "rawonly"
+    ev = make_real(static_sequence, dst, raw=True, backwards=25, keep_calibration=True)
+    with Sequence.open(dst) as s:
+        assert s.events_path.suffix == ".raw"
+        assert s.events.read(0, s.events.n_events).tobytes() == ev.tobytes()
+        assert s.events.n_backwards == 25
+        assert len(s.on_triggers_us) == 36 and len(s.frame_times_us) == 12
+        notes = " | ".join(s.summary()["notes"])
+    assert "events read from prophesee0/recording_2025-02-20.raw" in notes and "out-of-order" in notes
+    assert "first of every three ON triggers" in notes
+
+
+def test_out_of_range_events_are_skipped_with_a_warning_or_refused(static_sequence, tmp_path, truth):
+    dst = tmp_path / "few_bad"
+    make_real(static_sequence, dst, bad_xy=50, pose="matrices")
+    with pytest.warns(UserWarning, match="50 events outside"):
+        s = Sequence.open(dst, calibration=static_sequence / "calibration.yaml")
+    with s:
+        ev = s.events.read(0, s.events.n_events)
+        assert ev.tobytes() == truth["events"][50:].tobytes()
+    dst2 = tmp_path / "many_bad"
+    make_real(static_sequence, dst2, bad_xy=len(truth["events"]) // 10, pose="matrices")
+    with pytest.raises(EvlcError, match="lie outside the 1280x720 sensor"):
+        Sequence.open(dst2)
+
+
+def test_backwards_stamps_in_a_real_hdf5_warn_with_count(static_sequence, tmp_path):
+    dst = tmp_path / "back"
+    make_real(static_sequence, dst, backwards=40, pose="matrices")
+    with pytest.warns(UserWarning, match="40 events have timestamps below"):
+        with Sequence.open(dst) as s:
+            w = [e for _, _, e in s.iter_events(10_000)]
+            assert sum(len(e) for e in w) == s.events.n_events
+
+
+def test_missing_parts_and_not_a_sequence(static_sequence, tmp_path):
+    dst = tmp_path / "bare"
+    make_real(static_sequence, dst, pose="none", drop_annotation=True)
+    shutil.rmtree(dst / "references")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with Sequence.open(dst) as s:
+            summ = s.summary()
+    assert summ["gt_poses"] == 0 and summ["annotation_boxes"] == 0 and summ["leds"] == []
+    notes = " | ".join(summ["notes"])
+    assert "no annotation file" in notes and "no LED map" in notes and "default calibration" in notes
+    dst3 = tmp_path / "badpose"
+    make_real(static_sequence, dst3, pose="bad")
+    with Sequence.open(dst3) as s:
+        with pytest.raises(EvlcError, match="no pose matrices found"):
+            s.gt_poses
+    for bad in (tmp_path / "nothing", static_sequence / "references"):
+        bad.mkdir(exist_ok=True)
+        with pytest.raises(EvlcError, match="not a sequence folder"):
+            Sequence.open(bad)
+
+
+def test_info_cli_reports_decisions(static_sequence, tmp_path, capsys):
+    dst = tmp_path / "250220_113604"
+    make_real(static_sequence, dst)
+    assert main(["info", str(dst), "--calibration", str(static_sequence / "calibration.yaml")]) == 0
+    out = capsys.readouterr().out
+    assert "real / external" in out and "note" in out and "inverted" in out and "33441" in out
+    assert main(["info", str(dst), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["events"] > 0 and any("x/y" in n for n in s["notes"])
+    assert main(["info", str(tmp_path / "missing")]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("evlc-sim: error:") and "Traceback" not in err
+
+
+def test_cvat_start_frame_is_used(tmp_path, static_sequence):
+    dst = tmp_path / "startframe"
+    make_real(static_sequence, dst, frame_offset=500, pose="matrices")
+    text = (dst / "annotation.yaml").read_text().replace("<mode>", "<start_frame>500</start_frame><mode>")
+    (dst / "annotation.yaml").write_text(text)
+    assert read_cvat(dst / "annotation.yaml").start_frame == 500
+    with Sequence.open(dst) as s:
+        assert s.annotations.frame.min() == 0
+        assert any("start_frame 500" in n for n in s.notes)
