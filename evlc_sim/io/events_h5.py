@@ -73,7 +73,7 @@ class EventsWriter:
             "type": tg.create_dataset("type", shape=(0,), maxshape=(None,), dtype=np.uint8, chunks=(4096,)),
         }
         self.n = 0
-        self._index = MsIndexBuilder(0)
+        self._index = MsIndexBuilder(0, str(self.path))
 
     @property
     def n_backwards(self) -> int:
@@ -299,7 +299,7 @@ class EventsFile(EventSource):
         if n:
             t_first = self._t_chunk(0, 1)[0]
             t0 = (int(t_first) // 1000) * 1000
-        builder = MsIndexBuilder(t0)
+        builder = MsIndexBuilder(t0, str(self.path))
         x_max = y_max = 0
         n_bad = n_bad_sw = n_frac = 0
         t_min = np.iinfo(np.int64).max
@@ -334,9 +334,6 @@ class EventsFile(EventSource):
             self._field("p", i0, i1)  # every chunk must be readable
         if show:
             sys.stderr.write("\r" + " " * 60 + "\r")
-        if n and (builder.t_max - t0) // 1000 > 50_000_000:
-            raise EvlcError(f"{self.path}: timestamps span {(builder.t_max - t0) / 3.6e9:.0f} hours; the file is "
-                            "corrupt or t is not in microseconds")
         return {"ms_to_idx": builder.finish(), "t0_us": np.int64(t0), "t_max": np.int64(builder.t_max),
                 "t_min": np.int64(t_min), "n_backwards": np.int64(builder.n_backwards),
                 "x_max": np.int64(x_max), "y_max": np.int64(y_max), "n_bad": np.int64(n_bad),

@@ -242,7 +242,7 @@ class RawFile(EventSource):
             if len(ev):
                 if builder is None:
                     t_first = int(ev["t"][0])
-                    builder = MsIndexBuilder((t_first // 1000) * 1000)
+                    builder = MsIndexBuilder((t_first // 1000) * 1000, str(self.path))
                 builder.add(ev["t"])
             if len(tr[0]):
                 trig.append(tr)
@@ -251,9 +251,6 @@ class RawFile(EventSource):
             sys.stderr.write("\r" + " " * 60 + "\r")
         if builder is None:
             builder = MsIndexBuilder(0)
-        if n and (builder.t_max - builder.t0_us) > 50_000_000 * 1000:
-            raise EvlcError(f"{self.path}: decoded timestamps span more than 13 hours; the file is corrupt or not "
-                            f"EVT {self.evt}")
         cat = (lambda i, dt: np.concatenate([x[i] for x in trig]) if trig else np.zeros(0, dt))
         bad, unknown, skipped = (state[K.S3_BAD_XY], state[K.S3_UNKNOWN], state[K.S3_SKIPPED]) \
             if self.evt == "3.0" else (state[K.S2_BAD_XY], state[K.S2_UNKNOWN], state[K.S2_SKIPPED])

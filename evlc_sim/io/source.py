@@ -27,6 +27,10 @@ def index_path(path: Path) -> Path:
     return cache / f"{key}.npz"
 
 
+#: Longest time span (ms) an index may cover: 24 hours.
+MAX_SPAN_MS = 24 * 3600 * 1000
+
+
 class MsIndexBuilder:
     """Build ``/ms_to_idx`` incrementally from chunks of timestamps in arrival order.
 
@@ -37,10 +41,16 @@ class MsIndexBuilder:
 
     Args:
         t0_us: time of entry 0 (0 for evlc-sim files; the first millisecond of the data for real files).
+        where: file name for error messages.
+
+    Raises:
+        EvlcError: (from :meth:`add`) when the timestamps span more than :data:`MAX_SPAN_MS` (a corrupt
+            file or a time unit other than microseconds), which would make the index absurdly large.
     """
 
-    def __init__(self, t0_us: int = 0) -> None:
+    def __init__(self, t0_us: int = 0, where: str = "events") -> None:
         self.t0_us = int(t0_us)
+        self.where = where
         self.n = 0
         self.n_backwards = 0
         self.t_max = np.iinfo(np.int64).min
@@ -55,6 +65,9 @@ class MsIndexBuilder:
         np.maximum(cm, self.t_max, out=cm)
         self.n_backwards += int(np.count_nonzero(t < cm))
         last_ms = (int(cm[-1]) - self.t0_us) // 1000
+        if last_ms > MAX_SPAN_MS or int(t.min()) < self.t0_us - 1000 * MAX_SPAN_MS:
+            raise EvlcError(f"{self.where}: timestamps span more than {MAX_SPAN_MS / 3.6e6:.0f} hours (up to "
+                            f"{int(cm[-1])} us); the file is corrupt or t is not in microseconds")
         if last_ms >= self._next_ms:
             ms = np.arange(self._next_ms, last_ms + 1, dtype=np.int64)
             self._parts.append(self.n + np.searchsorted(cm, self.t0_us + ms * 1000, side="left").astype(np.uint64))
