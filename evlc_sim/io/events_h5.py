@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import sys
 import warnings
-from collections.abc import Iterator
 from pathlib import Path
 
 import h5py
@@ -28,8 +27,7 @@ import numpy as np
 
 from ..errors import EvlcError
 from ..events import EVENT_DTYPE
-from .atomic import atomic_path
-from .source import EventSource, MsIndexBuilder, index_path
+from .source import EventSource, MsIndexBuilder, cached_index
 
 FIELDS = ("x", "y", "t", "p")
 _FIELD_DTYPES = {"x": np.uint16, "y": np.uint16, "t": np.int64, "p": np.uint8}
@@ -238,30 +236,8 @@ class EventsFile(EventSource):
 
     # ------------------------------------------------------------------ scan of foreign files
     def _scan(self, progress: bool) -> None:
-        st = self.path.stat()
-        key = np.array([st.st_size, st.st_mtime_ns, self.n_events, self.width, self.height], np.int64)
-        ipath = index_path(self.path)
-        res = None
-        if ipath.is_file():
-            try:
-                with np.load(ipath) as z:
-                    if np.array_equal(z["key"], key):
-                        res = {k: z[k] for k in z.files}
-            except (OSError, ValueError, KeyError, EOFError):
-                res = None
-        if res is None:
-            res = self._scan_file(progress)
-            res["key"] = key
-            try:
-                ipath.parent.mkdir(parents=True, exist_ok=True)
-                with atomic_path(ipath) as tmp:
-                    with open(tmp, "wb") as fh:
-                        np.savez(fh, **res)
-                self.notes.append(f"millisecond index built on first use and stored in {ipath}")
-            except OSError:
-                self.notes.append("millisecond index built in memory (could not store it)")
-        else:
-            self.notes.append(f"millisecond index read from {ipath}")
+        res = cached_index(self.path, [self.n_events, self.width, self.height], lambda: self._scan_file(progress),
+                           self.notes, "millisecond index")
         self._ms = res["ms_to_idx"]
         self._ms_t0 = int(res["t0_us"])
         self._t_max = int(res["t_max"]) if self.n_events else None

@@ -28,8 +28,8 @@ import numpy as np
 from ..errors import EvlcError
 from ..events import EVENT_DTYPE
 from ..kernels import evt as K
-from .atomic import atomic_path, tmp_name
-from .source import EventSource, MsIndexBuilder, index_path
+from .atomic import tmp_name
+from .source import EventSource, MsIndexBuilder, cached_index
 
 #: Words per decoding span (the unit of random access and of the stored decoder states).
 SPAN_WORDS = 1 << 16
@@ -186,31 +186,8 @@ class RawFile(EventSource):
         return ev
 
     def _load_index(self, progress: bool) -> None:
-        st = self.path.stat()
-        key = np.array([INDEX_VERSION, st.st_size, st.st_mtime_ns, self.width, self.height, SPAN_WORDS,
-                        self._wdt.itemsize], np.int64)
-        ipath = index_path(self.path)
-        res = None
-        if ipath.is_file():
-            try:
-                with np.load(ipath) as z:
-                    if np.array_equal(z["key"], key):
-                        res = {k: z[k] for k in z.files}
-            except (OSError, ValueError, KeyError, EOFError):
-                res = None
-        if res is None:
-            res = self._build_index(progress)
-            res["key"] = key
-            try:
-                ipath.parent.mkdir(parents=True, exist_ok=True)
-                with atomic_path(ipath) as tmp:
-                    with open(tmp, "wb") as fh:
-                        np.savez(fh, **res)
-                self.notes.append(f"index built on first use and stored in {ipath}")
-            except OSError:
-                self.notes.append("index built in memory (could not store it)")
-        else:
-            self.notes.append(f"index read from {ipath}")
+        res = cached_index(self.path, [INDEX_VERSION, self.width, self.height, SPAN_WORDS, self._wdt.itemsize],
+                           lambda: self._build_index(progress), self.notes)
         self._cp_word, self._cp_state, self._cp_events = res["cp_word"], res["cp_state"], res["cp_events"]
         self._ms, self._ms_t0 = res["ms_to_idx"], int(res["t0_us"])
         self.n_events = int(res["n_events"])

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import EvlcError
+from .atomic import atomic_path
 
 
 def index_path(path: Path) -> Path:
@@ -25,6 +26,33 @@ def index_path(path: Path) -> Path:
     key = hashlib.sha1(str(path.resolve()).encode()).hexdigest()[:16]
     cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "evlc-sim" / "index"
     return cache / f"{key}.npz"
+
+
+def cached_index(path: Path, key: list[int], build, notes: list[str], what: str = "index") -> dict[str, np.ndarray]:
+    """Load the stored index of ``path`` if its ``key`` matches (file size, mtime, ...), else ``build()`` it
+    and store it (see :func:`index_path`); the outcome is appended to ``notes``."""
+    st = path.stat()
+    key_arr = np.array([st.st_size, st.st_mtime_ns, *key], np.int64)
+    ipath = index_path(path)
+    if ipath.is_file():
+        try:
+            with np.load(ipath) as z:
+                if np.array_equal(z["key"], key_arr):
+                    notes.append(f"{what} read from {ipath}")
+                    return {k: z[k] for k in z.files}
+        except (OSError, ValueError, KeyError, EOFError):
+            pass
+    res = build()
+    res["key"] = key_arr
+    try:
+        ipath.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(ipath) as tmp:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, **res)
+        notes.append(f"{what} built on first use and stored in {ipath}")
+    except OSError:
+        notes.append(f"{what} built in memory (could not store it beside the file or in the cache)")
+    return res
 
 
 #: Longest time span (ms) an index may cover: 24 hours.
