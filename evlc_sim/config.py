@@ -70,6 +70,12 @@ def _coerce(value: Any, tp: Any, where: str) -> Any:
             raise EvlcError(f"config {where}: expected an integer, got {value!r}")
         return int(value)
     if tp is float:
+        if isinstance(value, str):
+            # YAML 1.1 reads exponents without a dot ("1e-4") as strings.
+            try:
+                value = float(value)
+            except ValueError:
+                pass
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise EvlcError(f"config {where}: expected a number, got {value!r}")
         return float(value)

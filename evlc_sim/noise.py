@@ -30,7 +30,8 @@ Model (per pixel, scene-referred illuminance ``E`` in lux; rates in events per s
 events and keep the background of the surface behind them. Noise events do not interact with the pixel's
 change-detector state (no reset, no refractory), and bias_hpf does not change them. Events are drawn by
 :mod:`evlc_sim.kernels.noise` (thinned Poisson per fixed time bin, keyed per bin), so a sequence gives
-the same noise however it is cut into windows, at a cost proportional to the noise events.
+the same noise however it is cut into windows, at a cost proportional to the noise events (plus one pass
+over the pixels whenever the illuminance map changes, to bound the rate of each 16 x 16 tile).
 """
 
 from __future__ import annotations

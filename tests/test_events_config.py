@@ -93,3 +93,11 @@ def test_merge_time_sorted_matches_stable_argsort(ta, tb):
     ref = np.concatenate([a, b])[np.argsort(np.concatenate([ta, tb]), kind="stable")]
     ref_src = np.concatenate([sa, sb])[np.argsort(np.concatenate([ta, tb]), kind="stable")]
     assert ev.tobytes() == ref.tobytes() and np.array_equal(src, ref_src)
+
+
+def test_exponent_floats_from_yaml_and_overrides():
+    # YAML 1.1 reads "1e-4" (no dot) as a string; float fields accept it, other strings stay errors.
+    cfg = resolve_config("static", "low", 1200, 0.1, 0, overrides=["noise.hot_pixel_fraction=1e-4"])
+    assert cfg.noise.hot_pixel_fraction == 1e-4
+    with pytest.raises(EvlcError, match="expected a number"):
+        resolve_config("static", "low", 1200, 0.1, 0, overrides=["noise.hot_pixel_fraction=lots"])

@@ -168,3 +168,25 @@ def test_generator_noise_is_window_independent_and_tagged():
     off = SequenceGenerator(resolve_config("static", "medium", 20.0, 0.02, 0, overrides=["noise.enabled=false"]))
     ev_off = np.concatenate([off.step().events, off.step().events])
     assert len(ev_off) == np.sum(src >= 0)
+
+
+def test_noise_ground_truth_matches_the_written_sequence(static_sequence):
+    import json
+
+    import h5py
+
+    gt = json.loads((static_sequence / "gt/noise.json").read_text())
+    with h5py.File(static_sequence / "prophesee0/events.hdf5") as f:
+        x, y = f["raw_events/x"][:].astype(np.int64), f["raw_events/y"][:].astype(np.int64)
+    with h5py.File(static_sequence / "gt/event_source.hdf5") as f:
+        src = f["source"][:]
+    w = 1280
+    hot = {h["y"] * w + h["x"]: h for h in gt["hot_pixels"]}
+    assert len(hot) == round(NoiseConfig().hot_pixel_fraction * 1280 * 720)
+    pix_hot = (y * w + x)[src == SOURCE_HOT_PIXEL]
+    assert set(pix_hot.tolist()) <= set(hot)
+    # No readout limit by default: every produced noise event is in the file.
+    counts = dict(zip(*np.unique(pix_hot, return_counts=True)))
+    assert all(counts.get(p, 0) == h["events"] for p, h in hot.items())
+    bg = src == SOURCE_NOISE
+    assert int(bg.sum()) == gt["background_events_on"] + gt["background_events_off"] > 0
