@@ -8,9 +8,8 @@ the motion-capture rigid body: ``pose(t) = T_world_cam(t) @ inv(T_body_cam)``. K
 - ``translation-z``: hand-held walk along the optic axis towards the target, ``start_distance_m`` (15 m) to
   ``end_distance_m`` (2 m) at ``speed_m_s``, starting from rest; if the sequence is longer than the walk the
   person walks back (smooth turns), like a ping-pong.
-- ``translation-xyz``: three equal phases translating along the camera's X (right), Y (down) and Z (optic
-  axis) of the start pose by ``amplitude_m``, whole oscillation cycles under a smooth window, re-aiming at
-  the target.
+- ``translation-xyz``: one smooth oscillation of ``amplitude_m`` along the start camera's X (right), then Y
+  (down), then Z (optic axis), repeated, each with a peak speed of ``speed_m_s``, re-aiming at the target.
 - ``rotation``: standing ``distance_m`` from floor markers, rotating the camera about its centre: yaw, pitch
   and roll oscillations of ``rotation_amplitude_deg`` at ``rotation_rate_hz``.
 - ``dynamic``: a free walk at ``speed_m_s`` through ``waypoints_m``, or through seeded random waypoints in
@@ -103,7 +102,7 @@ class TrajectoryConfig:
         end_distance_m: translation-z: nearest distance, metres.
         turn_s: translation-z: time (about) from a standstill to 90 % of ``speed_m_s`` at the ends, s.
         amplitude_m: translation-xyz: peak displacement along the start camera's X, Y, Z, metres.
-        speed_m_s: walking speed (translation-z, dynamic; the mean target speed of translation-xyz), m/s.
+        speed_m_s: walking speed (translation-z, dynamic; the peak speed of each translation-xyz phase), m/s.
         rotation_amplitude_deg: rotation: peak yaw, pitch and roll about the camera centre, degrees.
         rotation_rate_hz: rotation: oscillation frequency of yaw, pitch and roll, Hz.
         room_m: dynamic: walkable room rectangle (x_min, y_min, x_max, y_max) in world metres.
@@ -315,35 +314,54 @@ class _PingPong:
         return self.d0 + scale * f, scale * f_dot
 
 
+#: Peak of |sin(2 pi tau) sin^2(pi tau)| and of its tau-derivative, over tau in [0, 1].
+_TAU = np.linspace(0.0, 1.0, 20001)
+_SHAPE_PEAK = float(np.abs(np.sin(2 * np.pi * _TAU) * np.sin(np.pi * _TAU) ** 2).max())
+_SHAPE_SLOPE = float(np.abs(2 * np.pi * np.cos(2 * np.pi * _TAU) * np.sin(np.pi * _TAU) ** 2
+                            + np.sin(2 * np.pi * _TAU) * np.pi * np.sin(2 * np.pi * _TAU)).max())
+
+
 @dataclass(frozen=True)
 class _AxisPhases:
-    """translation-xyz: offset along axis k in phase k of ``n_phases`` equal phases over ``duration_s``.
+    """translation-xyz: one oscillation along X, then Y, then Z of the start camera, repeated.
 
-    In each phase ``offset = A sin(2 pi n tau) sin^2(pi tau)`` with ``tau`` in [0, 1]: value, velocity and
-    acceleration are zero at the phase boundaries, so the whole path is C2.
+    In the phase of axis k (length ``phase_s[k]``), ``offset = A sin(2 pi tau) sin^2(pi tau)`` with ``tau``
+    in [0, 1], scaled so its peak is ``amplitude[k]``: out to one side, through the start to the other and
+    back. Value, velocity and acceleration are zero at the phase boundaries, so the path is C2 and the
+    repetition is seamless. Axes with zero amplitude are skipped.
     """
 
     origin: np.ndarray  # (3,)
     axes: np.ndarray  # (3, 3): rows are the world directions of X, Y, Z
-    amplitude: np.ndarray  # (3,) coefficient A (the peak displacement is A times the window's peak)
-    cycles: np.ndarray  # (3,) int
-    duration_s: float
+    amplitude: np.ndarray  # (3,) peak displacement, metres
+    phase_s: np.ndarray  # (3,) phase length per axis, seconds (0 for skipped axes)
+
+    @staticmethod
+    def make(origin: np.ndarray, axes: np.ndarray, amplitude: np.ndarray, speed: float) -> "_AxisPhases":
+        """Phase lengths that make the peak speed of each axis ``speed``."""
+        phase = amplitude / _SHAPE_PEAK * _SHAPE_SLOPE / speed
+        return _AxisPhases(origin, axes, amplitude, phase)
+
+    def phase_starts_s(self) -> np.ndarray:
+        """(3,) start of each axis' phase within one X-Y-Z cycle, seconds."""
+        return np.concatenate([[0.0], np.cumsum(self.phase_s)[:-1]])
 
     def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        tp = self.duration_s / 3
         pos = np.broadcast_to(self.origin, (len(t), 3)).copy()
         vel = np.zeros((len(t), 3))
-        for k in range(3):
-            tau = (t - k * tp) / tp
-            inside = (tau > 0) & (tau < 1)
-            if not inside.any() or self.amplitude[k] == 0:
+        tc = np.mod(t, self.phase_s.sum())
+        for k, t0 in enumerate(self.phase_starts_s()):
+            tp = self.phase_s[k]
+            if tp <= 0:
                 continue
+            tau = (tc - t0) / tp
+            inside = (tau > 0) & (tau < 1)
             tau = tau[inside]
-            a, n = self.amplitude[k], self.cycles[k]
-            s1, c1 = np.sin(2 * np.pi * n * tau), np.cos(2 * np.pi * n * tau)
+            a = self.amplitude[k] / _SHAPE_PEAK
+            s1, c1 = np.sin(2 * np.pi * tau), np.cos(2 * np.pi * tau)
             w, w_dot = np.sin(np.pi * tau) ** 2, np.pi * np.sin(2 * np.pi * tau)
             off = a * s1 * w
-            off_dot = a * (2 * np.pi * n * c1 * w + s1 * w_dot) / tp
+            off_dot = a * (2 * np.pi * c1 * w + s1 * w_dot) / tp
             pos[inside] += off[:, None] * self.axes[k]
             vel[inside] += off_dot[:, None] * self.axes[k]
         return pos, vel
@@ -528,15 +546,13 @@ def make_trajectory(cfg: TrajectoryConfig, duration_s: float, rng: np.random.Gen
     elif cfg.kind == "translation-xyz":
         _check(cfg.distance_m > max(cfg.amplitude_m[2], 0) + 0.3,
                f"distance_m ({cfg.distance_m}) must exceed the Z amplitude ({cfg.amplitude_m[2]}) by 0.3 m")
-        _check(min(cfg.amplitude_m) >= 0, f"amplitude_m must be non-negative, got {cfg.amplitude_m}")
+        _check(min(cfg.amplitude_m) >= 0 and max(cfg.amplitude_m) > 0,
+               f"amplitude_m must be non-negative and not all zero, got {cfg.amplitude_m}")
+        _check(cfg.speed_m_s > 0, f"speed_m_s must be positive, got {cfg.speed_m_s}")
         yaw, pitch = look_at_angles(target + cfg.distance_m * u, target)
         R0 = rotation_from_angles(np.array([yaw]), np.array([pitch]), np.array([roll]))[0]
-        amp = np.asarray(cfg.amplitude_m, np.float64)
-        tp = duration_s / 3
-        cycles = np.maximum(1, np.round(cfg.speed_m_s * tp / np.maximum(4 * amp, 1e-9))).astype(np.int64)
-        tau = np.linspace(0.0, 1.0, 20001)
-        peak = np.array([np.abs(np.sin(2 * np.pi * n * tau) * np.sin(np.pi * tau) ** 2).max() for n in cycles])
-        eye = _AxisPhases(target + cfg.distance_m * u, R0.T.copy(), amp / peak, cycles, duration_s)
+        eye = _AxisPhases.make(target + cfg.distance_m * u, R0.T.copy(), np.asarray(cfg.amplitude_m, np.float64),
+                               cfg.speed_m_s)
         angles = _AimAt(eye, target, roll)
     elif cfg.kind == "rotation":
         _check(cfg.distance_m > 0, f"distance_m must be positive, got {cfg.distance_m}")

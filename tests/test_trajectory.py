@@ -88,7 +88,7 @@ def test_smoothness_ratio_detects_an_acceleration_jump():
 @pytest.mark.parametrize("kind", HAND_KINDS)
 def test_poses_are_c2(kind):
     # translation-z: long enough to include the turn at 2 m; translation-xyz: its phase boundaries.
-    duration = 15.0 if kind == "translation-z" else 6.0
+    duration = {"translation-z": 15.0, "translation-xyz": 21.0}.get(kind, 6.0)
     traj = _make(kind, duration)
     ratio = _smoothness_ratio(lambda t: traj.pose(t * 1e6)[:, :3, :], 0.0, duration)
     assert ratio < 0.7
@@ -162,16 +162,25 @@ def test_translation_z_walks_from_15_to_2_m_at_walking_speed():
 
 def test_translation_xyz_moves_along_each_axis_in_turn():
     cfg = _cfg("translation-xyz")
-    traj = _make("translation-xyz", 9.0)
-    t_us = np.linspace(0, 9e6, 1801)
+    traj = _make("translation-xyz", 22.0)
+    t_us = np.linspace(0, 22e6, 4401)
     T = camera_pose(traj, t_us, BODY_FROM_CAM)
     T0 = T[0]
     disp = (T[:, :3, 3] - T0[:3, 3]) @ T0[:3, :3]  # displacement in the start camera's axes
+    moving = np.abs(disp) > 0.05
+    assert (moving.sum(axis=1) <= 1).all()  # one axis at a time (hand sway and bounce are below 5 cm)
+    first = [t_us[np.argmax(moving[:, k])] for k in range(3)]
+    assert 0 < first[0] < first[1] < first[2] < 22e6  # X, then Y, then Z
     for k in range(3):
-        phase = (t_us >= k * 3e6) & (t_us < (k + 1) * 3e6)
-        assert np.abs(disp[phase, k]).max() == pytest.approx(cfg.amplitude_m[k], rel=0.15)
-        others = [j for j in range(3) if j != k]
-        assert np.abs(disp[phase][:, others]).max() < 0.1 * cfg.amplitude_m[k] + 0.05
+        assert np.abs(disp[:, k]).max() == pytest.approx(cfg.amplitude_m[k], rel=0.1)
+    speed = np.linalg.norm(camera_twist(traj, t_us, BODY_FROM_CAM)[:, 3:], axis=1)
+    assert 1.1 < speed.max() < 1.5  # peak speed per phase = speed_m_s, plus the hand
+
+
+def test_translation_xyz_speed_does_not_depend_on_duration():
+    a = _make("translation-xyz", 0.5).pose(np.linspace(0, 0.5e6, 50))
+    b = _make("translation-xyz", 30.0).pose(np.linspace(0, 0.5e6, 50))
+    np.testing.assert_allclose(a, b)
 
 
 def test_rotation_turns_about_the_camera_centre():
