@@ -59,9 +59,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("view", help="render event frames with GT boxes and the trajectory to a PNG or MP4")
     p.add_argument("sequence", metavar="DIR")
     p.add_argument("--out", required=True, metavar="FILE", help="output .png (one frame) or .mp4 (video)")
-    p.add_argument("--t0-ms", type=float, default=None, help="start of the span in ms (default: first event)")
-    p.add_argument("--t1-ms", type=float, default=None, help="end of the span in ms (default: last event)")
-    p.add_argument("--window-ms", type=float, default=10.0, help="accumulation window per frame (default: 10)")
+    p.add_argument("--t0-ms", type=float, default=None, metavar="MS", help="start of the span in ms (default: first event)")
+    p.add_argument("--t1-ms", type=float, default=None, metavar="MS", help="end of the span in ms (default: last event)")
+    p.add_argument("--window-ms", type=float, default=10.0, metavar="MS", help="accumulation window per frame (default: 10)")
     p.add_argument("--fps", type=float, default=30.0,
                    help="video frames per second of sequence time, so it plays in real time (default: 30)")
     p.add_argument("--no-boxes", action="store_true", help="do not draw the GT boxes")

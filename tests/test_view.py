@@ -133,3 +133,18 @@ def test_bad_input_is_one_line(static_sequence, tmp_path, capsys, args, message)
 def test_view_of_a_missing_folder(tmp_path, capsys):
     assert main(["view", str(tmp_path / "nope"), "--out", str(tmp_path / "a.png")]) == 1
     assert "no such sequence folder" in capsys.readouterr().err
+
+
+def test_view_without_ground_truth(static_sequence, tmp_path):
+    # A real E-VLC-like folder: events only (no GT poses, boxes, config or calibration).
+    import shutil
+
+    seq = tmp_path / "real"
+    shutil.copytree(static_sequence, seq)
+    for name in ("gt_pose.npz", "annotation.yaml", "sequence.yaml", "calibration.yaml"):
+        (seq / name).unlink()
+    shutil.rmtree(seq / "gt")
+    assert main(["view", str(seq), "--out", str(tmp_path / "a.png")]) == 0
+    img = cv2.imread(str(tmp_path / "a.png"))
+    assert img.shape == (720, 1280 + PANEL_WIDTH, 3)
+    assert not (img[40:, :1280] == BOX_BGR).all(axis=2).any()  # no boxes to draw
