@@ -53,3 +53,16 @@ def test_localize_static_sequence(static_sequence):
     assert s["leds_decoded"] == s["leds_in_map"] and len(s["leds_decoded"]) == 4
     assert s["position_error_median_m"] < 0.05
     assert s["detection_rate"] > 0.8
+
+
+def test_look_at_keeps_world_up_at_the_image_top():
+    """OpenCV camera from look_at: x right, y down; a point above the target images above the centre."""
+    from evlc_sim.geometry import invert, look_at
+
+    T = look_at(np.array([0.0, -3.0, 1.5]), np.array([0.0, 0.0, 1.5]))
+    assert np.isclose(np.linalg.det(T[:3, :3]), 1.0)
+    cam_from_world = invert(T)
+    above = cam_from_world @ np.array([0.0, 0.0, 2.0, 1.0])
+    right = cam_from_world @ np.array([1.0, 0.0, 1.5, 1.0])  # +x world is to the right looking along +y
+    assert above[1] < 0 and abs(above[0]) < 1e-12
+    assert right[0] > 0 and abs(right[1]) < 1e-12
