@@ -87,6 +87,14 @@ def d_eval(u, a, b, k1, k2):
 
 
 @njit
+def _exp_neg_small(x):
+    """exp(-x) for x >= 0: a Taylor polynomial when x < 1e-2 (relative error < 1e-13), else math.exp."""
+    if x < 1e-2:
+        return 1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x * (1.0 / 120.0)))))
+    return math.exp(-x)
+
+
+@njit
 def first_crossing(v0, r0, L, k1, k2, th_on, th_off):
     """First u > 0 at which d(u) reaches +th_on (polarity 1) or -th_off (polarity 0).
 
@@ -121,9 +129,11 @@ def first_crossing(v0, r0, L, k1, k2, th_on, th_off):
     u = -math.log(arg) / k1
     f_lo = a + b - level
     neg_lo = f_lo < 0.0
-    for _ in range(100):
-        e1 = math.exp(-k1 * u)
-        e2 = math.exp(-k2 * u)
+    e1 = arg  # exp(-k1 u) at the start point, by construction
+    for it in range(100):
+        if it > 0:
+            e1 = math.exp(-k1 * u)
+        e2 = _exp_neg_small(k2 * u)
         f = a * e1 + b * e2 - level
         if f == 0.0:
             return u, pol
@@ -170,9 +180,14 @@ def ramp_d(u, c, m, a, b, k1, k2):
 @njit
 def advance_state(v0, r0, L0, s, k1, k2, u):
     """(V, R) after u microseconds of the input ``L0 + s u``."""
+    e1 = math.exp(-k1 * u)
+    if s == 0.0:
+        a, b, k2n = d_coeffs(v0, r0, L0, k1, k2)
+        v = L0 + (v0 - L0) * e1
+        return v, v - (a * e1 + b * _exp_neg_small(k2n * u))
     c, m, a, b, k2n = ramp_coeffs(v0, r0, L0, s, k1, k2)
-    v = L0 - s / k1 + s * u + (v0 - L0 + s / k1) * math.exp(-k1 * u)
-    return v, v - ramp_d(u, c, m, a, b, k1, k2n)
+    v = L0 - s / k1 + s * u + (v0 - L0 + s / k1) * e1
+    return v, v - (c + m * u + a * e1 + b * math.exp(-k2n * u))
 
 
 @njit
