@@ -102,7 +102,9 @@ def merge_time_sorted(ev_a: np.ndarray, src_a: np.ndarray, ev_b: np.ndarray,
         return ev_a, src_a
     if len(ev_a) == 0:
         return ev_b, src_b
-    ev = np.concatenate([ev_a, ev_b])
-    src = np.concatenate([src_a, src_b])
-    order = np.argsort(ev["t"], kind="stable")
-    return ev[order], src[order]
+    from .kernels.stream import merge_events
+
+    ev = np.empty(len(ev_a) + len(ev_b), dtype=ev_a.dtype)
+    src = np.empty(len(ev), dtype=np.result_type(src_a, src_b))
+    merge_events(ev_a, np.asarray(src_a, src.dtype), ev_b, np.asarray(src_b, src.dtype), ev, src)
+    return ev, src

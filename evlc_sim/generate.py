@@ -30,15 +30,14 @@ from .io.events_h5 import EventsWriter
 from .io.sequence import write_led_map, write_poses
 from .kernels.rng import derive_key
 from .noise import NoiseConfig, NoiseModel
-from .protocol import ProtocolConfig, Transmitter
+from .protocol import ProtocolConfig, Transmitter, TransmitterBank
 from .readout import Readout, ReadoutConfig
 from .frame_camera import FrameCamera, FrameCameraConfig, FrameVideoWriter
 from .scenario import Scenario, SceneConfig, body_twist, build_scene, tripod_pose
 from .scene import StaticSceneConfig, StaticWallScene
 from .scene_events import SceneEventsConfig, SceneSampler, camera_twist
 from .sensor import LedInput, SensorConfig, SensorModel, check_sensor_config
-from . import trajectory as _trajectory
-from .trajectory import StaticTrajectory
+from .trajectory import StaticTrajectory, TrajectoryConfig, make_trajectory
 
 Sensitivity = Literal["low", "medium", "high", "custom"]
 
@@ -75,6 +74,13 @@ class SequenceConfig:
         pose_rate_hz: motion-capture rate of the GT poses.
         pose_noise_m: motion-capture position noise (1 sigma, metres).
         frame_every_n_triggers: a frame at the first of every n ON triggers.
+        protocol, transmitters, optics, sensor, readout, noise, calibration: the components' configs.
+        static: the tripod of the static scenario (distance and angles from ``static.target_site``).
+        scene: which MuJoCo scene (or the analytic wall) the sequence is rendered in.
+        scene_events: adaptive sampling of the rendered scene for scene-edge events.
+        frame_camera: the Basler frame camera.
+        trajectory: the recorder's motion for the moving scenarios (``kind`` must equal ``scenario``; the
+            scenario presets set it with anchors from the scene geometry).
     """
 
     scenario: Scenario = "static"
@@ -100,7 +106,7 @@ class SequenceConfig:
     scene: SceneConfig = field(default_factory=SceneConfig)
     scene_events: SceneEventsConfig = field(default_factory=SceneEventsConfig)
     frame_camera: FrameCameraConfig = field(default_factory=FrameCameraConfig)
-    trajectory: Any = None
+    trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
 
     def __post_init__(self) -> None:
         if self.duration_s <= 0:
@@ -202,6 +208,7 @@ class SequenceGenerator:
             for l in self.scene.leds
         ]
         self.led_ids = np.array([l.led_id for l in self.scene.leds], dtype=np.int32)
+        self._bank = TransmitterBank(self.transmitters, cfg.protocol)
         self._rng_pose = rng_pose
         self.sensor = SensorModel(cfg.sensor, rng_sensor)
         self.readout = Readout(cfg.readout, derive_key(rng_readout))
@@ -241,14 +248,10 @@ class SequenceGenerator:
         cam = self.calibration.event
         if cfg.scenario == "static":
             return StaticTrajectory(tripod_pose(self.scene, cfg.static) @ invert(cam.body_from_cam))
-        make = getattr(_trajectory, "make_trajectory", None)
-        tcls = getattr(_trajectory, "TrajectoryConfig", None)
-        if make is None or tcls is None:
-            raise EvlcError(f"scenario {cfg.scenario!r} needs the hand-held trajectories "
-                            "(evlc_sim.trajectory.make_trajectory), which this build does not have yet")
-        tcfg = cfg.trajectory if isinstance(cfg.trajectory, tcls) else from_dict(tcls, cfg.trajectory or {},
-                                                                                 _where="trajectory")
-        return make(tcfg, cfg.duration_s, rng, cam.body_from_cam)
+        if cfg.trajectory.kind != cfg.scenario:
+            raise EvlcError(f"trajectory.kind {cfg.trajectory.kind!r} differs from scenario {cfg.scenario!r}; "
+                            "set both (the scenario presets do)")
+        return make_trajectory(cfg.trajectory, cfg.duration_s, rng, cam.body_from_cam)
 
     # -- geometry -----------------------------------------------------------------------------------------
     def camera_pose(self, t_us: float) -> np.ndarray:
@@ -325,15 +328,10 @@ class SequenceGenerator:
             w0 = time.perf_counter()
             pix, cptr, cled, cw = self._led_input_geometry(a, lux_a)
             w1 = time.perf_counter()
-            edges = [tx.edges(cfg.protocol, a, b) for tx in self.transmitters]
-            eptr = np.zeros(len(edges) + 1, np.int64)
-            eptr[1:] = np.cumsum([len(e[0]) for e in edges])
-            et = np.concatenate([e[0] for e in edges]) if edges else np.zeros(0)
-            elev = np.concatenate([e[1] for e in edges]).astype(np.uint8) if edges else np.zeros(0, np.uint8)
+            eptr, et, elev = self._bank.edges(a, b)
             level0 = self._led_level.copy()
-            for j, (_, lev) in enumerate(edges):
-                if len(lev):
-                    self._led_level[j] = lev[-1]
+            has = eptr[1:] > eptr[:-1]
+            self._led_level[has] = elev[eptr[1:][has] - 1]
             inp = LedInput(pix, cptr, cled, cw, eptr, et, elev, level0, self.led_ids)
             ev, src = self.sensor.process(inp, lux_a, a, b, None if lux_b is lux_a else lux_b)
             w2 = time.perf_counter()
@@ -453,8 +451,10 @@ class SequenceGenerator:
 
 
 def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = False,
-                   progress: bool = False) -> dict[str, Any]:
+                   progress: bool = False, raw: bool = False) -> dict[str, Any]:
     """Generate ``cfg`` into the folder ``out`` (built under a temporary name, renamed when complete).
+
+    With ``raw``, the events and triggers are also written as Prophesee EVT 3.0 (``prophesee0/events.raw``).
 
     Returns:
         Summary statistics (also stored in ``sequence.yaml``).
@@ -468,7 +468,8 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
         for sub in ("prophesee0", "basler0", "references", "gt"):
             (tmp / sub).mkdir()
         src_path = tmp / layout.GT_EVENT_SOURCE
-        with EventsWriter(tmp / layout.EVENTS, cam.width, cam.height, writer=f"evlc-sim {__version__}") as w, \
+        with EventsWriter(tmp / layout.EVENTS, cam.width, cam.height, writer=f"evlc-sim {__version__}",
+                          allow_unsorted=cfg.readout.misstamps) as w, \
                 h5py.File(src_path, "w") as fs:
             src_ds = fs.create_dataset("source", shape=(0,), maxshape=(None,), dtype=np.int32,
                                        chunks=(1 << 16,), compression="gzip", shuffle=True)
@@ -526,7 +527,8 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
             "frames": int(len(frames)),
             "annotation_boxes": len(ann),
             "sensor_model": cfg.sensor.summary(),
-            "readout": {k: v for k, v in gen.readout.stats.to_dict().items() if k != "drop_spans_us"},
+            "readout": {k: v for k, v in gen.readout.stats.to_dict().items()
+                        if k not in ("drop_spans_us", "misstamp_spans_us")},
             "noise": {k: v for k, v in gen.noise.ground_truth().items()
                       if k in ("background_events_on", "background_events_off", "hot_pixel_events")},
             "scene": scene_gt["scene"],
@@ -534,6 +536,10 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
             "timing_s": {k: round(v, 3) for k, v in scene_gt["timing"].items()},
             "wall_time_s": round(wall, 3),
         }
+        if raw:
+            from .io.convert import hdf5_to_raw
+
+            hdf5_to_raw(tmp / layout.EVENTS, tmp / layout.EVENTS_RAW, cam.width, cam.height)
         write_yaml(tmp / layout.SEQUENCE, {
             "format": "evlc-sim sequence", "format_version": layout.FORMAT_VERSION,
             "evlc_sim_version": __version__, "seed": cfg.seed, "config": to_dict(cfg), "summary": summary,

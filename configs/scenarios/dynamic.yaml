@@ -1,3 +1,27 @@
-# Dynamic (paper Sec. 3.2): a free walk among boxes and tables carrying 35 LEDs (scenes/objects).
+# Dynamic (paper Sec. 3.2): a free walk among the boxes and tables of scenes/objects (35 LEDs, one MCU per
+# object), looking at the objects ahead. Obstacles are the objects' footprints (x_min, y_min, x_max, y_max)
+# from scenes/README.md; the room is 15 m x 10 m.
 scenario: dynamic
 scene: {name: objects}
+trajectory:
+  kind: dynamic
+  room_m: [-7.5, -5.0, 7.5, 5.0]
+  obstacles_m:
+    - [-3.80, -2.25, -3.20, -1.75]   # box_1
+    - [-3.31, 1.89, -2.69, 2.51]     # box_2
+    - [2.77, -2.70, 3.63, -1.90]     # box_3
+    - [2.39, 1.59, 3.21, 2.41]       # box_4
+    - [-0.80, -0.40, 0.80, 0.40]     # table_5
+    - [-5.60, -1.10, -4.80, 0.50]    # table_6
+    - [4.14, 0.07, 5.86, 1.13]       # table_7
+  clearance_m: 0.6
+  speed_m_s: 1.2
+  eye_height_m: 1.4
+  look_targets_m:
+    - [-3.5, -2.0, 0.35]
+    - [-3.0, 2.2, 0.45]
+    - [3.2, -2.3, 0.30]
+    - [2.8, 2.0, 0.40]
+    - [0.0, 0.0, 0.72]
+    - [-5.2, -0.3, 0.72]
+    - [5.0, 0.6, 0.72]
