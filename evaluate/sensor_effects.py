@@ -90,12 +90,13 @@ def noise_cost(lux: float, duration_s: float, seed: int = 0) -> dict:
 
 def glare_case(distance_m: float, streaks: bool, seed: int = 0, duration_s: float = 0.02) -> dict:
     """Event counts around LED 0 of the static scene (high biases, 20 lux) and its annotation box."""
-    over = [f"static.distance_m={distance_m}", "static.board_size_m=0.2", "noise.enabled=false"]
+    over = ["scene.backend=analytic", f"static.distance_m={distance_m}", "static.board_size_m=0.2",
+            "noise.enabled=false"]
     if not streaks:
         over.append("optics.streak_count=0")
     g = SequenceGenerator(resolve_config("static", "high", 20.0, duration_s, seed, overrides=over))
     ev = np.concatenate([g.step().events for _ in range(int(duration_s * 1e6) // g.cfg.window_us)])
-    fps, _, imgs = g._footprints(0.0, g.cfg.optics.box_cutoff_log)
+    fps, _, imgs = g._footprints(0.0, cutoff_log=g.cfg.optics.box_cutoff_log)
     box = footprint_box(fps[0][0], g.cfg.sensor.width)
     u, v = imgs.uv[0]
     r = 200

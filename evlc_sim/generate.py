@@ -278,20 +278,25 @@ class SequenceGenerator:
         T_k, depth = self.sampler.depth_view(t_us)
         return self._event_renderer.occluded(self.scene.positions, T_k, depth)
 
-    def _footprints(self, t_us: float, scene_lux: np.ndarray, cutoff_log: float | None = None):
-        """LED pixels and their added illuminance at ``t_us``, and the LED images."""
+    def _footprints(self, t_us: float, scene_lux: np.ndarray | None = None, cutoff_log: float | None = None):
+        """LED pixels and their added illuminance at ``t_us``, the scene illuminance used, the LED images.
+
+        ``scene_lux`` defaults to the current scene sample (the analytic wall's image for that backend).
+        """
         cam = self.calibration.event
         T = self.camera_pose(t_us)
+        if scene_lux is None:
+            scene_lux = self._scene_lux
         imgs = image_leds(self.scene.positions, self.scene.normals, T, cam, self.cfg.optics,
                           self._occluded(T, t_us))
         fps = [footprint(imgs.uv[j], imgs.total_lux[j], scene_lux, cam.width, cam.height, self.cfg.optics,
                          cutoff_log) for j in range(len(self.transmitters))]
-        return fps, imgs
+        return fps, scene_lux, imgs
 
     def _led_input_geometry(self, t_us: float, scene_lux: np.ndarray):
         if self.trajectory.is_static and self._fp_cache is not None:
             return self._fp_cache
-        fps, _ = self._footprints(t_us, scene_lux)
+        fps, _, _ = self._footprints(t_us, scene_lux)
         pix_all = np.concatenate([p for p, _ in fps]) if fps else np.zeros(0, np.int64)
         led_all = np.concatenate([np.full(len(p), j, np.int64) for j, (p, _) in enumerate(fps)])
         w_all = np.concatenate([w for _, w in fps]) if fps else np.zeros(0)
@@ -376,7 +381,7 @@ class SequenceGenerator:
             if on[k] < a:
                 continue
             if self._ann_cache is None or not self.trajectory.is_static:
-                fps, imgs = self._footprints(float(on[k]), scene_lux, self.cfg.optics.box_cutoff_log)
+                fps, _, imgs = self._footprints(float(on[k]), scene_lux, self.cfg.optics.box_cutoff_log)
                 found = []
                 for j, (pix, _) in enumerate(fps):
                     box = footprint_box(pix, cam.width)

@@ -20,6 +20,7 @@ resampled onto the distorted pixel grid with a fixed map built by undistorting e
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import re
@@ -363,15 +364,21 @@ class CameraRenderer:
             pass
 
 
+@functools.lru_cache(maxsize=4)
 def undistorted_rays(calib: CameraCalibration) -> np.ndarray:
-    """(H, W, 2) float64 normalised undistorted coordinates (x/z, y/z) of every pixel centre."""
+    """(H, W, 2) float64 normalised undistorted coordinates (x/z, y/z) of every pixel centre (cached, read-only)."""
     W, H = calib.width, calib.height
     uu, vv = np.meshgrid(np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64))
     if not np.any(calib.dist_array):
-        return np.stack([(uu - calib.cx) / calib.fx, (vv - calib.cy) / calib.fy], axis=-1)
-    return calib.undistort(np.stack([uu.ravel(), vv.ravel()], axis=1)).reshape(H, W, 2)
+        rays = np.stack([(uu - calib.cx) / calib.fx, (vv - calib.cy) / calib.fy], axis=-1)
+        rays.setflags(write=False)
+        return rays
+    rays = calib.undistort(np.stack([uu.ravel(), vv.ravel()], axis=1)).reshape(H, W, 2)
+    rays.setflags(write=False)
+    return rays
 
 
+@functools.lru_cache(maxsize=4)
 def _distortion_map(calib: CameraCalibration):
     """Render focal length and the remap from the pinhole render to the distorted image (None if ideal)."""
     W, H = calib.width, calib.height

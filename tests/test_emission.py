@@ -83,7 +83,8 @@ def test_footprint_stays_small_without_streaks_firing():
 
 
 def test_streak_pixels_fire_events():
-    over = ["static.distance_m=1.0", "static.board_size_m=0.2", "noise.enabled=false"]
+    # The analytic wall (board_size_m is its parameter): an LED near the image centre at 1 m.
+    over = ["scene.backend=analytic", "static.distance_m=1.0", "static.board_size_m=0.2", "noise.enabled=false"]
     g = SequenceGenerator(resolve_config("static", "high", 20.0, 0.03, 0, overrides=over))
     ev = np.concatenate([g.step().events for _ in range(3)])
     cfg = g.cfg.optics
