@@ -5,10 +5,14 @@ candidate ID. ``gate = "paper"`` updates the time map when ``dt > p - tol`` (the
 ``gate = "prophesee"`` when ``dt > p`` (the Metavision ModulatedLightDetector). Classification uses open
 windows ``k p +- tol`` with ``tol = int(p * tolerance)`` (Prophesee's integer truncation). State persists
 across calls, so decoding a stream in windows gives the same output as decoding it whole.
+
+On data of unknown word length, :func:`detect_num_bits` decodes a stretch of the stream and returns the
+bit count seen most often between two start symbols.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -16,7 +20,10 @@ import numpy as np
 
 from .errors import EvlcError
 from .events import EVENT_DTYPE
-from .kernels.decoder import timemap_decode_kernel
+from .kernels.decoder import HIST_LEN, NBITS_MASK, NBITS_SHIFT, remap_state_kernel, timemap_decode_kernel
+
+#: Time-map value of a pixel that has not blinked yet (far in the past, no overflow on subtraction).
+NEVER_US = np.iinfo(np.int64).min // 2
 
 
 @dataclass(frozen=True)
@@ -40,6 +47,10 @@ class DecoderConfig:
             raise ValueError(f"num_bits must be 1..32, got {self.num_bits}")
         if not 0 < self.tolerance < 0.5:
             raise ValueError(f"tolerance must be in (0, 0.5), got {self.tolerance}")
+        if self.base_period_us < 1:
+            raise ValueError(f"base_period_us must be >= 1, got {self.base_period_us}")
+        if self.gate not in ("paper", "prophesee"):
+            raise ValueError(f"gate must be 'paper' or 'prophesee', got {self.gate!r}")
 
     @property
     def tol_us(self) -> int:
@@ -54,16 +65,50 @@ class TimeMapDecoder:
     """Stateful per-pixel decoder.
 
     Args:
-        width, height: sensor resolution.
+        width, height: canvas resolution (the sensor's, or larger for motion-compensated coordinates).
         cfg: decoder parameters.
+
+    Attributes:
+        state: (height * width, 2) int64 per-pixel state (time map; packed candidate and bit count).
+        bits_histogram: (65,) int64 counts of the bits seen between two start symbols, over all calls.
     """
 
     def __init__(self, width: int, height: int, cfg: DecoderConfig = DecoderConfig()) -> None:
-        self.width, self.height, self.cfg = width, height, cfg
-        n = width * height
-        self.last_t = np.full(n, np.iinfo(np.int64).min // 2, dtype=np.int64)
-        self.nbits = np.zeros(n, dtype=np.int32)
-        self.cand = np.zeros(n, dtype=np.int64)
+        self.width, self.height, self.cfg = int(width), int(height), cfg
+        self.state = np.zeros((self.width * self.height, 2), dtype=np.int64)
+        self.state[:, 0] = NEVER_US
+        self.bits_histogram = np.zeros(HIST_LEN, dtype=np.int64)
+        self._idx = np.empty(0, np.int64)
+        self._ids = np.empty(0, np.int64)
+
+    def reset(self) -> None:
+        """Forget every pixel's history."""
+        self.state[:, 0] = NEVER_US
+        self.state[:, 1] = 0
+        self.bits_histogram[:] = 0
+
+    def decode_sparse(self, ev: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Decode a time-sorted chunk and return only the events that complete a word.
+
+        Args:
+            ev: (N,) :data:`EVENT_DTYPE` events, not earlier than any event decoded before, with
+                ``x < width`` and ``y < height``.
+
+        Returns:
+            ``(index, led_id)``: (D,) int64 indices into ``ev`` and the (D,) int64 IDs decoded there
+            (views of internal buffers, valid until the next call).
+        """
+        if ev.dtype != EVENT_DTYPE:
+            raise EvlcError(f"decoder input has dtype {ev.dtype}, expected the event dtype {EVENT_DTYPE}")
+        n = len(ev)
+        if len(self._idx) < n:
+            cap = max(n, 2 * len(self._idx), 1024)
+            self._idx = np.empty(cap, np.int64)
+            self._ids = np.empty(cap, np.int64)
+        c = self.cfg
+        m = timemap_decode_kernel(ev, self.width, self.state, c.base_period_us, c.tol_us, c.gate_us, c.num_bits,
+                                  self._idx, self._ids, self.bits_histogram)
+        return self._idx[:m], self._ids[:m]
 
     def decode(self, ev: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Decode a time-sorted chunk.
@@ -75,14 +120,73 @@ class TimeMapDecoder:
         Returns:
             (N,) int64: the ID completed at each event, -1 elsewhere.
         """
-        if ev.dtype != EVENT_DTYPE:
-            raise EvlcError(f"decoder input has dtype {ev.dtype}, expected the event dtype")
+        idx, ids = self.decode_sparse(ev)
         if out is None:
             out = np.empty(len(ev), dtype=np.int64)
-        c = self.cfg
-        timemap_decode_kernel(
-            np.ascontiguousarray(ev["x"]), np.ascontiguousarray(ev["y"]), np.ascontiguousarray(ev["t"]),
-            np.ascontiguousarray(ev["p"]), self.width, self.last_t, self.nbits, self.cand,
-            c.base_period_us, c.tol_us, c.gate_us, c.num_bits, out,
-        )
+        out.fill(-1)
+        out[idx] = ids
         return out
+
+    def bits_in_progress(self) -> np.ndarray:
+        """(height * width,) int64 bits received by each pixel since its last start symbol."""
+        return self.state[:, 1] & NBITS_MASK
+
+    def candidates(self) -> np.ndarray:
+        """(height * width,) int64 partial ID of each pixel (bits received so far, LSB first)."""
+        return self.state[:, 1] >> NBITS_SHIFT
+
+    def remap(self, src: np.ndarray) -> None:
+        """Move every pixel's state: new pixel ``i`` takes old pixel ``src[i]``'s state (reset if -1).
+
+        Used by motion compensation to re-anchor its stabilised coordinates without losing words in
+        progress.
+
+        Args:
+            src: (height * width,) int64 old flat index per new flat index, -1 for none.
+        """
+        src = np.asarray(src, np.int64)
+        if src.shape != (self.width * self.height,):
+            raise EvlcError(f"remap needs {self.width * self.height} source indices, got {src.shape}")
+        out = np.empty_like(self.state)
+        remap_state_kernel(self.state, src, NEVER_US, out)
+        self.state = out
+
+
+def detect_num_bits(chunks: Iterable[np.ndarray], width: int, height: int, base_period_us: int = 200,
+                    tolerance: float = 0.1, *, min_words: int = 20, max_events: int = 20_000_000) -> int:
+    """Word length of an unknown interval-protocol stream.
+
+    Decodes chunks until ``min_words`` start-to-start words of a single length dominate, and returns
+    the most frequent number of bits between consecutive start symbols (2..32).
+
+    Args:
+        chunks: time-sorted :data:`EVENT_DTYPE` chunks of the stream (for example 25 ms windows).
+        width, height: sensor resolution.
+        base_period_us, tolerance: protocol parameters.
+        min_words: words of the winning length needed before deciding.
+        max_events: give up after this many events.
+
+    Returns:
+        The detected word length.
+
+    Raises:
+        EvlcError: if no word length is seen at least ``min_words`` times.
+    """
+    dec = TimeMapDecoder(width, height, DecoderConfig(base_period_us, tolerance, 32))
+    seen = 0
+    best = 0
+    for ev in chunks:
+        dec.decode_sparse(ev)
+        seen += len(ev)
+        h = dec.bits_histogram[2:33]
+        best = int(np.argmax(h)) + 2
+        second = np.partition(h, -2)[-2]
+        if h[best - 2] >= min_words and h[best - 2] >= 3 * second:
+            return best
+        if seen >= max_events:
+            break
+    h = dec.bits_histogram[2:33]
+    if h.max(initial=0) >= min_words:
+        return int(np.argmax(h)) + 2
+    raise EvlcError(f"could not detect the word length: fewer than {min_words} complete words in {seen:,} "
+                    "events; pass the word length explicitly (--num-bits)")

@@ -1,4 +1,10 @@
-"""Time-map decoder kernel for the interval protocol (per-pixel state, ON events only)."""
+"""Time-map decoder kernel for the interval protocol (per-pixel state, ON events only).
+
+The per-pixel state is one (2,) int64 row: ``state[i, 0]`` is the time map (last blink, us) and
+``state[i, 1]`` packs the word being received, ``candidate << NBITS_SHIFT | bits_seen``, so that one event
+touches one 16-byte row (one cache line) instead of three arrays. The kernel reads the structured event
+array directly (no field copies) and writes only the events that complete a word.
+"""
 
 from __future__ import annotations
 
@@ -7,27 +13,37 @@ import numpy as np
 from ._jit import njit
 
 NO_ID = -1
+#: Low bits of ``state[:, 1]`` that hold the bit count; the candidate ID sits above them.
+NBITS_SHIFT = 7
+NBITS_MASK = (1 << NBITS_SHIFT) - 1
+#: Bits kept in the candidate (the protocol allows 32; more bits are counted but not stored).
+MAX_STORED_BITS = 40
+#: Histogram length of "bits seen between two start symbols" (for word-length detection).
+HIST_LEN = 65
 
 
 @njit
-def timemap_decode_kernel(x, y, t, p, width, last_t, nbits_seen, cand, base_us, tol_us, gate_us,
-                          num_bits, out_id):
+def timemap_decode_kernel(ev, width, state, base_us, tol_us, gate_us, num_bits, out_idx, out_id, hist):
     """Decode a time-sorted event chunk, updating per-pixel state in place.
 
-    A pixel's ON event starts a new blink when ``t - last_t > gate_us`` (the time-map update); the
-    interval to the previous blink is then classified with open windows ``k * base_us +- tol_us``:
-    k = 2 is a '0', k = 3 a '1' (bit ``nbits_seen`` set, LSB first), k = 4 the start symbol, which emits
-    the candidate when exactly ``num_bits`` bits were seen; anything else resets the word.
+    A pixel's ON event starts a new blink when ``t - state[i, 0] > gate_us`` (the time-map update);
+    the interval to the previous blink is then classified with open windows ``k * base_us +- tol_us``:
+    k = 2 is a '0', k = 3 a '1' (bit ``bits_seen`` set, LSB first), k = 4 the start symbol, which emits
+    the candidate when exactly ``num_bits`` bits were seen and adds one to ``hist[bits_seen]``;
+    anything else resets the word. OFF events are skipped.
 
     Args:
-        x, y: (N,) uint16 pixel coordinates; t: (N,) int64 us; p: (N,) uint8 polarity.
-        width: sensor width (flat pixel index = y * width + x).
-        last_t: (H*W,) int64 last blink time per pixel.
-        nbits_seen: (H*W,) int32 bits received since the last start.
-        cand: (H*W,) int64 bits received so far.
+        ev: (N,) structured events with fields x (u2), y (u2), t (i8, us), p (u1), time-sorted.
+        width: canvas width (flat pixel index = y * width + x).
+        state: (H*W, 2) int64 per-pixel state (see the module docstring), updated in place.
         base_us, tol_us, gate_us: base period, tolerance and time-map gate in microseconds.
         num_bits: word length.
-        out_id: (N,) int64 output: the decoded ID at events that complete a word, else -1.
+        out_idx: (>= N,) int64 output: indices (into ``ev``) of the events that complete a word.
+        out_id: (>= N,) int64 output: the IDs decoded at those events.
+        hist: (HIST_LEN,) int64 counts of bits seen at each start symbol, updated in place.
+
+    Returns:
+        Number of decodes written to ``out_idx`` / ``out_id``.
     """
     lo2 = 2 * base_us - tol_us
     hi2 = 2 * base_us + tol_us
@@ -35,28 +51,58 @@ def timemap_decode_kernel(x, y, t, p, width, last_t, nbits_seen, cand, base_us, 
     hi3 = 3 * base_us + tol_us
     lo4 = 4 * base_us - tol_us
     hi4 = 4 * base_us + tol_us
-    for k in range(t.shape[0]):
-        out_id[k] = NO_ID
-        if p[k] == 0:
+    m = 0
+    for k in range(ev.shape[0]):
+        e = ev[k]
+        if e.p == 0:
             continue
-        i = np.int64(y[k]) * width + np.int64(x[k])
-        dt = t[k] - last_t[i]
+        i = np.int64(e.y) * width + np.int64(e.x)
+        t = e.t
+        dt = t - state[i, 0]
         if dt <= gate_us:
             continue
-        last_t[i] = t[k]
+        state[i, 0] = t
+        s = state[i, 1]
+        n = s & NBITS_MASK
+        c = s >> NBITS_SHIFT
         if lo2 < dt < hi2:
-            nbits_seen[i] += 1
+            n += 1
         elif lo3 < dt < hi3:
-            if nbits_seen[i] < 63:
-                cand[i] |= np.int64(1) << nbits_seen[i]
-            nbits_seen[i] += 1
+            if n < MAX_STORED_BITS:
+                c |= np.int64(1) << n
+            n += 1
         elif lo4 < dt < hi4:
-            if nbits_seen[i] == num_bits:
-                out_id[k] = cand[i]
-            nbits_seen[i] = 0
-            cand[i] = 0
+            hist[min(n, HIST_LEN - 1)] += 1
+            if n == num_bits:
+                out_idx[m] = k
+                out_id[m] = c
+                m += 1
+            n = 0
+            c = 0
         else:
-            nbits_seen[i] = 0
-            cand[i] = 0
-        if nbits_seen[i] > 64:
-            nbits_seen[i] = 64
+            n = 0
+            c = 0
+        if n > HIST_LEN - 1:
+            n = HIST_LEN - 1
+        state[i, 1] = (c << NBITS_SHIFT) | n
+    return m
+
+
+@njit
+def remap_state_kernel(state, src, fresh_t, out):
+    """Move per-pixel state to new pixel positions: ``out[i] = state[src[i]]`` (reset when ``src[i] < 0``).
+
+    Args:
+        state: (P, 2) int64 old state.
+        src: (Q,) int64 old pixel index of each new pixel, -1 for none.
+        fresh_t: time-map value of a reset pixel.
+        out: (Q, 2) int64 new state.
+    """
+    for i in range(src.shape[0]):
+        j = src[i]
+        if j >= 0:
+            out[i, 0] = state[j, 0]
+            out[i, 1] = state[j, 1]
+        else:
+            out[i, 0] = fresh_t
+            out[i, 1] = 0
