@@ -84,10 +84,11 @@ class CameraCalibration:
         pts = np.asarray(uv, dtype=np.float64).reshape(-1, 1, 2)
         if len(pts) == 0:
             return np.zeros((0, 2))
-        und = cv2.undistortPointsIter(
-            pts, self.K, self.dist_array, None, None,
-            (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12),
-        )
+        crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)
+        if hasattr(cv2, "undistortPointsIter"):  # OpenCV 4.x
+            und = cv2.undistortPointsIter(pts, self.K, self.dist_array, None, None, crit)
+        else:  # OpenCV 5 folds the iterative variant into undistortPoints
+            und = cv2.undistortPoints(pts, self.K, self.dist_array, None, None, None, crit)
         return und.reshape(-1, 2)
 
     def to_dict(self) -> dict[str, Any]:

@@ -1,0 +1,461 @@
+"""Contrast Maximization (paper Sec. 4.2): motion estimation per window, and motion compensation.
+
+Estimation (:class:`ContrastMaximizer`): the events of a window are warped to its middle with
+
+* ``"flow"``: 2-DOF feature flow, ``x' = x - tn v``, v in pixels per window (raw pixel coordinates);
+* ``"rotation"``: 3-DOF rotation, ``x'^h ~ exp(tn omega^) x^h`` on calibrated (undistorted, normalised)
+  coordinates, omega the camera's angular velocity in radians per window (exponential map), projected
+  with the pinhole K;
+
+where ``tn = (t - t_mid) / window`` is the time normalised per window. The image of warped events uses
+the Gaussian approximation of the delta (epsilon = ``sigma_px`` = 1 px), the objective is its variance,
+the gradient is analytic (:mod:`evlc_sim.kernels.cmax`), and SciPy's Newton-CG (at most ``max_iter`` = 50
+iterations, the paper's setting) maximises it, with Hessian-vector products by a forward difference of
+the analytic gradient along the unit direction (``hessp_step``; the Gaussian IWE is smooth, so the
+difference is accurate). The solver sees parameters scaled so that a unit step moves the events by one
+pixel RMS, which balances the rotation's roll against its pan and tilt. Each window starts from the better of zero and the previous
+window's estimate. At most ``max_events`` events per window are used (every k-th), sorted by pixel for
+cache locality.
+
+Compensation (:class:`MotionCompensator`): the per-window estimates are chained into a continuous map
+from sensor pixels at time t to a *stabilised canvas* (the sensor plus a margin), so that a static LED
+keeps its canvas pixel across windows and the decoder's per-pixel state keeps working on warped events.
+When the canvas drifts by more than half its margin it is re-anchored and the decoder state is moved
+with it (:meth:`MotionCompensator.reanchor`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from .calibration import CameraCalibration
+from .errors import EvlcError
+from .geometry import exp_so3
+from .kernels.cmax import (iwe_variance_grad_kernel, rotate_points_kernel, splat_gaussian_kernel,
+                           warp_flow_kernel, warp_rotation_kernel)
+
+Warp = Literal["flow", "rotation"]
+WARPS: tuple[str, ...] = ("flow", "rotation")
+N_PARAMS = {"flow": 2, "rotation": 3}
+#: Canvas margin (pixels) around the sensor for the IWE; events warped beyond it are left out.
+IWE_MARGIN_PX = 256
+
+
+@dataclass(frozen=True)
+class CMaxConfig:
+    """Contrast Maximization parameters.
+
+    Attributes:
+        warp: motion model, "flow" (2-DOF) or "rotation" (3-DOF).
+        sigma_px: standard deviation of the Gaussian that replaces the delta in the IWE (pixels).
+        max_events: events used per window (every k-th event when there are more).
+        max_iter: Newton-CG iteration cap.
+        xtol: Newton-CG convergence on the summed update, in pixels of event displacement (the solver
+            works on parameters scaled so that a unit step moves the events by one pixel RMS).
+        hessp_step: step of the finite-difference Hessian-vector product, in the same scaled units.
+        min_events: fewer events than this give no estimate (zero motion, ``success`` False).
+    """
+
+    warp: Warp = "flow"
+    sigma_px: float = 1.0
+    max_events: int = 3000
+    max_iter: int = 50
+    xtol: float = 1e-2
+    hessp_step: float = 1e-3
+    min_events: int = 50
+
+    def __post_init__(self) -> None:
+        if self.warp not in WARPS:
+            raise ValueError(f"warp must be one of {', '.join(WARPS)}, got {self.warp!r}")
+        if not 0.2 <= self.sigma_px <= 5:
+            raise ValueError(f"sigma_px must be in [0.2, 5], got {self.sigma_px}")
+        if self.max_events < 10 or self.max_iter < 1:
+            raise ValueError("max_events must be >= 10 and max_iter >= 1")
+
+
+@dataclass
+class CMaxResult:
+    """One window's motion estimate.
+
+    Attributes:
+        warp: the motion model.
+        theta: (2,) flow in pixels per window, or (3,) angular velocity in radians per window.
+        t0_us, t1_us: the window.
+        variance: IWE variance at ``theta``; variance_zero: at zero motion (the gain is their ratio).
+        n_events: events used.
+        n_iter, n_eval: Newton-CG iterations and objective evaluations (incl. Hessian products).
+        success: the solver converged (or stopped at the iteration cap with a higher variance).
+        wall_ms: wall time of the estimate.
+    """
+
+    warp: str
+    theta: np.ndarray
+    t0_us: int
+    t1_us: int
+    variance: float = float("nan")
+    variance_zero: float = float("nan")
+    n_events: int = 0
+    n_iter: int = 0
+    n_eval: int = 0
+    success: bool = False
+    message: str = ""
+    wall_ms: float = 0.0
+
+    @property
+    def window_us(self) -> int:
+        return self.t1_us - self.t0_us
+
+    @property
+    def rate_per_s(self) -> np.ndarray:
+        """``theta`` per second (px/s or rad/s)."""
+        return self.theta * (1e6 / max(self.window_us, 1))
+
+    def to_dict(self) -> dict:
+        return {"warp": self.warp, "theta_per_window": [float(v) for v in self.theta],
+                "rate_per_s": [float(v) for v in self.rate_per_s], "variance": self.variance,
+                "variance_zero": self.variance_zero, "n_events": self.n_events, "n_iter": self.n_iter,
+                "n_eval": self.n_eval, "success": self.success, "wall_ms": self.wall_ms}
+
+
+@dataclass
+class _Window:
+    a: np.ndarray  # x (flow) or bearing x (rotation), float64
+    b: np.ndarray
+    tn: np.ndarray
+    xw: np.ndarray = field(default=None)  # type: ignore[assignment]
+    yw: np.ndarray = field(default=None)  # type: ignore[assignment]
+    jac: np.ndarray = field(default=None)  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        n = len(self.tn)
+        self.xw = np.empty(n)
+        self.yw = np.empty(n)
+
+
+class BearingTable:
+    """Undistorted normalised coordinates of every sensor pixel (a look-up table built once).
+
+    Args:
+        cam: the camera.
+    """
+
+    def __init__(self, cam: CameraCalibration) -> None:
+        self.cam = cam
+        xs, ys = np.meshgrid(np.arange(cam.width, dtype=np.float64), np.arange(cam.height, dtype=np.float64))
+        und = cam.undistort(np.stack([xs.ravel(), ys.ravel()], axis=1))
+        self.bx = np.ascontiguousarray(und[:, 0])
+        self.by = np.ascontiguousarray(und[:, 1])
+
+    def lookup(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(N,) integer pixels -> (N,) float64 normalised coordinates ``(x/z, y/z)``."""
+        i = y.astype(np.int64) * self.cam.width + x.astype(np.int64)
+        return self.bx[i], self.by[i]
+
+
+class ContrastMaximizer:
+    """Per-window motion estimation by Contrast Maximization.
+
+    Args:
+        cam: event-camera calibration (intrinsics for the rotation warp; its area normalises the variance).
+        cfg: parameters.
+        bearings: a shared :class:`BearingTable` (built on first use of the rotation warp otherwise).
+    """
+
+    def __init__(self, cam: CameraCalibration, cfg: CMaxConfig = CMaxConfig(),
+                 bearings: BearingTable | None = None) -> None:
+        self.cam, self.cfg = cam, cfg
+        self.area = float(cam.width * cam.height)
+        self._bearings = bearings
+        m = IWE_MARGIN_PX
+        self._img = np.zeros((cam.height + 2 * m, cam.width + 2 * m))
+        self._origin = (-m, -m)
+        self._work = np.empty((4, 0, 0))
+        self._foot = np.empty((2, 0), np.int64)
+        self._prev: np.ndarray | None = None
+
+    @property
+    def n_params(self) -> int:
+        return N_PARAMS[self.cfg.warp]
+
+    @property
+    def bearings(self) -> BearingTable:
+        if self._bearings is None:
+            self._bearings = BearingTable(self.cam)
+        return self._bearings
+
+    def reset(self) -> None:
+        """Forget the previous window's estimate (the warm start)."""
+        self._prev = None
+
+    # -- windows ---------------------------------------------------------------------------------------
+    def prepare(self, x: np.ndarray, y: np.ndarray, t_us: np.ndarray, t0_us: int, t1_us: int) -> _Window:
+        """Subsample, sort by pixel and normalise the time of one window's events.
+
+        Args:
+            x, y: (N,) pixel coordinates (integers of the sensor grid).
+            t_us: (N,) int64 times inside ``[t0_us, t1_us]``.
+            t0_us, t1_us: the window; times are normalised to ``(t - mid) / (t1 - t0)``.
+        """
+        if t1_us <= t0_us:
+            raise EvlcError(f"CMax window must have positive length, got [{t0_us}, {t1_us}] us")
+        n = len(t_us)
+        step = max(1, -(-n // self.cfg.max_events))
+        sel = slice(None, None, step)
+        xs = np.asarray(x[sel])
+        ys = np.asarray(y[sel])
+        ts = np.asarray(t_us[sel], np.int64)
+        order = np.argsort(ys.astype(np.int64) * self.cam.width + xs.astype(np.int64), kind="stable")
+        xs, ys, ts = xs[order], ys[order], ts[order]
+        mid = 0.5 * (t0_us + t1_us)
+        tn = (ts - mid) / float(t1_us - t0_us)
+        if self.cfg.warp == "flow":
+            win = _Window(xs.astype(np.float64), ys.astype(np.float64), tn)
+        else:
+            bx, by = self.bearings.lookup(xs, ys)
+            win = _Window(bx, by, tn)
+        win.jac = np.empty((len(tn), 2, self.n_params))
+        return win
+
+    def warp(self, theta: np.ndarray, win: _Window) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Warp a prepared window: ``(x', y', d x'/d theta)`` with shapes (N,), (N,), (N, 2, D)."""
+        th = np.asarray(theta, np.float64)
+        if self.cfg.warp == "flow":
+            warp_flow_kernel(win.a, win.b, win.tn, th[0], th[1], win.xw, win.yw, win.jac)
+        else:
+            c = self.cam
+            warp_rotation_kernel(win.a, win.b, win.tn, th[0], th[1], th[2], c.fx, c.fy, c.cx, c.cy,
+                                 win.xw, win.yw, win.jac)
+        return win.xw, win.yw, win.jac
+
+    def objective(self, theta: np.ndarray, win: _Window) -> tuple[float, np.ndarray]:
+        """IWE variance and its analytic gradient at ``theta``.
+
+        Returns:
+            ``(variance, gradient)``: float and (D,) float64.
+        """
+        xw, yw, jac = self.warp(theta, win)
+        grad = np.empty(self.n_params)
+        ox, oy = self._origin
+        n = len(xw)
+        nt = 2 * int(np.ceil(3.0 * self.cfg.sigma_px)) + 1
+        if self._work.shape[1] < n or self._work.shape[2] < nt:
+            self._work = np.empty((4, max(n, self.cfg.max_events), nt))
+            self._foot = np.empty((2, self._work.shape[1]), np.int64)
+        var = iwe_variance_grad_kernel(xw, yw, jac, self.cfg.sigma_px, self.area, self._img, ox, oy, grad,
+                                       self._work, self._foot)
+        return float(var), grad
+
+    def iwe(self, theta: np.ndarray, win: _Window) -> np.ndarray:
+        """The image of warped events on the sensor grid, (height, width) float64 (for display)."""
+        xw, yw, _ = self.warp(theta, win)
+        img = np.zeros((self.cam.height, self.cam.width))
+        splat_gaussian_kernel(xw, yw, self.cfg.sigma_px, img, 0, 0)
+        return img
+
+    # -- estimation ------------------------------------------------------------------------------------
+    def estimate(self, x: np.ndarray, y: np.ndarray, t_us: np.ndarray, t0_us: int, t1_us: int,
+                 theta0: np.ndarray | None = None) -> CMaxResult:
+        """Estimate the window's motion.
+
+        Args:
+            x, y, t_us: (N,) the window's events.
+            t0_us, t1_us: the window.
+            theta0: initial guess; default: the better of zero and the previous window's estimate.
+
+        Returns:
+            :class:`CMaxResult`.
+        """
+        from scipy.optimize import minimize
+
+        tic = time.perf_counter()
+        D = self.n_params
+        res = CMaxResult(self.cfg.warp, np.zeros(D), int(t0_us), int(t1_us), n_events=0)
+        if len(t_us) < self.cfg.min_events:
+            res.message = f"{len(t_us)} events, need {self.cfg.min_events}"
+            res.wall_ms = (time.perf_counter() - tic) * 1e3
+            return res
+        win = self.prepare(x, y, t_us, t0_us, t1_us)
+        res.n_events = len(win.tn)
+        var0, g0 = self.objective(np.zeros(D), win)
+        res.variance_zero = var0
+        # Parameters are scaled so that a unit step moves the events by about one pixel (RMS), which makes
+        # ``xtol`` a displacement in pixels and balances e.g. roll against pan in the rotation warp.
+        pscale = np.sqrt(np.mean(np.sum(win.jac * win.jac, axis=1), axis=0))
+        pscale = np.where(pscale > 1e-12, pscale, 1.0)
+        start, best, g_best = np.zeros(D), var0, g0
+        for c in (theta0, self._prev):
+            if c is None:
+                continue
+            c = np.asarray(c, np.float64).copy()
+            v, g = self.objective(c, win)
+            if v > best:
+                start, best, g_best = c, v, g
+        fscale = 1.0 / max(best, 1e-300)
+        n_eval = [1 + sum(c is not None for c in (theta0, self._prev))]
+        cache: dict[bytes, tuple[float, np.ndarray]] = {
+            (start * pscale).tobytes(): (-best * fscale, -g_best * fscale / pscale)}
+
+        def fg(z):
+            key = z.tobytes()
+            if key not in cache:
+                n_eval[0] += 1
+                v, g = self.objective(z / pscale, win)
+                cache.clear()
+                cache[key] = (-v * fscale, -g * fscale / pscale)
+            return cache[key]
+
+        h = self.cfg.hessp_step
+
+        def hessp(z, p):
+            norm = float(np.linalg.norm(p))
+            if norm == 0.0:
+                return np.zeros_like(p)
+            g0 = fg(z)[1].copy()
+            n_eval[0] += 1
+            _, g1 = self.objective((z + (h / norm) * p) / pscale, win)
+            return (-g1 * fscale / pscale - g0) * (norm / h)
+
+        out = minimize(fg, start * pscale, jac=True, hessp=hessp, method="Newton-CG",
+                       options={"maxiter": self.cfg.max_iter, "xtol": self.cfg.xtol})
+        theta = np.asarray(out.x, np.float64) / pscale
+        var = -float(out.fun) / fscale
+        if var < best:  # never return something worse than the start
+            theta, var = start, best
+        res.theta = theta
+        res.variance = var
+        res.n_iter = int(out.nit)
+        res.n_eval = n_eval[0]
+        res.success = bool(out.success) or var > var0
+        res.message = str(out.message)
+        self._prev = theta.copy()
+        res.wall_ms = (time.perf_counter() - tic) * 1e3
+        return res
+
+
+class MotionCompensator:
+    """Chains per-window motion estimates into stabilised canvas coordinates for the decoder.
+
+    The canvas is the sensor grown by ``margin_px`` on each side. ``"flow"`` canvas coordinates are
+    ``x - o(t) + margin`` with ``o`` the integrated flow (continuous, piecewise linear in time);
+    ``"rotation"`` canvas coordinates are the pinhole projection of ``R_anchor_cam(t) b(x)`` plus the
+    margin, with ``b`` the undistorted bearing and ``R_anchor_cam`` the integrated rotation.
+
+    Args:
+        cam: the event camera.
+        warp: "flow" or "rotation".
+        margin_px: canvas margin.
+        bearings: shared bearing table (rotation).
+    """
+
+    def __init__(self, cam: CameraCalibration, warp: Warp, margin_px: int = 96,
+                 bearings: BearingTable | None = None) -> None:
+        if warp not in WARPS:
+            raise EvlcError(f"unknown warp {warp!r}; choose one of {', '.join(WARPS)}")
+        self.cam, self.warp, self.margin = cam, warp, int(margin_px)
+        self.width = cam.width + 2 * self.margin
+        self.height = cam.height + 2 * self.margin
+        self.offset = np.zeros(2)  # flow: o at the start of the current window
+        self.R = np.eye(3)  # rotation: R_anchor_cam at the start of the current window
+        self._bearings = bearings
+        self._theta = np.zeros(N_PARAMS[warp])
+        self._t0 = 0
+        self._T = 1
+
+    @property
+    def bearings(self) -> BearingTable:
+        if self._bearings is None:
+            self._bearings = BearingTable(self.cam)
+        return self._bearings
+
+    def begin_window(self, t0_us: int, t1_us: int, theta: np.ndarray) -> None:
+        """Set the motion of the window ``[t0_us, t1_us]`` (``theta`` per window, from :class:`ContrastMaximizer`)."""
+        self._t0, self._T = int(t0_us), max(int(t1_us - t0_us), 1)
+        self._theta = np.asarray(theta, np.float64)
+
+    def end_window(self) -> None:
+        """Integrate the current window's motion into the anchor."""
+        if self.warp == "flow":
+            self.offset = self.offset + self._theta
+        else:
+            self.R = self.R @ exp_so3(self._theta)
+
+    def to_canvas(self, x: np.ndarray, y: np.ndarray, t_us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Sensor pixels at times ``t_us`` (inside the current window) to float canvas coordinates."""
+        m = self.margin
+        s = (np.asarray(t_us, np.int64) - self._t0) / self._T
+        if self.warp == "flow":
+            return x - (self.offset[0] + s * self._theta[0]) + m, y - (self.offset[1] + s * self._theta[1]) + m
+        bx, by = self.bearings.lookup(np.asarray(x), np.asarray(y))
+        # R(t) = R_anchor @ exp(s omega^): rotate by exp first (binned), then by R_anchor
+        c = self.cam
+        n = len(bx)
+        xr, yr = np.empty(n), np.empty(n)
+        th = self._theta
+        rotate_points_kernel(bx, by, np.asarray(t_us, np.int64), self._t0, self._T, th[0], th[1], th[2], 25,
+                             1.0, 1.0, 0.0, 0.0, xr, yr)
+        P = np.stack([xr, yr, np.ones(n)], axis=1) @ self.R.T
+        z = np.maximum(P[:, 2], 1e-6)
+        return c.fx * P[:, 0] / z + c.cx + m, c.fy * P[:, 1] / z + c.cy + m
+
+    def to_sensor(self, u: np.ndarray, v: np.ndarray, t_us: int) -> tuple[np.ndarray, np.ndarray]:
+        """Canvas coordinates to (distorted) sensor pixels at time ``t_us`` of the current window."""
+        m = self.margin
+        s = (int(t_us) - self._t0) / self._T
+        u = np.asarray(u, np.float64)
+        v = np.asarray(v, np.float64)
+        if self.warp == "flow":
+            return u - m + self.offset[0] + s * self._theta[0], v - m + self.offset[1] + s * self._theta[1]
+        c = self.cam
+        R = self.R @ exp_so3(s * self._theta)
+        b = np.stack([(u - m - c.cx) / c.fx, (v - m - c.cy) / c.fy, np.ones(len(u))], axis=1) @ R  # R^T b
+        uv = c.project(b)
+        return uv[:, 0], uv[:, 1]
+
+    def drift_px(self) -> float:
+        """How far the canvas has moved from the sensor (max over the corners and centre), pixels."""
+        c = self.cam
+        xs = np.array([0, c.width - 1, 0, c.width - 1, c.width // 2])
+        ys = np.array([0, 0, c.height - 1, c.height - 1, c.height // 2])
+        u, v = self.to_canvas(xs, ys, np.full(5, self._t0))
+        return float(np.max(np.hypot(u - self.margin - xs, v - self.margin - ys)))
+
+    def reanchor(self) -> tuple[np.ndarray, callable]:
+        """Re-centre the canvas on the sensor at the start of the current window.
+
+        Returns:
+            ``(src, move)``: (H_c * W_c,) int64 old canvas index of every new canvas pixel (-1 for none),
+            for :meth:`TimeMapDecoder.remap`, and a function mapping old float canvas coordinates
+            ``(u, v)`` to new ones (for stored decodes).
+        """
+        m = self.margin
+        W, H = self.width, self.height
+        if self.warp == "flow":
+            s = np.round(self.offset)
+            self.offset = self.offset - s
+            X, Y = np.meshgrid(np.arange(W), np.arange(H))
+            ou, ov = X - int(s[0]), Y - int(s[1])
+
+            def move(u, v):
+                return u + s[0], v + s[1]
+        else:
+            c = self.cam
+            R_old = self.R.copy()
+            self.R = np.eye(3)
+            X, Y = np.meshgrid(np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64))
+            b = np.stack([(X.ravel() - m - c.cx) / c.fx, (Y.ravel() - m - c.cy) / c.fy, np.ones(W * H)], axis=1)
+            P = b @ R_old.T
+            z = np.maximum(P[:, 2], 1e-6)
+            ou = np.round(c.fx * P[:, 0] / z + c.cx + m).astype(np.int64).reshape(H, W)
+            ov = np.round(c.fy * P[:, 1] / z + c.cy + m).astype(np.int64).reshape(H, W)
+
+            def move(u, v):
+                q = np.stack([(u - m - c.cx) / c.fx, (v - m - c.cy) / c.fy, np.ones(len(u))], axis=1) @ R_old
+                zq = np.maximum(q[:, 2], 1e-6)
+                return c.fx * q[:, 0] / zq + c.cx + m, c.fy * q[:, 1] / zq + c.cy + m
+        ok = (ou >= 0) & (ou < W) & (ov >= 0) & (ov < H)
+        src = np.where(ok, ov * W + ou, -1).astype(np.int64).ravel()
+        return src, move

@@ -1,0 +1,138 @@
+"""Contrast Maximization on synthetic edge events with known motion."""
+
+import numpy as np
+import pytest
+
+from evlc_sim.calibration import default_calibration
+from evlc_sim.cmax import CMaxConfig, ContrastMaximizer, MotionCompensator
+from evlc_sim.geometry import exp_so3
+
+CAM = default_calibration().event
+T_US = 25_000
+
+
+def flow_events(rng, n, v, n_feat=300):
+    """Point features moving with constant image velocity v (px per window), rounded to pixels."""
+    fx, fy = rng.uniform(100, 1180, n_feat), rng.uniform(100, 620, n_feat)
+    k = rng.integers(0, n_feat, n)
+    t = np.sort(rng.integers(0, T_US, n))
+    s = (t - T_US / 2) / T_US
+    x = np.round(fx[k] + s * v[0] + rng.normal(0, 0.3, n))
+    y = np.round(fy[k] + s * v[1] + rng.normal(0, 0.3, n))
+    return x.astype(np.uint16), y.astype(np.uint16), t.astype(np.int64)
+
+
+def rotation_events(rng, n, w, n_feat=300):
+    """Static scene points seen by a camera rotating with omega = w (rad per window), through CAM's optics."""
+    B = np.stack([rng.uniform(-0.33, 0.33, n_feat), rng.uniform(-0.18, 0.18, n_feat), np.ones(n_feat)], 1)
+    k = rng.integers(0, n_feat, n)
+    t = np.sort(rng.integers(0, T_US, n))
+    s = (t - T_US / 2) / T_US
+    b = np.einsum("nji,nj->ni", np.stack([exp_so3(si * np.asarray(w)) for si in s]), B[k])  # R^T b_ref
+    uv = CAM.project(b) + rng.normal(0, 0.3, (n, 2))
+    uv = np.clip(np.round(uv), 0, [CAM.width - 1, CAM.height - 1])
+    return uv[:, 0].astype(np.uint16), uv[:, 1].astype(np.uint16), t.astype(np.int64)
+
+
+@pytest.mark.parametrize("warp", ["flow", "rotation"])
+def test_analytic_gradient_matches_finite_differences(warp):
+    rng = np.random.default_rng(3)
+    if warp == "flow":
+        x, y, t = flow_events(rng, 4000, (-12.0, 7.0))
+        points, h = [np.array([0.0, 0.0]), np.array([-5.0, 3.0]), np.array([-12.0, 7.5])], 1e-5
+    else:
+        w = np.array([0.6, -0.4, 1.2]) * 0.025
+        x, y, t = rotation_events(rng, 4000, w)
+        points, h = [np.zeros(3), 0.5 * w, w + 0.002], 1e-7
+    cm = ContrastMaximizer(CAM, CMaxConfig(warp, max_events=4000))
+    win = cm.prepare(x, y, t, 0, T_US)
+    for th in points:
+        _, g = cm.objective(th, win)
+        fd = np.array([(cm.objective(th + h * e, win)[0] - cm.objective(th - h * e, win)[0]) / (2 * h)
+                       for e in np.eye(len(th))])
+        assert np.allclose(g, fd, rtol=1e-4, atol=1e-6 * np.abs(g).max()), (th, g, fd)
+
+
+def test_iwe_matches_a_direct_gaussian_sum():
+    rng = np.random.default_rng(4)
+    x, y, t = flow_events(rng, 300, (8.0, -3.0), n_feat=20)
+    cm = ContrastMaximizer(CAM, CMaxConfig("flow"))
+    win = cm.prepare(x, y, t, 0, T_US)
+    th = np.array([8.0, -3.0])
+    img = cm.iwe(th, win)
+    xw, yw, _ = cm.warp(th, win)
+    # slow reference: the truncated, lowered Gaussian of every event at every pixel of a crop
+    R = 3.5
+    cut = np.exp(-R * R / 2)
+    ys, xs = np.mgrid[0:CAM.height, 0:CAM.width]
+    k = 17
+    box = (slice(int(yw[k]) - 8, int(yw[k]) + 9), slice(int(xw[k]) - 8, int(xw[k]) + 9))
+    ref = np.zeros_like(img[box])
+    for u, v in zip(xw, yw):
+        dx = xs[box] - u
+        dy = ys[box] - v
+        inside = (np.abs(xs[box] - np.floor(u + 0.5)) <= 3) & (np.abs(ys[box] - np.floor(v + 0.5)) <= 3)
+        ref += inside * np.maximum(np.exp(-dx**2 / 2) - cut, 0) * np.maximum(np.exp(-dy**2 / 2) - cut, 0) / (2 * np.pi)
+    assert np.allclose(img[box], ref, atol=1e-12)
+    var, _ = cm.objective(th, win)
+    assert var == pytest.approx(np.mean(img**2) - np.mean(img) ** 2, rel=1e-9)
+
+
+def test_recovers_known_flow():
+    rng = np.random.default_rng(5)
+    v = np.array([-10.0, 6.25])
+    x, y, t = flow_events(rng, 20_000, v)
+    cm = ContrastMaximizer(CAM, CMaxConfig("flow"))
+    res = cm.estimate(x, y, t, 0, T_US)
+    assert res.success and res.n_iter <= 50
+    assert np.abs(res.theta - v).max() < 0.1  # px per window
+    assert res.variance > 2 * res.variance_zero
+    assert np.allclose(res.rate_per_s, res.theta / 0.025)
+
+
+def test_recovers_known_angular_velocity():
+    rng = np.random.default_rng(6)
+    w_rad_s = np.array([0.6, -0.4, 1.2])
+    x, y, t = rotation_events(rng, 20_000, w_rad_s * T_US * 1e-6)
+    cm = ContrastMaximizer(CAM, CMaxConfig("rotation"))
+    res = cm.estimate(x, y, t, 0, T_US)
+    assert res.success
+    assert np.abs(res.rate_per_s - w_rad_s).max() < 0.03  # rad/s
+
+
+def test_warm_start_keeps_the_estimate_and_too_few_events_give_none():
+    rng = np.random.default_rng(7)
+    v = np.array([4.0, 9.0])
+    cm = ContrastMaximizer(CAM, CMaxConfig("flow"))
+    first = cm.estimate(*flow_events(rng, 8000, v), 0, T_US)
+    second = cm.estimate(*flow_events(rng, 8000, v), 0, T_US)
+    assert np.abs(first.theta - v).max() < 0.15 and np.abs(second.theta - v).max() < 0.15
+    assert second.n_eval <= first.n_eval
+    none = cm.estimate(np.zeros(3, np.uint16), np.zeros(3, np.uint16), np.arange(3), 0, T_US)
+    assert not none.success and np.all(none.theta == 0)
+
+
+@pytest.mark.parametrize("warp", ["flow", "rotation"])
+def test_compensator_round_trip_and_reanchor(warp):
+    comp = MotionCompensator(CAM, warp, margin_px=64)
+    theta = np.array([6.0, -3.0]) if warp == "flow" else np.array([0.004, -0.003, 0.01])
+    x = np.array([100, 640, 1200], np.uint16)
+    y = np.array([50, 360, 700], np.uint16)
+    for k in range(3):
+        comp.begin_window(k * T_US, (k + 1) * T_US, theta)
+        t = np.full(3, k * T_US + 10_000)
+        u, v = comp.to_canvas(x, y, t)
+        xb, yb = comp.to_sensor(u, v, int(t[0]))
+        assert np.allclose(xb, x, atol=0.05) and np.allclose(yb, y, atol=0.05)
+        comp.end_window()
+    # continuity: the end of a window and the start of the next map a pixel to the same canvas point
+    comp.begin_window(3 * T_US, 4 * T_US, theta)
+    a = comp.to_canvas(x, y, np.full(3, 3 * T_US))
+    src, move = comp.reanchor()
+    b = comp.to_canvas(x, y, np.full(3, 3 * T_US))
+    moved = move(*a)
+    assert np.allclose(moved[0], b[0], atol=1e-6) and np.allclose(moved[1], b[1], atol=1e-6)
+    assert src.shape == (comp.width * comp.height,)
+    i = int(np.round(b[1][1])) * comp.width + int(np.round(b[0][1]))
+    j = src[i]
+    assert abs(j % comp.width - a[0][1]) <= 1 and abs(j // comp.width - a[1][1]) <= 1
