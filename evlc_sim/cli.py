@@ -49,10 +49,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("localize", help="decode LEDs and estimate camera poses on a sequence folder")
     p.add_argument("sequence", metavar="DIR")
+    p.add_argument("--method", choices=["baseline", "cmax"], default="baseline",
+                   help="baseline: decode on the sensor grid; cmax: Contrast Maximization motion compensation")
+    p.add_argument("--warp", choices=["auto", "flow", "rotation"], default="auto",
+                   help="CMax motion model (default auto: rotation for rotation sequences, else 2-DOF flow)")
     p.add_argument("--out", default=None, metavar="FILE", help="write per-frame results and summary as JSON")
     p.add_argument("--gate", choices=["paper", "prophesee"], default="paper", help="time-map update rule")
     p.add_argument("--tolerance", type=float, default=0.1, help="interval tolerance as a fraction of p")
-    p.add_argument("--num-bits", type=int, default=None, help="word length (default: from the sequence, else 16)")
+    p.add_argument("--num-bits", type=int, default=None,
+                   help="word length (default: from the sequence, else detected on the data)")
+    p.add_argument("--lookback-us", type=int, default=25000, help="decodes used per evaluation (default 25000)")
+    p.add_argument("--ransac", action="store_true", help="RANSAC before SQPnP when >= 6 LEDs are seen")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
 
     p = sub.add_parser("info", help="summarise a sequence folder")
     p.add_argument("sequence", metavar="DIR")
@@ -92,27 +100,31 @@ def _print_report(summary: dict) -> None:
     print(f"frames with a pose: {summary['frames_with_pose']} of {summary['frames']}")
     if summary["detection_rate"] is not None:
         print(f"detection rate: {summary['detection_rate']:.3f} over {summary['annotation_boxes']} boxes")
+    if summary.get("method") == "cmax":
+        print(f"motion compensation: CMax {summary['warp']} warp ({summary['warp_reason']}), "
+              f"{summary['cmax_ms_per_window']:.1f} ms per window" if summary["cmax_ms_per_window"] is not None
+              else f"motion compensation: CMax {summary['warp']} warp")
+    if summary.get("x_real_time"):
+        print(f"speed: {summary['x_real_time']:.2f}x real time ({summary['events']:,} events)")
     if summary["position_error_median_m"] is not None:
         print(f"position error: median {summary['position_error_median_m']:.4f} m, "
               f"mean {summary['position_error_mean_m']:.4f} m (L1 mean {summary['position_error_l1_mean_m']:.4f} m)")
 
 
-def _localize(path: str, args: argparse.Namespace | None = None, out: str | None = None) -> dict:
-    from .decoder import DecoderConfig
+def _localize(path: str, args: argparse.Namespace | None = None, out: str | None = None,
+              progress: bool = False) -> dict:
     from .io.atomic import atomic_write_text
     from .io.sequence import Sequence
-    from .localize import LocalizeConfig, _decoder_from_meta, localize_sequence
+    from .localize import LocalizeConfig, decoder_config_for, localize_sequence
 
     with Sequence.open(path) as seq:
-        base = _decoder_from_meta(seq)
         if args is not None:
-            try:
-                dec = DecoderConfig(base.base_period_us, args.tolerance, args.num_bits or base.num_bits, args.gate)
-            except ValueError as exc:
-                raise EvlcError(str(exc)) from None
+            dec = decoder_config_for(seq, args.tolerance, args.gate, args.num_bits)
+            cfg = LocalizeConfig(decoder=dec, method=args.method, warp=args.warp, lookback_us=args.lookback_us,
+                                 ransac=args.ransac)
         else:
-            dec = base
-        res = localize_sequence(seq, LocalizeConfig(decoder=dec))
+            cfg = LocalizeConfig(decoder=decoder_config_for(seq))
+        res = localize_sequence(seq, cfg, progress=progress)
     if out:
         atomic_write_text(Path(out), json.dumps(res, indent=1) + "\n")
     return res
@@ -139,7 +151,7 @@ def run(argv: list[str] | None = None) -> int:
               f"{s['wall_time_s']:.1f} s wall time")
         return 0
     if args.command == "localize":
-        res = _localize(args.sequence, args, args.out)
+        res = _localize(args.sequence, args, args.out, progress=not args.quiet)
         _print_report(res["summary"])
         if args.out:
             print(f"results: {args.out}")

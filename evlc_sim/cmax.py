@@ -20,13 +20,14 @@ cache locality.
 Compensation (:class:`MotionCompensator`): the per-window estimates are chained into a continuous map
 from sensor pixels at time t to a *stabilised canvas* (the sensor plus a margin), so that a static LED
 keeps its canvas pixel across windows and the decoder's per-pixel state keeps working on warped events.
-When the canvas drifts by more than half its margin it is re-anchored and the decoder state is moved
-with it (:meth:`MotionCompensator.reanchor`).
+When the canvas drifts by more than half its margin it is re-anchored and the decoder's live pixels
+(those that can still continue a word) are moved with it (:meth:`MotionCompensator.reanchor_decoder`).
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -390,16 +391,13 @@ class MotionCompensator:
         if self.warp == "flow":
             return x - (self.offset[0] + s * self._theta[0]) + m, y - (self.offset[1] + s * self._theta[1]) + m
         bx, by = self.bearings.lookup(np.asarray(x), np.asarray(y))
-        # R(t) = R_anchor @ exp(s omega^): rotate by exp first (binned), then by R_anchor
         c = self.cam
         n = len(bx)
         xr, yr = np.empty(n), np.empty(n)
         th = self._theta
         rotate_points_kernel(bx, by, np.asarray(t_us, np.int64), self._t0, self._T, th[0], th[1], th[2], 25,
-                             1.0, 1.0, 0.0, 0.0, xr, yr)
-        P = np.stack([xr, yr, np.ones(n)], axis=1) @ self.R.T
-        z = np.maximum(P[:, 2], 1e-6)
-        return c.fx * P[:, 0] / z + c.cx + m, c.fy * P[:, 1] / z + c.cy + m
+                             self.R, c.fx, c.fy, c.cx + m, c.cy + m, xr, yr)
+        return xr, yr
 
     def to_sensor(self, u: np.ndarray, v: np.ndarray, t_us: int) -> tuple[np.ndarray, np.ndarray]:
         """Canvas coordinates to (distorted) sensor pixels at time ``t_us`` of the current window."""
@@ -421,41 +419,52 @@ class MotionCompensator:
         xs = np.array([0, c.width - 1, 0, c.width - 1, c.width // 2])
         ys = np.array([0, 0, c.height - 1, c.height - 1, c.height // 2])
         u, v = self.to_canvas(xs, ys, np.full(5, self._t0))
-        return float(np.max(np.hypot(u - self.margin - xs, v - self.margin - ys)))
+        if self.warp == "flow":
+            u0, v0 = xs.astype(np.float64), ys.astype(np.float64)
+        else:  # the rotation canvas is undistorted: compare with the identity rotation
+            bx, by = self.bearings.lookup(xs, ys)
+            u0, v0 = c.fx * bx + c.cx, c.fy * by + c.cy
+        return float(np.max(np.hypot(u - self.margin - u0, v - self.margin - v0)))
 
-    def reanchor(self) -> tuple[np.ndarray, callable]:
+    def reanchor(self) -> Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
         """Re-centre the canvas on the sensor at the start of the current window.
 
         Returns:
-            ``(src, move)``: (H_c * W_c,) int64 old canvas index of every new canvas pixel (-1 for none),
-            for :meth:`TimeMapDecoder.remap`, and a function mapping old float canvas coordinates
-            ``(u, v)`` to new ones (for stored decodes).
+            A function mapping old float canvas coordinates ``(u, v)`` to new ones, for the decoder's
+            live pixels (:meth:`TimeMapDecoder.move_pixels`) and stored decodes. Flow re-anchors by an
+            integer shift (exact on the pixel grid); rotation by the accumulated rotation.
         """
         m = self.margin
-        W, H = self.width, self.height
+        c = self.cam
         if self.warp == "flow":
             s = np.round(self.offset)
             self.offset = self.offset - s
-            X, Y = np.meshgrid(np.arange(W), np.arange(H))
-            ou, ov = X - int(s[0]), Y - int(s[1])
 
             def move(u, v):
-                return u + s[0], v + s[1]
+                return np.asarray(u) + s[0], np.asarray(v) + s[1]
         else:
-            c = self.cam
             R_old = self.R.copy()
             self.R = np.eye(3)
-            X, Y = np.meshgrid(np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64))
-            b = np.stack([(X.ravel() - m - c.cx) / c.fx, (Y.ravel() - m - c.cy) / c.fy, np.ones(W * H)], axis=1)
-            P = b @ R_old.T
-            z = np.maximum(P[:, 2], 1e-6)
-            ou = np.round(c.fx * P[:, 0] / z + c.cx + m).astype(np.int64).reshape(H, W)
-            ov = np.round(c.fy * P[:, 1] / z + c.cy + m).astype(np.int64).reshape(H, W)
 
             def move(u, v):
+                u = np.asarray(u, np.float64)
+                v = np.asarray(v, np.float64)
                 q = np.stack([(u - m - c.cx) / c.fx, (v - m - c.cy) / c.fy, np.ones(len(u))], axis=1) @ R_old
                 zq = np.maximum(q[:, 2], 1e-6)
                 return c.fx * q[:, 0] / zq + c.cx + m, c.fy * q[:, 1] / zq + c.cy + m
-        ok = (ou >= 0) & (ou < W) & (ov >= 0) & (ov < H)
-        src = np.where(ok, ov * W + ou, -1).astype(np.int64).ravel()
-        return src, move
+        return move
+
+    def reanchor_decoder(self, dec, t_now_us: int) -> Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        """:meth:`reanchor` and move the decoder's live pixels with the canvas; returns the point map."""
+        move = self.reanchor()
+        src = dec.active_pixels(t_now_us)
+        if len(src):
+            u, v = move((src % self.width).astype(np.float64), (src // self.width).astype(np.float64))
+            ui = np.floor(u + 0.5).astype(np.int64)
+            vi = np.floor(v + 0.5).astype(np.int64)
+            inside = (ui >= 0) & (ui < self.width) & (vi >= 0) & (vi < self.height)
+            dst = np.where(inside, vi * self.width + ui, -1)
+        else:
+            dst = src
+        dec.move_pixels(src, dst, t_now_us)
+        return move

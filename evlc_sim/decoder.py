@@ -20,7 +20,7 @@ import numpy as np
 
 from .errors import EvlcError
 from .events import EVENT_DTYPE
-from .kernels.decoder import HIST_LEN, NBITS_MASK, NBITS_SHIFT, remap_state_kernel, timemap_decode_kernel
+from .kernels.decoder import HIST_LEN, NBITS_MASK, NBITS_SHIFT, active_pixels_kernel, timemap_decode_kernel
 
 #: Time-map value of a pixel that has not blinked yet (far in the past, no overflow on subtraction).
 NEVER_US = np.iinfo(np.int64).min // 2
@@ -80,6 +80,8 @@ class TimeMapDecoder:
         self.bits_histogram = np.zeros(HIST_LEN, dtype=np.int64)
         self._idx = np.empty(0, np.int64)
         self._ids = np.empty(0, np.int64)
+        self._spare: np.ndarray | None = None
+        self._spare_t = 0
 
     def reset(self) -> None:
         """Forget every pixel's history."""
@@ -135,21 +137,41 @@ class TimeMapDecoder:
         """(height * width,) int64 partial ID of each pixel (bits received so far, LSB first)."""
         return self.state[:, 1] >> NBITS_SHIFT
 
-    def remap(self, src: np.ndarray) -> None:
-        """Move every pixel's state: new pixel ``i`` takes old pixel ``src[i]``'s state (reset if -1).
+    def live_horizon_us(self) -> int:
+        """A pixel whose last blink is older than this before the next event cannot continue a word."""
+        c = self.cfg
+        return 4 * c.base_period_us + c.tol_us
 
-        Used by motion compensation to re-anchor its stabilised coordinates without losing words in
-        progress.
+    def active_pixels(self, t_now_us: int) -> np.ndarray:
+        """(A,) int64 flat indices of the pixels that can still continue a word at ``t_now_us``."""
+        out = np.empty(self.state.shape[0], np.int64)
+        m = active_pixels_kernel(self.state, int(t_now_us) - self.live_horizon_us(), out)
+        return out[:m]
+
+    def move_pixels(self, src: np.ndarray, dst: np.ndarray, t_now_us: int) -> None:
+        """Re-anchor the canvas: pixel ``dst[k]`` takes pixel ``src[k]``'s state; every other pixel forgets.
+
+        Only pixels that can still continue a word need moving (:meth:`active_pixels`); the others
+        behave exactly like fresh pixels at their next event. The new state is written into a spare
+        buffer whose entries are all older than the live horizon, then swapped in, so the cost is in
+        proportion to the moved pixels.
 
         Args:
-            src: (height * width,) int64 old flat index per new flat index, -1 for none.
+            src, dst: (A,) int64 old and new flat indices (``dst < 0``: dropped).
+            t_now_us: the current stream time (no event before it is decoded afterwards).
         """
         src = np.asarray(src, np.int64)
-        if src.shape != (self.width * self.height,):
-            raise EvlcError(f"remap needs {self.width * self.height} source indices, got {src.shape}")
-        out = np.empty_like(self.state)
-        remap_state_kernel(self.state, src, NEVER_US, out)
-        self.state = out
+        dst = np.asarray(dst, np.int64)
+        ok = (dst >= 0) & (dst < self.state.shape[0])
+        horizon = int(t_now_us) - self.live_horizon_us()
+        if self._spare is None or self._spare_t >= horizon:
+            self._spare = np.zeros_like(self.state)
+            self._spare[:, 0] = NEVER_US
+        new = self._spare
+        new[dst[ok]] = self.state[src[ok]]
+        self._spare = self.state
+        self._spare_t = int(t_now_us)  # every entry of the spare buffer is at most this recent
+        self.state = new
 
 
 def detect_num_bits(chunks: Iterable[np.ndarray], width: int, height: int, base_period_us: int = 200,

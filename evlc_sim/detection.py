@@ -1,4 +1,22 @@
-"""LED detection: group decoded pixels of a time window into LED observations."""
+"""LED detection: group the decodes of a time window into LED observations.
+
+Input: the decode events of the look-back window (pixel, ID), in sensor or motion-compensated canvas
+coordinates. Steps:
+
+1. **Vote per pixel**: a pixel that decoded several IDs keeps its most frequent one (bit errors and a
+   neighbouring LED's halo lose).
+2. **Cluster per ID**: pixels of one ID closer than ``link_px`` (8-connectivity grown to that radius) form
+   a cluster. The cluster with the most decodes is the LED; the others are reflections or streak
+   fragments that decode to the same ID, and are reported as ``n_clusters``.
+3. **Robust centre**: mean shift (flat kernel of radius ``core_px``, decode-weighted) started at the
+   decode-weighted median of the main cluster, so that glare streaks and halo pixels (which decode less
+   often than the core and spread to one side) do not drag the centroid.
+4. **Conflicts**: when the main clusters of two IDs lie within ``core_px`` of each other, the one with fewer
+   than ``conflict_ratio`` of the other's decodes is dropped (a mis-decoded copy); otherwise both stay
+   (two LEDs close together).
+
+``confidence`` is the share of the ID's decodes that fall in its main cluster's core.
+"""
 
 from __future__ import annotations
 
@@ -8,15 +26,36 @@ import numpy as np
 
 
 @dataclass(frozen=True)
+class DetectionConfig:
+    """Detection parameters.
+
+    Attributes:
+        link_px: pixels of one ID closer than this join a cluster.
+        core_px: radius of the mean-shift kernel of the centre.
+        mean_shift_iters: mean-shift iterations (it stops earlier when it has converged).
+        min_decodes: fewest decodes an LED needs.
+        conflict_ratio: a weaker ID whose centre is within ``core_px`` of a stronger one is dropped when it
+            has fewer than this share of the stronger's decodes.
+    """
+
+    link_px: float = 4.0
+    core_px: float = 4.0
+    mean_shift_iters: int = 10
+    min_decodes: int = 1
+    conflict_ratio: float = 0.25
+
+
+@dataclass(frozen=True)
 class LedObservation:
     """One LED seen in a window.
 
     Attributes:
         led_id: decoded ID.
-        u, v: sub-pixel centroid (OpenCV pixel coordinates, pixel centres at integers).
-        n_pixels: distinct pixels that decoded this ID.
-        n_decodes: decode events of this ID.
-        confidence: share of the window's decodes that belong to this ID's main cluster.
+        u, v: sub-pixel centre (pixel centres at integers) in the coordinates of the input decodes.
+        n_pixels: distinct pixels of the main cluster.
+        n_decodes: decode events of the main cluster.
+        confidence: share of this ID's decodes in the main cluster's core (0..1).
+        n_clusters: clusters that decoded this ID (reflections and fragments make it > 1).
     """
 
     led_id: int
@@ -25,34 +64,121 @@ class LedObservation:
     n_pixels: int
     n_decodes: int
     confidence: float
+    n_clusters: int = 1
+
+
+def _pixel_votes(x: np.ndarray, y: np.ndarray, ids: np.ndarray):
+    """Unique (pixel, id) counts, then each pixel's winning ID: (px, py, id, count) arrays."""
+    key = (y.astype(np.int64) << 20) | x.astype(np.int64)
+    pairs, cnt = np.unique(np.stack([key, ids.astype(np.int64)], axis=1), axis=0, return_counts=True)
+    # sort by pixel, then by count descending: the first row of every pixel is its vote winner
+    order = np.lexsort((-cnt, pairs[:, 0]))
+    pairs, cnt = pairs[order], cnt[order]
+    first = np.ones(len(pairs), bool)
+    first[1:] = pairs[1:, 0] != pairs[:-1, 0]
+    pairs, cnt = pairs[first], cnt[first]
+    return pairs[:, 0] & ((1 << 20) - 1), pairs[:, 0] >> 20, pairs[:, 1], cnt
+
+
+def _clusters(px: np.ndarray, py: np.ndarray, link: float) -> np.ndarray:
+    """Connected components of points linked within ``link`` pixels (union-find on a grid hash)."""
+    n = len(px)
+    parent = np.arange(n)
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    cell = max(link, 1.0)
+    cx = np.floor(px / cell).astype(np.int64)
+    cy = np.floor(py / cell).astype(np.int64)
+    grid: dict[tuple[int, int], list[int]] = {}
+    for i in range(n):
+        grid.setdefault((int(cx[i]), int(cy[i])), []).append(i)
+    l2 = link * link
+    for (gx, gy), members in grid.items():
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                other = grid.get((gx + dx, gy + dy))
+                if other is None:
+                    continue
+                for i in members:
+                    for j in other:
+                        if j <= i:
+                            continue
+                        if (px[i] - px[j]) ** 2 + (py[i] - py[j]) ** 2 <= l2:
+                            ri, rj = find(i), find(j)
+                            if ri != rj:
+                                parent[max(ri, rj)] = min(ri, rj)
+    return np.array([find(i) for i in range(n)], dtype=np.int64)
+
+
+def _weighted_median(v: np.ndarray, w: np.ndarray) -> float:
+    o = np.argsort(v, kind="stable")
+    c = np.cumsum(w[o])
+    return float(v[o][np.searchsorted(c, 0.5 * c[-1])])
 
 
 def detect_leds(x: np.ndarray, y: np.ndarray, ids: np.ndarray, *, known_ids: set[int] | None = None,
-                min_decodes: int = 1) -> list[LedObservation]:
+                cfg: DetectionConfig = DetectionConfig(), min_decodes: int | None = None,
+                ) -> list[LedObservation]:
     """LED observations from the decodes of one window.
 
     Args:
-        x, y: (D,) pixel coordinates of the decode events.
+        x, y: (D,) pixel coordinates of the decode events (integers, sensor or canvas grid).
         ids: (D,) decoded IDs (>= 0).
         known_ids: if given, IDs outside the LED map are dropped.
-        min_decodes: fewest decode events an observation needs.
+        cfg: detection parameters.
+        min_decodes: overrides ``cfg.min_decodes``.
 
     Returns:
-        Observations sorted by ID; the centroid is the decode-count-weighted mean of the decoding pixels.
+        Observations sorted by ID.
     """
-    out = []
+    min_dec = cfg.min_decodes if min_decodes is None else min_decodes
     if len(ids) == 0:
-        return out
-    total = len(ids)
-    for led in np.unique(ids):
-        if known_ids is not None and int(led) not in known_ids:
+        return []
+    ids = np.asarray(ids, np.int64)
+    if known_ids is not None:
+        keep = np.isin(ids, np.fromiter(known_ids, np.int64, len(known_ids)))
+        x, y, ids = x[keep], y[keep], ids[keep]
+        if len(ids) == 0:
+            return []
+    total_by_id = dict(zip(*np.unique(ids, return_counts=True)))
+    px, py, pid, cnt = _pixel_votes(np.asarray(x), np.asarray(y), ids)
+    cands = []
+    for led in np.unique(pid):
+        sel = pid == led
+        qx, qy, qc = px[sel].astype(np.float64), py[sel].astype(np.float64), cnt[sel].astype(np.float64)
+        lab = _clusters(qx, qy, cfg.link_px)
+        labels, inv = np.unique(lab, return_inverse=True)
+        weight = np.bincount(inv, weights=qc)
+        main = int(np.argmax(weight))
+        m = inv == main
+        mx, my, mc = qx[m], qy[m], qc[m]
+        if mc.sum() < min_dec:
             continue
-        sel = ids == led
-        n = int(sel.sum())
-        if n < min_decodes:
-            continue
-        xs = x[sel].astype(np.float64)
-        ys = y[sel].astype(np.float64)
-        n_pix = len(np.unique(ys * 65536 + xs))
-        out.append(LedObservation(int(led), float(xs.mean()), float(ys.mean()), n_pix, n, n / total))
-    return out
+        u, v = _weighted_median(mx, mc), _weighted_median(my, mc)
+        for _ in range(cfg.mean_shift_iters):  # mean shift with a flat kernel of radius core_px
+            core = (mx - u) ** 2 + (my - v) ** 2 <= cfg.core_px**2
+            if not np.any(core):
+                break
+            nu = float(np.average(mx[core], weights=mc[core]))
+            nv = float(np.average(my[core], weights=mc[core]))
+            done = abs(nu - u) + abs(nv - v) < 1e-3
+            u, v = nu, nv
+            if done:
+                break
+        core = (mx - u) ** 2 + (my - v) ** 2 <= cfg.core_px**2
+        conf = float(mc[core].sum() / total_by_id[led])
+        cands.append(LedObservation(int(led), u, v, int(m.sum()), int(mc.sum()), conf, len(labels)))
+    # conflicts: a much weaker ID on top of a stronger one is a mis-decoded copy
+    cands.sort(key=lambda o: -o.n_decodes)
+    out: list[LedObservation] = []
+    for o in cands:
+        clash = any((o.u - p.u) ** 2 + (o.v - p.v) ** 2 <= cfg.core_px**2
+                    and o.n_decodes < cfg.conflict_ratio * p.n_decodes for p in out)
+        if not clash:
+            out.append(o)
+    return sorted(out, key=lambda o: o.led_id)

@@ -39,18 +39,32 @@ class PoseResult:
 
 def estimate_pose(obs: list[LedObservation], led_map: dict[int, np.ndarray], cam: CameraCalibration,
                   prev_T_world_cam: np.ndarray | None = None, continuity_weight_px_per_m: float = 0.0,
+                  *, ransac: bool = False, ransac_min_leds: int = 6, ransac_reproj_px: float = 3.0,
                   ) -> PoseResult:
     """SQPnP on the observed LEDs with known 3-D positions.
 
-    All candidates of ``cv2.solvePnPGeneric(..., SOLVEPNP_SQPNP)`` are scored by RMS reprojection error
-    (plus, when a previous pose is given, ``continuity_weight_px_per_m`` times the jump in position), and
-    the best is returned.
+    All candidates of ``cv2.solvePnPGeneric(..., SOLVEPNP_SQPNP)`` (the image points are undistorted with
+    the calibration inside OpenCV) are scored by RMS reprojection error (plus, when a previous pose is
+    given, ``continuity_weight_px_per_m`` times the jump in position), and the best is returned. With
+    ``ransac`` and at least ``ransac_min_leds`` LEDs, ``cv2.solvePnPRansac`` (SQPnP inside) first drops
+    LEDs whose reprojection error exceeds ``ransac_reproj_px`` (the paper does not use RANSAC with 4 LEDs).
 
     Returns:
         :class:`PoseResult`; ``ok`` is False with a reason when fewer than 3 known LEDs are seen or the
         points are degenerate (collinear).
     """
     use = [o for o in obs if o.led_id in led_map]
+    if ransac and len(use) >= max(ransac_min_leds, 4):
+        obj = np.array([led_map[o.led_id] for o in use], dtype=np.float64)
+        img = np.array([[o.u, o.v] for o in use], dtype=np.float64)
+        try:
+            ok, _, _, inl = cv2.solvePnPRansac(obj.reshape(-1, 1, 3), img.reshape(-1, 1, 2), cam.K, cam.dist_array,
+                                               reprojectionError=ransac_reproj_px, iterationsCount=100,
+                                               flags=cv2.SOLVEPNP_SQPNP)
+        except cv2.error:
+            ok, inl = False, None
+        if ok and inl is not None and len(inl) >= 3:
+            use = [use[i] for i in np.asarray(inl).ravel()]
     if len(use) < 3:
         return PoseResult(False, f"{len(use)} known LED(s) seen, need at least 3", n_leds=len(use))
     obj = np.array([led_map[o.led_id] for o in use], dtype=np.float64)

@@ -125,14 +125,12 @@ def test_compensator_round_trip_and_reanchor(warp):
         xb, yb = comp.to_sensor(u, v, int(t[0]))
         assert np.allclose(xb, x, atol=0.05) and np.allclose(yb, y, atol=0.05)
         comp.end_window()
-    # continuity: the end of a window and the start of the next map a pixel to the same canvas point
+    # continuity: the end of a window and the start of the next map a pixel to the same canvas point,
+    # and re-anchoring moves old canvas points onto the new canvas coordinates of the same pixels
     comp.begin_window(3 * T_US, 4 * T_US, theta)
     a = comp.to_canvas(x, y, np.full(3, 3 * T_US))
-    src, move = comp.reanchor()
+    move = comp.reanchor()
     b = comp.to_canvas(x, y, np.full(3, 3 * T_US))
     moved = move(*a)
     assert np.allclose(moved[0], b[0], atol=1e-6) and np.allclose(moved[1], b[1], atol=1e-6)
-    assert src.shape == (comp.width * comp.height,)
-    i = int(np.round(b[1][1])) * comp.width + int(np.round(b[0][1]))
-    j = src[i]
-    assert abs(j % comp.width - a[0][1]) <= 1 and abs(j // comp.width - a[1][1]) <= 1
+    assert comp.drift_px() < (1.0 if warp == "flow" else 0.05)  # rotation: 25 us time bins

@@ -53,3 +53,39 @@ def test_localize_static_sequence(static_sequence):
     assert s["leds_decoded"] == s["leds_in_map"] and len(s["leds_decoded"]) == 4
     assert s["position_error_median_m"] < 0.05
     assert s["detection_rate"] > 0.8
+
+
+def test_localize_reports_cmax_motion_and_per_frame_records(static_sequence):
+    from evlc_sim.io.sequence import Sequence
+    from evlc_sim.localize import LocalizeConfig, decoder_config_for, localize_sequence
+
+    with Sequence.open(static_sequence) as seq:
+        cfg = LocalizeConfig(decoder=decoder_config_for(seq), method="cmax")
+        res = localize_sequence(seq, cfg)
+    s = res["summary"]
+    assert s["method"] == "cmax" and s["warp"] == "flow" and "scenario static" in s["warp_reason"]
+    assert s["leds_decoded"] == s["leds_in_map"]
+    assert s["error_m"]["median"] < 0.05 and s["detection_rate"] > 0.8
+    moving = [f["motion"]["theta_per_window"] for f in res["frames"]]
+    assert np.abs(np.array(moving)).max() < 1.0  # a tripod: no motion beyond a pixel per window
+
+
+def test_cmax_compensation_beats_the_baseline_on_a_rotating_camera(tmp_path):
+    from evaluate.moving import write_moving_sequence
+    from evlc_sim.io.sequence import Sequence
+    from evlc_sim.localize import LocalizeConfig, decoder_config_for, localize_sequence
+
+    out = tmp_path / "rot"
+    write_moving_sequence(out, "rotation", "low", 1200, 0.35, 1,
+                          overrides={"rotation_amplitude_deg": (8.0, 5.0, 8.0), "rotation_rate_hz": (0.8, 0.6, 1.0)})
+    res = {}
+    with Sequence.open(out) as seq:
+        for m in ("baseline", "cmax"):
+            res[m] = localize_sequence(seq, LocalizeConfig(decoder=decoder_config_for(seq), method=m,
+                                                           warp="rotation"))["summary"]
+    b, c = res["baseline"], res["cmax"]
+    assert c["detection_rate"] >= 0.9 > b["detection_rate"]
+    assert c["frames_with_pose"] >= b["frames_with_pose"]
+    assert c["error_m"]["median"] < 0.1
+    if b["error_m"]["median"] is not None:
+        assert c["error_m"]["median"] < b["error_m"]["median"]

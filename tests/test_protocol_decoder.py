@@ -95,3 +95,37 @@ def test_windowed_decoding_equals_whole(seed, cuts):
     bounds = np.searchsorted(ev["t"], sorted(cuts))
     parts = [dec.decode(chunk) for chunk in np.split(ev, bounds)]
     assert np.array_equal(np.concatenate(parts), whole)
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 10_000), cut=st.integers(1_000, 59_000), sx=st.integers(-5, 5), sy=st.integers(0, 3))
+def test_moving_live_pixels_keeps_words_in_progress(seed, cut, sx, sy):
+    """Re-anchoring by an integer shift mid-stream decodes exactly like the unshifted stream."""
+    ev = _noisy_stream(seed)
+    ev["x"] += 8
+    whole = TimeMapDecoder(64, 16, DecoderConfig(num_bits=12)).decode(ev)
+    dec = TimeMapDecoder(64, 16, DecoderConfig(num_bits=12))
+    k = int(np.searchsorted(ev["t"], cut))
+    first = dec.decode(ev[:k])
+    src = dec.active_pixels(cut)
+    dst = (src // 64 + sy) * 64 + src % 64 + sx
+    dec.move_pixels(src, dst, cut)
+    later = ev[k:].copy()
+    later["x"] = later["x"].astype(int) + sx
+    later["y"] += sy
+    assert np.array_equal(np.concatenate([first, dec.decode(later)]), whole)
+
+
+def test_word_length_is_detected_on_unknown_data():
+    from evlc_sim.decoder import detect_num_bits
+
+    for n in (8, 12, 16):
+        cfg = ProtocolConfig(200, n)
+        parts = []
+        for k, led in enumerate([3, 0b1011 << (n - 4), (1 << n) - 2]):
+            tx = Transmitter(led, 0, phase_us=1000.0 * k)
+            t, lev = tx.edges(cfg, 0, 400_000)
+            parts.append(ideal_led_events(t, lev, x=k))
+        ev = np.concatenate(parts)
+        ev = ev[np.argsort(ev["t"], kind="stable")]
+        assert detect_num_bits(np.array_split(ev, 20), 1280, 720) == n

@@ -46,31 +46,31 @@ def warp_flow_kernel(x, y, tn, vx, vy, xw, yw, jac):
 
 @njit
 def _rodrigues(p0, p1, p2, R):
+    """``R = exp(phi^)`` for phi = (p0, p1, p2); returns ``(b, c, th2)`` for the left Jacobian
+    ``J_l = I + b K + c K^2`` (``R = I + a K + b K^2``). Small angles use Taylor series of a, b, c (exact
+    to double precision below 0.01 rad, to 1e-10 below 0.2 rad), which avoids sqrt, sin and cos."""
     th2 = p0 * p0 + p1 * p1 + p2 * p2
-    th = math.sqrt(th2)
-    if th < 1e-9:
-        a = 1.0
-        b = 0.5
-        c = 1.0 / 6.0
+    if th2 < 0.04:
+        t4 = th2 * th2
+        a = 1.0 - th2 / 6.0 + t4 / 120.0 - t4 * th2 / 5040.0
+        b = 0.5 - th2 / 24.0 + t4 / 720.0 - t4 * th2 / 40320.0
+        c = 1.0 / 6.0 - th2 / 120.0 + t4 / 5040.0 - t4 * th2 / 362880.0
     else:
+        th = math.sqrt(th2)
         a = math.sin(th) / th
         b = (1.0 - math.cos(th)) / th2
         c = (th - math.sin(th)) / (th2 * th)
-    # R = I + a K + b K^2 ; left Jacobian uses b and c (returned through the caller's formulas)
-    K00, K01, K02 = 0.0, -p2, p1
-    K10, K11, K12 = p2, 0.0, -p0
-    K20, K21, K22 = -p1, p0, 0.0
-    # K^2 = p p^T - th2 I
+    # K = [phi]_x, K^2 = phi phi^T - th2 I
     R[0, 0] = 1.0 + b * (p0 * p0 - th2)
-    R[0, 1] = a * K01 + b * p0 * p1
-    R[0, 2] = a * K02 + b * p0 * p2
-    R[1, 0] = a * K10 + b * p1 * p0
+    R[0, 1] = -a * p2 + b * p0 * p1
+    R[0, 2] = a * p1 + b * p0 * p2
+    R[1, 0] = a * p2 + b * p1 * p0
     R[1, 1] = 1.0 + b * (p1 * p1 - th2)
-    R[1, 2] = a * K12 + b * p1 * p2
-    R[2, 0] = a * K20 + b * p2 * p0
-    R[2, 1] = a * K21 + b * p2 * p1
+    R[1, 2] = -a * p0 + b * p1 * p2
+    R[2, 0] = -a * p1 + b * p2 * p0
+    R[2, 1] = a * p0 + b * p2 * p1
     R[2, 2] = 1.0 + b * (p2 * p2 - th2)
-    return b, c, th2, K00, K11, K22
+    return b, c, th2
 
 
 @njit
@@ -94,7 +94,7 @@ def warp_rotation_kernel(bx, by, tn, w0, w1, w2, fx, fy, cx, cy, xw, yw, jac):
     for k in range(bx.shape[0]):
         s = tn[k]
         p0, p1, p2 = s * w0, s * w1, s * w2
-        b, c, th2, _, _, _ = _rodrigues(p0, p1, p2, R)
+        b, c, th2 = _rodrigues(p0, p1, p2, R)
         X = R[0, 0] * bx[k] + R[0, 1] * by[k] + R[0, 2]
         Y = R[1, 0] * bx[k] + R[1, 1] * by[k] + R[1, 2]
         Z = R[2, 0] * bx[k] + R[2, 1] * by[k] + R[2, 2]
@@ -133,21 +133,24 @@ def warp_rotation_kernel(bx, by, tn, w0, w1, w2, fx, fy, cx, cy, xw, yw, jac):
 
 
 @njit
-def rotate_points_kernel(bx, by, t_us, t_ref_us, window_us, w0, w1, w2, bin_us, fx, fy, cx, cy, xw, yw):
-    """Warp many events with one rotation model, recomputing the rotation once per ``bin_us`` of time.
+def rotate_points_kernel(bx, by, t_us, t_ref_us, window_us, w0, w1, w2, bin_us, R_anchor, fx, fy, cx, cy,
+                         xw, yw):
+    """Map many events through ``R_anchor @ exp(tn omega^)``, recomputing the rotation once per ``bin_us``.
 
     For motion-compensating every event of a window (up to a few 100k), the rotation is evaluated at
     the centre of each ``bin_us`` time bin (events are time-sorted), an error of at most
-    ``bin_us / 2 * |omega|``.
+    ``bin_us / 2 * |omega|``; the result is projected with ``(fx, fy, cx, cy)``.
 
     Args:
         bx, by: (N,) float64 undistorted normalised coordinates.
-        t_us: (N,) int64 times; t_ref_us, window_us: reference time and window length.
+        t_us: (N,) int64 times; t_ref_us, window_us: reference time and window length (tn = (t - ref) / T).
         w0, w1, w2: angular velocity, radians per window.
         bin_us: time bin of the rotation cache.
+        R_anchor: (3, 3) rotation applied after the window's motion.
         fx, fy, cx, cy: output pinhole.
         xw, yw: (N,) float64 outputs.
     """
+    E = np.empty((3, 3))
     R = np.empty((3, 3))
     cur_bin = np.int64(-1) << 62
     for k in range(bx.shape[0]):
@@ -155,7 +158,10 @@ def rotate_points_kernel(bx, by, t_us, t_ref_us, window_us, w0, w1, w2, bin_us, 
         if bn != cur_bin:
             cur_bin = bn
             s = ((bn + 0.5) * bin_us) / window_us
-            _rodrigues(s * w0, s * w1, s * w2, R)
+            _rodrigues(s * w0, s * w1, s * w2, E)
+            for i in range(3):
+                for j in range(3):
+                    R[i, j] = R_anchor[i, 0] * E[0, j] + R_anchor[i, 1] * E[1, j] + R_anchor[i, 2] * E[2, j]
         X = R[0, 0] * bx[k] + R[0, 1] * by[k] + R[0, 2]
         Y = R[1, 0] * bx[k] + R[1, 1] * by[k] + R[1, 2]
         Z = R[2, 0] * bx[k] + R[2, 1] * by[k] + R[2, 2]

@@ -30,7 +30,7 @@ def timemap_decode_kernel(ev, width, state, base_us, tol_us, gate_us, num_bits, 
     the interval to the previous blink is then classified with open windows ``k * base_us +- tol_us``:
     k = 2 is a '0', k = 3 a '1' (bit ``bits_seen`` set, LSB first), k = 4 the start symbol, which emits
     the candidate when exactly ``num_bits`` bits were seen and adds one to ``hist[bits_seen]``;
-    anything else resets the word. OFF events are skipped.
+    anything else resets the word. OFF events, and events outside the canvas, are skipped.
 
     Args:
         ev: (N,) structured events with fields x (u2), y (u2), t (i8, us), p (u1), time-sorted.
@@ -52,11 +52,16 @@ def timemap_decode_kernel(ev, width, state, base_us, tol_us, gate_us, num_bits, 
     lo4 = 4 * base_us - tol_us
     hi4 = 4 * base_us + tol_us
     m = 0
+    n_pix = state.shape[0]
     for k in range(ev.shape[0]):
         e = ev[k]
         if e.p == 0:
             continue
+        if e.x >= width:
+            continue
         i = np.int64(e.y) * width + np.int64(e.x)
+        if i >= n_pix:
+            continue
         t = e.t
         dt = t - state[i, 0]
         if dt <= gate_us:
@@ -89,20 +94,11 @@ def timemap_decode_kernel(ev, width, state, base_us, tol_us, gate_us, num_bits, 
 
 
 @njit
-def remap_state_kernel(state, src, fresh_t, out):
-    """Move per-pixel state to new pixel positions: ``out[i] = state[src[i]]`` (reset when ``src[i] < 0``).
-
-    Args:
-        state: (P, 2) int64 old state.
-        src: (Q,) int64 old pixel index of each new pixel, -1 for none.
-        fresh_t: time-map value of a reset pixel.
-        out: (Q, 2) int64 new state.
-    """
-    for i in range(src.shape[0]):
-        j = src[i]
-        if j >= 0:
-            out[i, 0] = state[j, 0]
-            out[i, 1] = state[j, 1]
-        else:
-            out[i, 0] = fresh_t
-            out[i, 1] = 0
+def active_pixels_kernel(state, t_min_us, out):
+    """Flat indices of the pixels whose time map is at or after ``t_min_us``; returns their count."""
+    m = 0
+    for i in range(state.shape[0]):
+        if state[i, 0] >= t_min_us:
+            out[m] = i
+            m += 1
+    return m

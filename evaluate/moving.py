@@ -1,0 +1,91 @@
+"""Stop-gap moving sequences for the localization evaluation, until the scenario issue lands them.
+
+The generator on main synthesises only the ``static`` scenario. This module writes the same static wall
+scene (4 LEDs on a 0.5 m board, evenly lit wall) with the recorder moving along a hand-held trajectory of
+:mod:`evlc_sim.trajectory` (``rotation``, ``translation-xyz``, ``translation-z``), through the real
+generator and writer: :func:`write_moving_sequence` swaps the generator's trajectory for the duration
+of one :func:`evlc_sim.generate.write_sequence` call. The sequence's ``sequence.yaml`` records the
+scenario as ``static`` plus an ``evaluate.moving`` note in ``gt/moving.json``; the localization reads the
+motion type from that note only through its ``--warp`` argument, never from ground truth.
+
+Run ``python -m evaluate.moving --kind rotation --sensitivity medium --duration 2 --out DIR``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+KINDS = ("rotation", "translation-xyz", "translation-z")
+
+#: Milder motions than the trajectory defaults, so that the 4 LEDs stay in view of the 8 mm lens.
+DEFAULT_OVERRIDES: dict[str, dict[str, Any]] = {
+    "rotation": {"rotation_amplitude_deg": (8.0, 5.0, 10.0), "rotation_rate_hz": (0.5, 0.4, 0.6)},
+    "translation-xyz": {"amplitude_m": (0.6, 0.3, 0.8)},
+    "translation-z": {"start_distance_m": 8.0, "end_distance_m": 2.5},
+}
+
+
+@contextlib.contextmanager
+def _moving_generator(kind: str, overrides: dict[str, Any]):
+    from evlc_sim import generate
+    from evlc_sim.trajectory import TrajectoryConfig, make_trajectory
+
+    base = generate.SequenceGenerator
+
+    class MovingGenerator(base):  # type: ignore[misc, valid-type]
+        def __init__(self, cfg):
+            super().__init__(cfg)
+            sc = cfg.static
+            tcfg = replace(TrajectoryConfig(), kind=kind, target_m=tuple(sc.board_center_m),
+                           distance_m=sc.distance_m, **overrides)
+            rng = np.random.default_rng(np.random.SeedSequence(cfg.seed).spawn(6)[5])
+            self.trajectory = make_trajectory(tcfg, cfg.duration_s, rng, self.calibration.event.body_from_cam)
+
+    generate.SequenceGenerator = MovingGenerator
+    try:
+        yield
+    finally:
+        generate.SequenceGenerator = base
+
+
+def write_moving_sequence(out: str | Path, kind: str, sensitivity: str = "medium", lux: float = 1200.0,
+                          duration_s: float = 2.0, seed: int = 0, *, overrides: dict[str, Any] | None = None,
+                          progress: bool = False) -> dict[str, Any]:
+    """Write one moving sequence (see the module docstring) and return the generator's summary."""
+    from evlc_sim.errors import EvlcError
+    from evlc_sim.generate import resolve_config, write_sequence
+
+    if kind not in KINDS:
+        raise EvlcError(f"unknown kind {kind!r}; choose one of {', '.join(KINDS)}")
+    ov = dict(DEFAULT_OVERRIDES[kind], **(overrides or {}))
+    cfg = resolve_config("static", sensitivity, lux, duration_s, seed)
+    with _moving_generator(kind, ov):
+        s = write_sequence(cfg, out, overwrite=True, progress=progress)
+    (Path(out) / "gt" / "moving.json").write_text(json.dumps({"kind": kind, "trajectory": {
+        k: list(v) if isinstance(v, tuple) else v for k, v in ov.items()}}, indent=1) + "\n")
+    return s
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m evaluate.moving", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--kind", choices=KINDS, default="rotation")
+    ap.add_argument("--sensitivity", choices=["low", "medium", "high"], default="medium")
+    ap.add_argument("--lux", type=float, default=1200.0)
+    ap.add_argument("--duration", type=float, default=2.0, metavar="S")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", required=True, metavar="DIR")
+    a = ap.parse_args(argv)
+    s = write_moving_sequence(a.out, a.kind, a.sensitivity, a.lux, a.duration, a.seed, progress=True)
+    print(f"wrote {a.out}: {s['events']:,} events ({s['event_rate_mev_s']:.3f} Mev/s)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
