@@ -312,8 +312,10 @@ class SequenceGenerator:
 
 
 def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = False,
-                   progress: bool = False) -> dict[str, Any]:
+                   progress: bool = False, raw: bool = False) -> dict[str, Any]:
     """Generate ``cfg`` into the folder ``out`` (built under a temporary name, renamed when complete).
+
+    With ``raw``, the events and triggers are also written as Prophesee EVT 3.0 (``prophesee0/events.raw``).
 
     Returns:
         Summary statistics (also stored in ``sequence.yaml``).
@@ -327,7 +329,8 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
         for sub in ("prophesee0", "basler0", "references", "gt"):
             (tmp / sub).mkdir()
         src_path = tmp / layout.GT_EVENT_SOURCE
-        with EventsWriter(tmp / layout.EVENTS, cam.width, cam.height, writer=f"evlc-sim {__version__}") as w, \
+        with EventsWriter(tmp / layout.EVENTS, cam.width, cam.height, writer=f"evlc-sim {__version__}",
+                          allow_unsorted=cfg.readout.misstamps) as w, \
                 h5py.File(src_path, "w") as fs:
             src_ds = fs.create_dataset("source", shape=(0,), maxshape=(None,), dtype=np.int32,
                                        chunks=(1 << 16,), compression="gzip", shuffle=True)
@@ -373,11 +376,16 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
             "frames": int(len(frames)),
             "annotation_boxes": len(ann),
             "sensor_model": cfg.sensor.summary(),
-            "readout": {k: v for k, v in gen.readout.stats.to_dict().items() if k != "drop_spans_us"},
+            "readout": {k: v for k, v in gen.readout.stats.to_dict().items()
+                        if k not in ("drop_spans_us", "misstamp_spans_us")},
             "noise": {k: v for k, v in gen.noise.ground_truth().items()
                       if k in ("background_events_on", "background_events_off", "hot_pixel_events")},
             "wall_time_s": round(wall, 3),
         }
+        if raw:
+            from .io.convert import hdf5_to_raw
+
+            hdf5_to_raw(tmp / layout.EVENTS, tmp / layout.EVENTS_RAW, cam.width, cam.height)
         write_yaml(tmp / layout.SEQUENCE, {
             "format": "evlc-sim sequence", "format_version": layout.FORMAT_VERSION,
             "evlc_sim_version": __version__, "seed": cfg.seed, "config": to_dict(cfg), "summary": summary,

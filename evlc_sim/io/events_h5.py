@@ -18,11 +18,8 @@ running maximum) and ``t_max_us``.
 
 from __future__ import annotations
 
-import hashlib
-import os
 import sys
 import warnings
-from collections.abc import Iterator
 from pathlib import Path
 
 import h5py
@@ -30,56 +27,11 @@ import numpy as np
 
 from ..errors import EvlcError
 from ..events import EVENT_DTYPE
-from .atomic import atomic_path
+from .source import EventSource, MsIndexBuilder, cached_index
 
 FIELDS = ("x", "y", "t", "p")
 _FIELD_DTYPES = {"x": np.uint16, "y": np.uint16, "t": np.int64, "p": np.uint8}
 DEFAULT_CHUNK = 1 << 17
-
-
-class MsIndexBuilder:
-    """Build ``/ms_to_idx`` incrementally from chunks of timestamps in arrival order.
-
-    Entry ``k`` is the index of the first event whose *running maximum* of ``t`` is ``>= t0_us + 1000 k``.
-    For time-sorted events this is DSEC's index (first event with ``t >= 1000 k``); with out-of-order stamps
-    a window read stays one contiguous block of the file. Also counts ``n_backwards``, the events whose
-    ``t`` is below the running maximum of the events before them.
-
-    Args:
-        t0_us: time of entry 0 (0 for evlc-sim files; the first millisecond of the data for real files).
-    """
-
-    def __init__(self, t0_us: int = 0) -> None:
-        self.t0_us = int(t0_us)
-        self.n = 0
-        self.n_backwards = 0
-        self.t_max = np.iinfo(np.int64).min
-        self._parts: list[np.ndarray] = []
-        self._next_ms = 0
-
-    def add(self, t: np.ndarray) -> None:
-        """Account for the next (N,) int64 timestamps."""
-        if len(t) == 0:
-            return
-        cm = np.maximum.accumulate(t)
-        np.maximum(cm, self.t_max, out=cm)
-        self.n_backwards += int(np.count_nonzero(t < cm))
-        last_ms = (int(cm[-1]) - self.t0_us) // 1000
-        if last_ms >= self._next_ms:
-            ms = np.arange(self._next_ms, last_ms + 1, dtype=np.int64)
-            self._parts.append(self.n + np.searchsorted(cm, self.t0_us + ms * 1000, side="left").astype(np.uint64))
-            self._next_ms = last_ms + 1
-        self.n += len(t)
-        self.t_max = int(cm[-1])
-
-    def finish(self, t_end_us: int | None = None) -> np.ndarray:
-        """(K,) uint64 index covering the data (and up to ``t_end_us`` if given)."""
-        end = max(t_end_us if t_end_us is not None else self.t0_us, self.t_max + 1 if self.n else self.t0_us)
-        end_ms = (end - self.t0_us + 999) // 1000
-        parts = list(self._parts)
-        if end_ms >= self._next_ms:
-            parts.append(np.full(end_ms - self._next_ms + 1, self.n, dtype=np.uint64))
-        return np.concatenate(parts) if parts else np.zeros(1, np.uint64)
 
 
 class EventsWriter:
@@ -119,7 +71,7 @@ class EventsWriter:
             "type": tg.create_dataset("type", shape=(0,), maxshape=(None,), dtype=np.uint8, chunks=(4096,)),
         }
         self.n = 0
-        self._index = MsIndexBuilder(0)
+        self._index = MsIndexBuilder(0, str(self.path))
 
     @property
     def n_backwards(self) -> int:
@@ -194,17 +146,7 @@ def _damaged(path: Path, what: str, exc: BaseException) -> EvlcError:
                      "corrupt: copy or convert it again")
 
 
-def _index_path(path: Path) -> Path:
-    """Where the millisecond index of a foreign event file is kept: beside it, else in the user cache."""
-    beside = path.with_name(path.name + ".evlc-index.npz")
-    if os.access(path.parent, os.W_OK):
-        return beside
-    key = hashlib.sha1(str(path.resolve()).encode()).hexdigest()[:16]
-    cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "evlc-sim" / "index"
-    return cache / f"{key}.npz"
-
-
-class EventsFile:
+class EventsFile(EventSource):
     """Read an ``events.hdf5`` (evlc-sim or real E-VLC) in time windows.
 
     Files written by evlc-sim are read as they are. Any other file (the real release: unknown dtypes, no
@@ -294,30 +236,8 @@ class EventsFile:
 
     # ------------------------------------------------------------------ scan of foreign files
     def _scan(self, progress: bool) -> None:
-        st = self.path.stat()
-        key = np.array([st.st_size, st.st_mtime_ns, self.n_events, self.width, self.height], np.int64)
-        ipath = _index_path(self.path)
-        res = None
-        if ipath.is_file():
-            try:
-                with np.load(ipath) as z:
-                    if np.array_equal(z["key"], key):
-                        res = {k: z[k] for k in z.files}
-            except (OSError, ValueError, KeyError, EOFError):
-                res = None
-        if res is None:
-            res = self._scan_file(progress)
-            res["key"] = key
-            try:
-                ipath.parent.mkdir(parents=True, exist_ok=True)
-                with atomic_path(ipath) as tmp:
-                    with open(tmp, "wb") as fh:
-                        np.savez(fh, **res)
-                self.notes.append(f"millisecond index built on first use and stored in {ipath}")
-            except OSError:
-                self.notes.append("millisecond index built in memory (could not store it)")
-        else:
-            self.notes.append(f"millisecond index read from {ipath}")
+        res = cached_index(self.path, [self.n_events, self.width, self.height], lambda: self._scan_file(progress),
+                           self.notes, "millisecond index")
         self._ms = res["ms_to_idx"]
         self._ms_t0 = int(res["t0_us"])
         self._t_max = int(res["t_max"]) if self.n_events else None
@@ -355,7 +275,7 @@ class EventsFile:
         if n:
             t_first = self._t_chunk(0, 1)[0]
             t0 = (int(t_first) // 1000) * 1000
-        builder = MsIndexBuilder(t0)
+        builder = MsIndexBuilder(t0, str(self.path))
         x_max = y_max = 0
         n_bad = n_bad_sw = n_frac = 0
         t_min = np.iinfo(np.int64).max
@@ -390,9 +310,6 @@ class EventsFile:
             self._field("p", i0, i1)  # every chunk must be readable
         if show:
             sys.stderr.write("\r" + " " * 60 + "\r")
-        if n and (builder.t_max - t0) // 1000 > 50_000_000:
-            raise EvlcError(f"{self.path}: timestamps span {(builder.t_max - t0) / 3.6e9:.0f} hours; the file is "
-                            "corrupt or t is not in microseconds")
         return {"ms_to_idx": builder.finish(), "t0_us": np.int64(t0), "t_max": np.int64(builder.t_max),
                 "t_min": np.int64(t_min), "n_backwards": np.int64(builder.n_backwards),
                 "x_max": np.int64(x_max), "y_max": np.int64(y_max), "n_bad": np.int64(n_bad),
@@ -460,53 +377,6 @@ class EventsFile:
         out["t"] = self._t_chunk(i0, i1)
         out["p"] = self._field("p", i0, i1) > 0
         return out[keep] if self._filter else out
-
-    def index_at(self, t_us: int) -> int:
-        """Index of the first event whose running maximum of ``t`` is ``>= t_us`` (first ``t >= t_us`` for
-        time-sorted files)."""
-        if self.n_events == 0:
-            return 0
-        k = (int(t_us) - self._ms_t0) // 1000
-        if k < 0:
-            return 0
-        ms = self._ms
-        if k + 1 < len(ms):
-            lo, hi = int(ms[k]), int(ms[k + 1])
-        elif k < len(ms):
-            lo, hi = int(ms[k]), self.n_events
-        else:
-            lo, hi = int(ms[-1]), self.n_events
-        lo, hi = min(lo, self.n_events), min(hi, self.n_events)
-        if hi <= lo:
-            return lo
-        t = self._t_chunk(lo, hi)
-        if self.n_backwards:
-            t = np.maximum.accumulate(t)
-        return lo + int(np.searchsorted(t, t_us, side="left"))
-
-    def window(self, t0_us: int, t1_us: int) -> np.ndarray:
-        """Events with ``t0_us <= t < t1_us`` (by running maximum of ``t`` if stamps go backwards)."""
-        return self.read(self.index_at(t0_us), self.index_at(t1_us))
-
-    def iter_windows(self, window_us: int, t0_us: int | None = None, t1_us: int | None = None,
-                     ) -> Iterator[tuple[int, int, np.ndarray]]:
-        """Yield ``(t0, t1, events)`` for consecutive windows of ``window_us`` covering the file.
-
-        Memory is bounded by the largest window; indices are found once per window.
-        """
-        if window_us <= 0:
-            raise EvlcError(f"window length must be positive, got {window_us} us")
-        if self.n_events == 0:
-            return
-        start = (self.t_first_us if t0_us is None else t0_us)
-        stop = (self.t_last_us + 1 if t1_us is None else t1_us)
-        i0 = self.index_at(start)
-        a = start
-        while a < stop:
-            b = min(a + window_us, stop)
-            i1 = self.index_at(b)
-            yield a, b, self.read(i0, i1)
-            i0, a = i1, b
 
     def triggers(self) -> tuple[np.ndarray, np.ndarray]:
         """All trigger edges: (M,) int64 times in us and (M,) uint8 types (1 = ON); empty if absent.
