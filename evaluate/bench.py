@@ -57,11 +57,10 @@ def bench_decoder(ev: np.ndarray, repeat: int) -> dict:
     from evlc_sim.decoder import DecoderConfig, TimeMapDecoder
 
     x, y, t, p = (np.ascontiguousarray(ev[k]) for k in "xytp")
-    out = np.empty(len(ev), np.int64)
-    TimeMapDecoder(1280, 720, DecoderConfig()).decode(ev[:1000], out[:1000])  # compile
+    TimeMapDecoder(1280, 720, DecoderConfig()).decode_sparse(ev[:1000])  # compile
 
     def run():
-        TimeMapDecoder(1280, 720, DecoderConfig()).decode(ev, out)
+        TimeMapDecoder(1280, 720, DecoderConfig()).decode_sparse(ev)
 
     def plain():
         return int(x.sum()) + int(y.sum()) + int(t.sum()) + int(p.sum())

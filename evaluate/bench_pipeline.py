@@ -29,28 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from evaluate.bench import PROFILES_MEV_S, _best, make_stream
+from evaluate.bench import PROFILES_MEV_S, _best, bench_decoder, make_stream
 
 WINDOW_US = 25_000
-
-
-def bench_decoder(ev: np.ndarray, repeat: int) -> dict:
-    from evlc_sim.decoder import DecoderConfig, TimeMapDecoder
-
-    x, y, t, p = (np.ascontiguousarray(ev[k]) for k in "xytp")
-    TimeMapDecoder(1280, 720, DecoderConfig()).decode_sparse(ev[:1000])  # compile / load
-
-    def run():
-        TimeMapDecoder(1280, 720, DecoderConfig()).decode_sparse(ev)
-
-    def plain():
-        return int(x.sum()) + int(y.sum()) + int(t.sum()) + int(p.sum())
-
-    td, tp = _best(run, repeat), _best(plain, repeat)
-    rate = len(ev) / td
-    return {"events": len(ev), "decoder_mev_s": rate / 1e6, "plain_numpy_pass_mev_s": len(ev) / tp / 1e6,
-            "decoder_vs_plain_pass": tp / td,
-            "x_real_time": {k: rate / (v * 1e6) for k, v in PROFILES_MEV_S.items()}}
 
 
 def _edge_window(rng, cam, n, warp, theta):

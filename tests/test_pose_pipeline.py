@@ -89,3 +89,19 @@ def test_cmax_compensation_beats_the_baseline_on_a_rotating_camera(tmp_path):
     assert c["error_m"]["median"] < 0.1
     if b["error_m"]["median"] is not None:
         assert c["error_m"]["median"] < b["error_m"]["median"]
+
+
+def test_localization_evaluation_writes_table_json_and_png(static_sequence, tmp_path):
+    import json
+
+    from evaluate.localization import evaluate
+
+    evaluate([str(static_sequence)], tmp_path, progress=False)
+    rows = json.loads((tmp_path / "summary.json").read_text())
+    methods = [r["method"] for r in rows]
+    assert methods[:2] == ["baseline", "cmax (flow)"] and "no basler0/frames.mp4" in rows[2]["note"]
+    assert all(r["detection_rate"] > 0.8 and r["l1_median_m"] < 0.1 for r in rows[:2])
+    assert (tmp_path / "errors.png").read_bytes()[:4] == b"\x89PNG"
+    per_frame = json.loads((tmp_path / f"{static_sequence.name}.cmax.json").read_text())
+    assert per_frame["frames"] and "motion" in per_frame["frames"][0]
+    assert "| baseline |" in (tmp_path / "summary.md").read_text()
