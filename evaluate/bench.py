@@ -7,7 +7,8 @@ Run ``python -m evaluate.bench [--quick] [--out DIR]``. It prints a table and wr
   profiles;
 * LED synthesis: events/s of the sensor model on the static scenario, as a multiple of real time;
 * HDF5: write and windowed-read throughput of the sequence writer/reader against a plain h5py read of the
-  same datasets.
+  same datasets (``--only io`` adds a real-layout file and Prophesee RAW EVT 3.0: write, decode, windowed
+  read, against the ``evt3`` package's decoder when installed).
 """
 
 from __future__ import annotations
@@ -128,15 +129,92 @@ def bench_hdf5(ev: np.ndarray, repeat: int) -> dict:
             "bytes_per_event": size / n}
 
 
+def bench_foreign_hdf5(ev: np.ndarray, repeat: int) -> dict:
+    """A real-layout file (float64 t, int32 x/y, bool p, gzip, no index): first-use scan, then windowed reads."""
+    import h5py
+
+    from evlc_sim.io.events_h5 import EventsFile
+
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "events.hdf5"
+        with h5py.File(path, "w") as h:
+            for k, dt in (("x", np.int32), ("y", np.int32), ("t", np.float64), ("p", bool)):
+                h.create_dataset(f"raw_events/{k}", data=ev[k].astype(dt), maxshape=(None,), chunks=(1 << 16,),
+                                 compression="gzip", compression_opts=4)
+        t0 = time.perf_counter()
+        EventsFile(path).close()  # builds and stores the index
+        t_scan = time.perf_counter() - t0
+
+        def read_windows():
+            with EventsFile(path) as f:
+                for _ in f.iter_windows(25_000):
+                    pass
+
+        def read_plain():
+            with h5py.File(path) as f:
+                for k in "xytp":
+                    f[f"raw_events/{k}"][()]
+
+        tr, tp = _best(read_windows, repeat), _best(read_plain, repeat)
+    n = len(ev)
+    return {"events": n, "first_use_scan_mev_s": n / t_scan / 1e6, "read_windows_mev_s": n / tr / 1e6,
+            "plain_h5py_read_mev_s": n / tp / 1e6, "read_vs_plain_h5py": tp / tr}
+
+
+def bench_raw(ev: np.ndarray, repeat: int) -> dict:
+    """EVT 3.0: write, first-use index (a full decode), windowed reads; the ``evt3`` package as baseline."""
+    from evlc_sim.io.raw import RawFile, RawWriter
+    from evlc_sim.io.source import index_path
+
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "events.raw"
+
+        def write():
+            with RawWriter(path) as w:
+                for part in np.array_split(ev, max(1, len(ev) // 1_000_000)):
+                    w.append(part)
+
+        with RawWriter(Path(d) / "warm.raw") as w:  # compile the encoder and the decoder
+            w.append(ev[:1000])
+        RawFile(Path(d) / "warm.raw", progress=False).close()
+        tw = _best(write, 1)
+
+        def index():
+            index_path(path).unlink(missing_ok=True)
+            RawFile(path, progress=False).close()
+
+        def read_windows():
+            with RawFile(path) as f:
+                for _ in f.iter_windows(25_000):
+                    pass
+
+        ti, tr = _best(index, repeat), _best(read_windows, repeat)
+        res = {"events": len(ev), "bytes_per_event": path.stat().st_size / len(ev), "write_mev_s": len(ev) / tw / 1e6,
+               "index_decode_mev_s": len(ev) / ti / 1e6, "read_windows_mev_s": len(ev) / tr / 1e6}
+        try:
+            import evt3
+
+            te = _best(lambda: evt3.decode_file(str(path)), repeat)
+            res["evt3_package_decode_mev_s"] = len(ev) / te / 1e6
+            res["read_vs_evt3_package"] = te / tr
+        except ImportError:
+            pass
+    return res
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m evaluate.bench", description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="small sizes (about half a minute)")
     ap.add_argument("--out", default="bench_results", metavar="DIR", help="folder for bench.json")
+    ap.add_argument("--only", choices=["all", "io"], default="all",
+                    help="io: only the HDF5 / RAW figures (written to bench_io.json)")
     args = ap.parse_args(argv)
     n = 2_000_000 if args.quick else 20_000_000
     repeat = 2 if args.quick else 3
     print(f"building a {n / 1e6:.0f} M-event stream ...", flush=True)
     ev = make_stream(n)
+    if args.only == "io":
+        return _main_io(ev, 1 if args.quick else 2, Path(args.out))
     results = {
         "machine": {"python": platform.python_version(), "cpu_count": os.cpu_count(), "platform": platform.platform()},
         "decoder": bench_decoder(ev, repeat),
@@ -160,6 +238,29 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench.json").write_text(json.dumps(results, indent=1) + "\n")
     print(f"\nwrote {out / 'bench.json'}")
+    return 0
+
+
+def _main_io(ev: np.ndarray, repeat: int, out: Path) -> int:
+    res = {"machine": {"python": platform.python_version(), "cpu_count": os.cpu_count()},
+           "hdf5": bench_hdf5(ev, repeat), "hdf5_real_layout": bench_foreign_hdf5(ev, repeat),
+           "raw_evt3": bench_raw(ev, repeat)}
+    h, f, r = res["hdf5"], res["hdf5_real_layout"], res["raw_evt3"]
+    print(f"\n{'figure (' + str(len(ev) // 10**6) + ' M events)':<44}{'value':>14}  baseline / ratio")
+    print(f"{'HDF5 windowed read (25 ms)':<44}{h['read_windows_mev_s']:>10.1f} M/s  "
+          f"plain h5py {h['plain_h5py_read_mev_s']:.1f} M/s, ratio {h['read_vs_plain_h5py']:.2f} (goal >= 0.67)")
+    print(f"{'HDF5 write (shuffle + gzip 4)':<44}{h['write_mev_s']:>10.1f} M/s  {h['bytes_per_event']:.2f} B/event")
+    print(f"{'real-layout HDF5: first-use scan':<44}{f['first_use_scan_mev_s']:>10.1f} M/s  (once; index stored)")
+    print(f"{'real-layout HDF5: windowed read':<44}{f['read_windows_mev_s']:>10.1f} M/s  "
+          f"plain h5py {f['plain_h5py_read_mev_s']:.1f} M/s, ratio {f['read_vs_plain_h5py']:.2f}")
+    print(f"{'RAW EVT 3.0 write':<44}{r['write_mev_s']:>10.1f} M/s  {r['bytes_per_event']:.2f} B/event")
+    print(f"{'RAW EVT 3.0 decode (first-use index)':<44}{r['index_decode_mev_s']:>10.1f} M/s")
+    extra = (f"evt3 package decode {r['evt3_package_decode_mev_s']:.1f} M/s, ratio {r['read_vs_evt3_package']:.2f}"
+             if "evt3_package_decode_mev_s" in r else "")
+    print(f"{'RAW EVT 3.0 windowed read':<44}{r['read_windows_mev_s']:>10.1f} M/s  {extra}")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "bench_io.json").write_text(json.dumps(res, indent=1) + "\n")
+    print(f"\nwrote {out / 'bench_io.json'}")
     return 0
 
 

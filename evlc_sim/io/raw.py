@@ -136,7 +136,8 @@ class RawFile(EventSource):
             self.notes.append(f"{nbytes % self._wdt.itemsize} trailing byte(s) after the last whole word ignored "
                               "(truncated file)")
         self._decode = K.decode_evt3 if self.evt == "3.0" else K.decode_evt2
-        self._cache: OrderedDict[int, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+        self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
+        self._buf: np.ndarray | None = None
         self._load_index(progress)
         self.notes.append(f"Prophesee RAW, EVT {self.evt}, {self.n_words:,} words"
                           + (f", plugin {self.header['plugin_name']}" if "plugin_name" in self.header else ""))
@@ -162,15 +163,15 @@ class RawFile(EventSource):
         return np.frombuffer(buf[: len(buf) - len(buf) % self._wdt.itemsize], self._wdt)
 
     def _decode_words(self, words: np.ndarray, state: np.ndarray):
-        cap = 12 * len(words) + 12 if self.evt == "3.0" else len(words) + 1
-        ox, oy = np.empty(cap, np.uint16), np.empty(cap, np.uint16)
-        ot, op = np.empty(cap, np.int64), np.empty(cap, np.uint8)
-        tt, tv, tid = np.empty(len(words) + 1, np.int64), np.empty(len(words) + 1, np.uint8), \
-            np.empty(len(words) + 1, np.uint8)
-        _, n, m = self._decode(words, 0, len(words), state, self.width, self.height, ox, oy, ot, op, tt, tv, tid)
-        ev = np.empty(n, EVENT_DTYPE)
-        ev["x"], ev["y"], ev["t"], ev["p"] = ox[:n], oy[:n], ot[:n], op[:n]
-        return ev, (tt[:m].copy(), tv[:m].copy(), tid[:m].copy())
+        """Decode up to :data:`SPAN_WORDS` words into the reused buffers; return copies of the outputs."""
+        if self._buf is None:
+            per_word = 12 if self.evt == "3.0" else 1
+            self._buf = np.empty(per_word * SPAN_WORDS + 12, EVENT_DTYPE)
+            self._tbuf = (np.empty(SPAN_WORDS + 1, np.int64), np.empty(SPAN_WORDS + 1, np.uint8),
+                          np.empty(SPAN_WORDS + 1, np.uint8))
+        tt, tv, tid = self._tbuf
+        _, n, m = self._decode(words, 0, len(words), state, self.width, self.height, self._buf, tt, tv, tid)
+        return self._buf[:n].copy(), (tt[:m].copy(), tv[:m].copy(), tid[:m].copy())
 
     def _span(self, c: int) -> np.ndarray:
         """Decoded events of span ``c`` (cached, a few spans at a time)."""

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import EvlcError
+from ..kernels.evt import running_max_index
 from .atomic import atomic_path
 
 
@@ -89,19 +90,19 @@ class MsIndexBuilder:
         """Account for the next (N,) int64 timestamps."""
         if len(t) == 0:
             return
-        cm = np.maximum.accumulate(t)
-        np.maximum(cm, self.t_max, out=cm)
-        self.n_backwards += int(np.count_nonzero(t < cm))
-        last_ms = (int(cm[-1]) - self.t0_us) // 1000
+        t = np.ascontiguousarray(t, np.int64)
+        t_hi = max(int(t.max()), self.t_max)
+        last_ms = (t_hi - self.t0_us) // 1000
         if last_ms > MAX_SPAN_MS or int(t.min()) < self.t0_us - 1000 * MAX_SPAN_MS:
             raise EvlcError(f"{self.where}: timestamps span more than {MAX_SPAN_MS / 3.6e6:.0f} hours (up to "
-                            f"{int(cm[-1])} us); the file is corrupt or t is not in microseconds")
-        if last_ms >= self._next_ms:
-            ms = np.arange(self._next_ms, last_ms + 1, dtype=np.int64)
-            self._parts.append(self.n + np.searchsorted(cm, self.t0_us + ms * 1000, side="left").astype(np.uint64))
-            self._next_ms = last_ms + 1
+                            f"{t_hi} us); the file is corrupt or t is not in microseconds")
+        out = np.empty(max(last_ms + 1 - self._next_ms, 0), np.uint64)
+        t_max, n_back, self._next_ms, k = running_max_index(t, self.t_max, self.t0_us, self._next_ms, self.n, out)
+        if k:
+            self._parts.append(out[:k])
+        self.n_backwards += int(n_back)
         self.n += len(t)
-        self.t_max = int(cm[-1])
+        self.t_max = int(t_max)
 
     def finish(self, t_end_us: int | None = None) -> np.ndarray:
         """(K,) uint64 index covering the data (and up to ``t_end_us`` if given)."""

@@ -38,7 +38,7 @@ def new_state() -> np.ndarray:
 
 
 @njit
-def decode_evt3(words, start, stop, state, width, height, ox, oy, ot, op, tt, tv, tid):
+def decode_evt3(words, start, stop, state, width, height, out, tt, tv, tid):
     """Decode EVT 3.0 words ``words[start:stop]`` into preallocated outputs.
 
     Args:
@@ -46,14 +46,14 @@ def decode_evt3(words, start, stop, state, width, height, ox, oy, ot, op, tt, tv
         start, stop: word range to decode.
         state: (STATE_LEN,) int64 decoder state, updated in place.
         width, height: events outside the sensor are dropped and counted in ``state[S3_BAD_XY]``.
-        ox, oy, ot, op: (C,) uint16, uint16, int64, uint8 event outputs.
+        out: (C,) structured event output (``EVENT_DTYPE``).
         tt, tv, tid: (D,) int64, uint8, uint8 trigger outputs (time, value, channel id).
 
     Returns:
         (next word index, events written, triggers written). Decoding stops early, at a word boundary,
         when fewer than 12 event slots or 1 trigger slot are left.
     """
-    cap = ox.shape[0]
+    cap = out.shape[0]
     tcap = tt.shape[0]
     n = 0
     m = 0
@@ -74,34 +74,34 @@ def decode_evt3(words, start, stop, state, width, height, ox, oy, ot, op, tt, tv
             break
         w = np.int64(words[i])
         typ = w >> 12
-        if typ == 0x8:
+        if have_th == 0 and typ != 0x8:
+            skipped += 1
+        elif typ == 0x6:
+            tl = w & 0xFFF
+        elif typ == 0x2:
+            if is_cd == 1:
+                x = w & 0x7FF
+                if x < width and y < height:
+                    out[n]['x'] = x
+                    out[n]['y'] = y
+                    out[n]['t'] = (loops << 24) + (th << 12) + tl
+                    out[n]['p'] = (w >> 11) & 1
+                    n += 1
+                else:
+                    bad += 1
+        elif typ == 0x0:
+            y = w & 0x7FF
+            is_cd = 1
+        elif typ == 0x8:
             new_th = w & 0xFFF
             if have_th == 1 and new_th < th and th - new_th >= EVT3_MAX_TH - EVT3_LOOP_THRESHOLD:
                 loops += 1
             th = new_th
             tl = 0
             have_th = 1
-        elif have_th == 0:
-            skipped += 1
-        elif typ == 0x6:
-            tl = w & 0xFFF
-        elif typ == 0x0:
-            y = w & 0x7FF
-            is_cd = 1
         elif typ == 0x1:
             y = w & 0x7FF
             is_cd = 0
-        elif typ == 0x2:
-            if is_cd == 1:
-                x = w & 0x7FF
-                if x < width and y < height:
-                    ox[n] = x
-                    oy[n] = y
-                    ot[n] = (loops << 24) + (th << 12) + tl
-                    op[n] = (w >> 11) & 1
-                    n += 1
-                else:
-                    bad += 1
         elif typ == 0x3:
             base_x = w & 0x7FF
             vpol = (w >> 11) & 1
@@ -113,10 +113,10 @@ def decode_evt3(words, start, stop, state, width, height, ox, oy, ot, op, tt, tv
                     if (w >> b) & 1:
                         x = base_x + b
                         if x < width and y < height:
-                            ox[n] = x
-                            oy[n] = y
-                            ot[n] = tcur
-                            op[n] = vpol
+                            out[n]['x'] = x
+                            out[n]['y'] = y
+                            out[n]['t'] = tcur
+                            out[n]['p'] = vpol
                             n += 1
                         else:
                             bad += 1
@@ -146,9 +146,9 @@ def decode_evt3(words, start, stop, state, width, height, ox, oy, ot, op, tt, tv
 
 
 @njit
-def decode_evt2(words, start, stop, state, width, height, ox, oy, ot, op, tt, tv, tid):
+def decode_evt2(words, start, stop, state, width, height, out, tt, tv, tid):
     """Decode EVT 2.0 words ``words[start:stop]`` (uint32); same outputs and return as :func:`decode_evt3`."""
-    cap = ox.shape[0]
+    cap = out.shape[0]
     tcap = tt.shape[0]
     n = 0
     m = 0
@@ -176,10 +176,10 @@ def decode_evt2(words, start, stop, state, width, height, ox, oy, ot, op, tt, tv
             x = (w >> 11) & 0x7FF
             y = w & 0x7FF
             if x < width and y < height:
-                ox[n] = x
-                oy[n] = y
-                ot[n] = (loops << 34) + (th << 6) + ((w >> 22) & 0x3F)
-                op[n] = typ
+                out[n]['x'] = x
+                out[n]['y'] = y
+                out[n]['t'] = (loops << 34) + (th << 6) + ((w >> 22) & 0x3F)
+                out[n]['p'] = typ
                 n += 1
             else:
                 bad += 1
@@ -344,3 +344,35 @@ def encode_evt2(x, y, t, p, trig_t, trig_v, trig_id, state, out, flush):
             j += 1
     state[E_TRIG] = j
     return k
+
+
+@njit
+def running_max_index(t, t_max, t0_us, next_ms, base, out):
+    """One pass of the millisecond index over timestamps in arrival order.
+
+    Args:
+        t: (N,) int64 timestamps.
+        t_max: running maximum before this chunk.
+        t0_us: time of index entry 0.
+        next_ms: first index entry not yet written.
+        base: global index of ``t[0]``.
+        out: (K,) uint64 output for entries ``next_ms, next_ms + 1, ...`` (large enough for every entry up
+            to the chunk's maximum).
+
+    Returns:
+        (new running maximum, events below the running maximum, new next_ms, entries written).
+    """
+    n_back = 0
+    k = 0
+    for i in range(t.shape[0]):
+        v = t[i]
+        if v < t_max:
+            n_back += 1
+            continue
+        t_max = v
+        last = (t_max - t0_us) // 1000
+        while next_ms <= last:  # (a `while t0 + 1000 * next_ms <= t_max` form crashed numba 0.68 / llvmlite 0.50)
+            out[k] = base + i
+            k += 1
+            next_ms += 1
+    return t_max, n_back, next_ms, k
