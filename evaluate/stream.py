@@ -9,6 +9,7 @@ limit (3 GB):
 * ``write``: the fast synthetic writer;
 * ``info``: ``evlc-sim info`` on the folder;
 * ``decode``: :class:`evlc_sim.decoder.TimeMapDecoder` over every 25 ms window of the sequence;
+* ``localize``: ``evlc-sim localize`` (decoding, detection and SQPnP at every frame; no GT, so no errors);
 * with ``--raw``: ``evlc-sim convert`` to EVT 3.0, and ``evlc-sim info`` on a RAW-only folder (which
   decodes the whole file once to build its index).
 
@@ -41,6 +42,8 @@ period = 500_000
 (folder / "prophesee0").mkdir(parents=True)
 (folder / "references").mkdir()
 write_led_map(folder / "references" / "leds.json", {l.led_id: np.asarray(l.position) for l in g.scene.leds})
+from evlc_sim.config import write_yaml
+write_yaml(folder / "calibration.yaml", g.calibration.to_dict())
 n = 0
 k = 0
 with EventsWriter(folder / "prophesee0" / "events.hdf5", 1280, 720, gzip_level=1, writer="evlc-sim stream") as w:
@@ -117,7 +120,8 @@ def main(argv: list[str] | None = None) -> int:
         size_gb = (seq / "prophesee0" / "events.hdf5").stat().st_size / 1e9
         print(f"  {line}, {size_gb:.2f} GB on disk, {wall:.0f} s", flush=True)
         steps = [("evlc-sim info", [*cli, "info", str(seq)]),
-                 ("decoder over 25 ms windows", [sys.executable, "-c", _DECODE, str(seq)])]
+                 ("decoder over 25 ms windows", [sys.executable, "-c", _DECODE, str(seq)]),
+                 ("evlc-sim localize (decode+detect+PnP)", [*cli, "localize", str(seq)])]
         if args.raw:
             raw_seq = scratch / "raw_seq"
             (raw_seq / "prophesee0").mkdir(parents=True)
