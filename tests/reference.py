@@ -96,7 +96,7 @@ def evt3_decode_reference(words, width=1280, height=720):
     evs, trig = [], []
     th = tl = loops = y = base_x = vpol = 0
     have_th = False
-    cd = True
+    cd = False  # no row is known before the first ADDR_Y: such CD words are dropped
     for w in (int(v) for v in words):
         typ, payload = w >> 12, w & 0xFFF
         if typ == 0x8:

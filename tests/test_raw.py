@@ -162,3 +162,31 @@ def test_writer_refuses_bad_events(tmp_path):
         with RawWriter(tmp_path / "w.raw") as w:
             w.append(np.zeros(3))
     assert list(tmp_path.iterdir()) == []
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data(), evt=st.sampled_from(["3.0", "2.0"]))
+def test_arbitrary_word_streams_match_the_reference(tmp_path_factory, data, evt):
+    """Any word stream (every type, wraps, garbage) decodes like the slow reference, and never crashes."""
+    if evt == "3.0":
+        types = st.sampled_from([0x0, 0x1, 0x2, 0x3, 0x4, 0x5, 0x6, 0x7, 0x8, 0x9, 0xA, 0xB, 0xC, 0xD, 0xE, 0xF])
+        words = data.draw(st.lists(st.tuples(types, st.integers(0, 0xFFF)), max_size=300))
+        arr = np.array([(a << 12) | b for a, b in words], "<u2")
+    else:
+        types = st.sampled_from([0x0, 0x1, 0x8, 0xA, 0x3, 0xE])
+        words = data.draw(st.lists(st.tuples(types, st.integers(0, (1 << 28) - 1)), max_size=300))
+        arr = np.array([(a << 28) | b for a, b in words], "<u4")
+    path = tmp_path_factory.mktemp("words") / "w.raw"
+    path.write_bytes(f"% evt {evt}\n% end\n".encode() + arr.tobytes())
+    ref = evt3_decode_reference if evt == "3.0" else evt2_decode_reference
+    evs, trig = ref(arr)
+    try:
+        f = RawFile(path)
+    except EvlcError as exc:
+        assert "no TIME_HIGH" in str(exc) and not evs
+        return
+    with f:
+        got = f.read(0, f.n_events)
+        assert [tuple(int(v) for v in e) for e in got[["x", "y", "t", "p"]].tolist()] == evs
+        t, k = f.triggers()
+        assert list(zip(t.tolist(), k.tolist())) == [(a, b) for a, b, _ in trig]

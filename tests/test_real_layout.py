@@ -65,6 +65,10 @@ def make_real(src, dst, *, t_dtype="float64", xy_dtype="int32", p_dtype="bool", 
         np.savez(dst / "pose_250220_121732.npz", R=Ti[:, :3, :3], T=Ti[:, :3, 3], timestamps=t_us / 1e6)
     elif pose == "matrices":
         np.savez(dst / "pose.npz", poses=T, t=t_us)
+    elif pose == "mm":  # millimetres, integer microsecond stamps under another key
+        Tm = T.copy()
+        Tm[:, :3, 3] *= 1000
+        np.savez(dst / "pose.npz", T_world_body=Tm, timestamps_us=t_us)
     elif pose == "bad":
         np.savez(dst / "pose.npz", something=np.zeros(3))
     return ev
@@ -192,3 +196,29 @@ def test_cvat_start_frame_is_used(tmp_path, static_sequence):
     with Sequence.open(dst) as s:
         assert s.annotations.frame.min() == 0
         assert any("start_frame 500" in n for n in s.notes)
+
+
+def test_video_frames_annotation_gaps_and_mm_poses(static_sequence, tmp_path, truth):
+    import cv2
+
+    dst = tmp_path / "gaps"
+    make_real(static_sequence, dst, pose="mm", frame_offset=0)
+    # A video with fewer frames (8) than the triggers imply (12).
+    (dst / "basler0").mkdir()
+    vw = cv2.VideoWriter(str(dst / "basler0" / "cam.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), 40, (64, 48), False)
+    for k in range(8):
+        vw.write(np.full((48, 64), 20 * k, np.uint8))
+    vw.release()
+    # Keep the boxes of the first 20 ON triggers only.
+    import re
+
+    text = (dst / "annotation.yaml").read_text()
+    text = re.sub(r'\s*<box frame="(\d+)"[^>]*/>', lambda m: m.group(0) if int(m.group(1)) < 20 else "", text)
+    (dst / "annotation.yaml").write_text(text)
+    with Sequence.open(dst, calibration=static_sequence / "calibration.yaml") as s:
+        assert s.video_frame_count == 8 and len(s.frame_times_us) == 8
+        assert set(s.annotations.frame.tolist()) == set(range(20))
+        assert np.allclose(s.gt_camera_pose(truth["t"]), truth["T"], atol=1e-6)
+        notes = " | ".join(s.summary()["notes"])
+    assert "video has 8 frames but the triggers give 12" in notes
+    assert "boxes at 20 of 36 ON triggers" in notes and "millimetres" in notes

@@ -8,7 +8,8 @@ are numba state machines (:mod:`evlc_sim.kernels.evt`).
 decoder state at every span start, the millisecond index (on the running maximum of ``t``) and the
 triggers beside the file (``<name>.raw.evlc-index.npz``). Any window is then decoded from the nearest span
 start, so reading is streamed with bounded memory and random access costs at most one span. The reader
-follows OpenEB's decoders: words before the first TIME_HIGH are skipped, a TIME_HIGH that drops by
+follows OpenEB's decoders: words before the first TIME_HIGH are skipped (and CD words before the first
+ADDR_Y, whose row is unknown), a TIME_HIGH that drops by
 (almost) a full period counts a wrap (EVT 3.0: 2^24 us = 16.777216 s), smaller drops are out-of-order
 stamps; events outside the sensor are dropped and counted.
 
@@ -170,7 +171,8 @@ class RawFile(EventSource):
             self._tbuf = (np.empty(SPAN_WORDS + 1, np.int64), np.empty(SPAN_WORDS + 1, np.uint8),
                           np.empty(SPAN_WORDS + 1, np.uint8))
         tt, tv, tid = self._tbuf
-        _, n, m = self._decode(words, 0, len(words), state, self.width, self.height, self._buf, tt, tv, tid)
+        pos, n, m = self._decode(words, 0, len(words), state, self.width, self.height, self._buf, tt, tv, tid)
+        assert pos == len(words), "decode buffers are sized for a whole span"
         return self._buf[:n].copy(), (tt[:m].copy(), tv[:m].copy(), tid[:m].copy())
 
     def _span(self, c: int) -> np.ndarray:
