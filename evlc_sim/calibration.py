@@ -85,12 +85,10 @@ class CameraCalibration:
         if len(pts) == 0:
             return np.zeros((0, 2))
         crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)
-        # OpenCV 4 exposes the iterative variant as undistortPointsIter; OpenCV 5 folds it into undistortPoints.
-        fn = getattr(cv2, "undistortPointsIter", None)
-        if fn is not None:
-            und = fn(pts, self.K, self.dist_array, None, None, crit)
-        else:
-            und = cv2.undistortPoints(pts, self.K, self.dist_array, criteria=crit)
+        if hasattr(cv2, "undistortPointsIter"):  # OpenCV 4.x
+            und = cv2.undistortPointsIter(pts, self.K, self.dist_array, None, None, crit)
+        else:  # OpenCV 5 folds the iterative variant into undistortPoints
+            und = cv2.undistortPoints(pts, self.K, self.dist_array, None, None, None, crit)
         return und.reshape(-1, 2)
 
     def to_dict(self) -> dict[str, Any]:

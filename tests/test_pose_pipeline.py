@@ -55,6 +55,58 @@ def test_localize_static_sequence(static_sequence):
     assert s["detection_rate"] > 0.8
 
 
+def test_localize_reports_cmax_motion_and_per_frame_records(static_sequence):
+    from evlc_sim.io.sequence import Sequence
+    from evlc_sim.localize import LocalizeConfig, decoder_config_for, localize_sequence
+
+    with Sequence.open(static_sequence) as seq:
+        cfg = LocalizeConfig(decoder=decoder_config_for(seq), method="cmax")
+        res = localize_sequence(seq, cfg)
+    s = res["summary"]
+    assert s["method"] == "cmax" and s["warp"] == "flow" and "scenario static" in s["warp_reason"]
+    assert s["leds_decoded"] == s["leds_in_map"]
+    assert s["error_m"]["median"] < 0.05 and s["detection_rate"] > 0.8
+    moving = [f["motion"]["theta_per_window"] for f in res["frames"]]
+    assert np.abs(np.array(moving)).max() < 1.0  # a tripod: no motion beyond a pixel per window
+
+
+def test_cmax_compensation_beats_the_baseline_on_a_rotating_camera(tmp_path):
+    from evaluate.moving import write_moving_sequence
+    from evlc_sim.io.sequence import Sequence
+    from evlc_sim.localize import LocalizeConfig, decoder_config_for, localize_sequence
+
+    out = tmp_path / "rot"
+    write_moving_sequence(out, "rotation", "low", 1200, 0.35, 1,
+                          overrides={"rotation_amplitude_deg": (8.0, 5.0, 8.0), "rotation_rate_hz": (0.8, 0.6, 1.0)})
+    res = {}
+    with Sequence.open(out) as seq:
+        for m in ("baseline", "cmax"):
+            res[m] = localize_sequence(seq, LocalizeConfig(decoder=decoder_config_for(seq), method=m,
+                                                           warp="rotation"))["summary"]
+    b, c = res["baseline"], res["cmax"]
+    assert c["detection_rate"] >= 0.9 > b["detection_rate"]
+    assert c["frames_with_pose"] >= b["frames_with_pose"]
+    assert c["error_m"]["median"] < 0.1
+    if b["error_m"]["median"] is not None:
+        assert c["error_m"]["median"] < b["error_m"]["median"]
+
+
+def test_localization_evaluation_writes_table_json_and_png(static_sequence, tmp_path):
+    import json
+
+    from evaluate.localization import evaluate
+
+    evaluate([str(static_sequence)], tmp_path, progress=False)
+    rows = json.loads((tmp_path / "summary.json").read_text())
+    methods = [r["method"] for r in rows]
+    assert methods[:2] == ["baseline", "cmax (flow)"] and "no basler0/frames.mp4" in rows[2]["note"]
+    assert all(r["detection_rate"] > 0.8 and r["l1_median_m"] < 0.1 for r in rows[:2])
+    assert (tmp_path / "errors.png").read_bytes()[:4] == b"\x89PNG"
+    per_frame = json.loads((tmp_path / f"{static_sequence.name}.cmax.json").read_text())
+    assert per_frame["frames"] and "motion" in per_frame["frames"][0]
+    assert "| baseline |" in (tmp_path / "summary.md").read_text()
+
+
 def test_look_at_keeps_world_up_at_the_image_top():
     """OpenCV camera from look_at: x right, y down; a point above the target images above the centre."""
     from evlc_sim.geometry import invert, look_at
