@@ -65,7 +65,7 @@ def write_moving_sequence(out: str | Path, kind: str, sensitivity: str = "medium
     if kind not in KINDS:
         raise EvlcError(f"unknown kind {kind!r}; choose one of {', '.join(KINDS)}")
     ov = dict(DEFAULT_OVERRIDES[kind], **(overrides or {}))
-    cfg = resolve_config("static", sensitivity, lux, duration_s, seed)
+    cfg = resolve_config("static", sensitivity, lux, duration_s, seed, overrides=["scene.backend=analytic"])
     with _moving_generator(kind, ov):
         s = write_sequence(cfg, out, overwrite=True, progress=progress)
     (Path(out) / "gt" / "moving.json").write_text(json.dumps({"kind": kind, "trajectory": {

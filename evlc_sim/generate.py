@@ -322,14 +322,15 @@ class SequenceGenerator:
         t1_us = min(max((int(t1_us) // g) * g, self.t_us), self.t_end_us)
         evs, srcs, frames = [], [], []
         t0 = self.t_us
-        still = self.sampler is None or self.sampler.static
         while self.t_us < t1_us:
             a = self.t_us
             lux_a = self._scene_lux
-            if still:
-                b, lux_b = t1_us, lux_a
-            else:
+            if self.sampler is not None and not self.sampler.static:
                 b, lux_b = self.sampler.advance()
+            elif self.trajectory.is_static:  # a still camera: one interval per window
+                b, lux_b = t1_us, lux_a
+            else:  # the analytic wall seen by a moving camera: a constant scene, footprints every grid step
+                b, lux_b = min(a + g, t1_us), lux_a
             w0 = time.perf_counter()
             pix, cptr, cled, cw = self._led_input_geometry(a, lux_a)
             w1 = time.perf_counter()
@@ -521,6 +522,12 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
         atomic_write_text(tmp / layout.GT_NOISE, json.dumps(gen.noise.ground_truth(), indent=1) + "\n")
         scene_gt = gen.scene_ground_truth()
         atomic_write_text(tmp / layout.GT_SCENE, json.dumps(scene_gt, indent=1) + "\n")
+        if "aruco_board" in scene_gt["boards"]:
+            b = scene_gt["boards"]["aruco_board"]
+            atomic_write_text(tmp / layout.ARUCO_BOARD, json.dumps(
+                {"T_world_board": b["T_world_gridboard"], "frame": "OpenCV GridBoard object-point frame",
+                 "dictionary": b["dictionary"], "grid": [b["cols"], b["rows"]], "marker_m": b["marker_m"],
+                 "gap_m": b["gap_m"]}, indent=1) + "\n")
         wall = time.perf_counter() - wall0
         summary = {
             "duration_s": cfg.duration_s,

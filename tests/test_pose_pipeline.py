@@ -99,7 +99,9 @@ def test_localization_evaluation_writes_table_json_and_png(static_sequence, tmp_
     evaluate([str(static_sequence)], tmp_path, progress=False)
     rows = json.loads((tmp_path / "summary.json").read_text())
     methods = [r["method"] for r in rows]
-    assert methods[:2] == ["baseline", "cmax (flow)"] and "no basler0/frames.mp4" in rows[2]["note"]
+    assert methods == ["baseline", "cmax (flow)", "frame (ArUco)"]
+    # The synthetic sequence has frames and the board pose: the ArUco baseline runs on the still frames.
+    assert rows[2]["frames_with_pose"] == rows[2]["frames"] > 0 and rows[2]["l1_median_m"] < 0.1
     assert all(r["detection_rate"] > 0.8 and r["l1_median_m"] < 0.1 for r in rows[:2])
     assert (tmp_path / "errors.png").read_bytes()[:4] == b"\x89PNG"
     per_frame = json.loads((tmp_path / f"{static_sequence.name}.cmax.json").read_text())

@@ -28,13 +28,15 @@ def write_led_map(path: Path, leds: dict[int, np.ndarray]) -> None:
 
 
 def read_led_maps(folder: Path) -> dict[int, np.ndarray]:
-    """Read every ``references/*.json`` LED map (E-VLC format) and merge them.
+    """Read every ``references/*.json`` LED map (E-VLC format) and merge them (``aruco_board.json`` aside).
 
     Raises:
         EvlcError: if a file is not JSON of the form ``{"LED": {"<id>": [x, y, z]}}``.
     """
     out: dict[int, np.ndarray] = {}
     for path in sorted(folder.glob("*.json")):
+        if path.name == Path(layout.ARUCO_BOARD).name:  # the ArUco board's pose (synthetic), not an LED map
+            continue
         try:
             data = json.loads(path.read_text())
             for k, v in data["LED"].items():
