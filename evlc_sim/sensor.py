@@ -83,8 +83,13 @@ class SensorConfig:
         latency_jitter_us: timestamp jitter (1 sigma).
         refractory_mode: "reset" (the detector restarts from the photoreceptor level when the period
             ends, as in the real pixel) or "esim" (crossings inside the period move the reference).
-        scene_change_min_rel: relative change of a pixel's scene illuminance below which a new scene
-            sample does not visit it (rendered scenes; 1e-3 is about 0.001 in log units).
+        scene_change_min_rel: smallest relative change of a pixel's scene illuminance that makes a new
+            scene sample visit it (rendered scenes; 1e-3 is about 0.001 in log units).
+        scene_band_frac: a pixel without LEDs is left alone while its scene stays inside a band of this
+            fraction of its smallest possible threshold around its state (no crossing can happen there;
+            when it is visited again its photoreceptor is taken to have followed the input). 0 visits a
+            pixel on every change above ``scene_change_min_rel`` (slowest, exact); 0.9 (the default)
+            visits mostly the pixels near an edge.
     """
 
     width: int = EVENT_WIDTH
@@ -102,6 +107,7 @@ class SensorConfig:
     latency_jitter_us: float = 1.0
     refractory_mode: Literal["reset", "esim"] = "reset"
     scene_change_min_rel: float = 1e-3
+    scene_band_frac: float = 0.9
 
     @property
     def theta_on_log(self) -> float:
@@ -149,6 +155,9 @@ class SensorConfig:
         p[kp.P_LATENCY_JITTER] = self.latency_jitter_us
         p[kp.P_MIN_THETA_FRAC] = max(0.2, 1.0 - 6.0 * self.threshold_noise_frac)
         p[kp.P_REFR_MODE] = kp.REFR_RESET if self.refractory_mode == "reset" else kp.REFR_ESIM
+        p[kp.P_BAND_FRAC] = self.scene_band_frac
+        p[kp.P_REL_EPS] = self.scene_change_min_rel
+        p[kp.P_LN_E_REF] = math.log(self.e_ref_lux)
         return p
 
     def summary(self) -> dict[str, float]:
@@ -211,7 +220,9 @@ class SensorModel:
         self.st_n = np.zeros(n, dtype=np.int64)
         self.st_thon = np.zeros(n)
         self.st_thoff = np.zeros(n)
-        self._seen: np.ndarray | None = None  # scene illuminance each pixel last saw
+        self.st_blo = np.full(n, np.inf)  # visit bands of the scene illuminance (lux)
+        self.st_bhi = np.full(n, -np.inf)
+        self._seen: np.ndarray | None = None  # the first scene (untouched pixels start there)
         self._scene_ref: np.ndarray | None = None  # the scene array of the previous call (identity)
         self._scene_started = False
         self._mark = np.zeros(n, dtype=np.bool_)
@@ -244,8 +255,8 @@ class SensorModel:
             time plus latency) falls later are returned by a later call.
 
         The pixels visited are those an LED lights, those with a crossing pending, and (when the scene
-        array is a new object or a ramp is given) those whose scene illuminance moved by more than
-        ``cfg.scene_change_min_rel`` from what they last saw; passing the same unchanged array object
+        array is a new object or a ramp is given) those whose scene illuminance leaves their visit band
+        (``cfg.scene_band_frac``, ``cfg.scene_change_min_rel``); passing the same unchanged array object
         again skips that full-frame comparison.
         """
         scene_end = scene_lux if scene_lux_end is None else scene_lux_end
@@ -261,7 +272,8 @@ class SensorModel:
                 pix, e0, e1, cptr, cled, cw, inp.eptr, inp.et_us, inp.elev, inp.level0, inp.led_ids,
                 float(t0_us), float(t1_us),
                 self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1, self.st_last, self.st_n,
-                self.st_thon, self.st_thoff, self.th_on_px, self.th_off_px, self.params, self.key, start,
+                self.st_thon, self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px, self.th_off_px, self.params,
+                self.key, start,
                 out_t, out_pix, out_p, out_src, 0, settled,
             )
             parts.append((out_t[:n_out].copy(), out_pix[:n_out].copy(), out_p[:n_out].copy(),
@@ -271,8 +283,6 @@ class SensorModel:
             if n_out == 0:  # one pixel alone needs more room than the buffer has
                 self._cap *= 4
                 out_t, out_pix, out_p, out_src = self._buffers()
-        if self._seen is not None:
-            self._seen[pix] = e1
         self._live = pix[~settled]
         t, pxl, pol, src = (np.concatenate([q[f] for q in parts]) for f in range(4))
         n = len(t)
@@ -308,12 +318,11 @@ class SensorModel:
             if not self._scene_started:
                 # Untouched pixels start in steady state at the scene they saw first.
                 kp.init_steady_state(self._seen, mark, self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1,
-                                     self.st_thon, self.st_thoff, self.th_on_px, self.th_off_px, self.params,
-                                     self.key, t0_us)
+                                     self.st_thon, self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px,
+                                     self.th_off_px, self.params, self.key, t0_us)
                 self._scene_started = True
             m = kp.select_scene_pixels(np.asarray(scene_lux, np.float64), np.asarray(scene_end, np.float64),
-                                       self._seen, self.st_t, mark, self.cfg.scene_change_min_rel,
-                                       self.cfg.e_dark_lux, self._sel)
+                                       self.st_blo, self.st_bhi, self.st_t, mark, self._sel)
             extra.append(self._sel[:m].copy())
         self._scene_ref = scene_end
         mark[inp.pix] = False
@@ -379,3 +388,7 @@ def check_sensor_config(cfg: SensorConfig) -> None:
         raise EvlcError(f"sensor resolution must be positive, got {cfg.width}x{cfg.height}")
     if cfg.latency_us < 0 or cfg.latency_jitter_us < 0:
         raise EvlcError("sensor.latency_us and sensor.latency_jitter_us must be >= 0")
+    if not 0.0 <= cfg.scene_band_frac < 1.0:
+        raise EvlcError(f"sensor.scene_band_frac must be in [0, 1), got {cfg.scene_band_frac}")
+    if cfg.scene_change_min_rel < 0:
+        raise EvlcError(f"sensor.scene_change_min_rel must be >= 0, got {cfg.scene_change_min_rel}")

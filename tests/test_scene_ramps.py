@@ -14,7 +14,8 @@ from reference import brute_force_ramp_pixel
 
 def ramp_cfg(k2_hz=0.0, **kw):
     base = dict(width=4, height=2, threshold_mismatch_frac=0.0, threshold_noise_frac=0.0, latency_us=0.0,
-                latency_jitter_us=0.0, refractory_mode="esim", tau_exponent=0.0, tau_at_ref_us=30.0)
+                latency_jitter_us=0.0, refractory_mode="esim", tau_exponent=0.0, tau_at_ref_us=30.0,
+                scene_band_frac=0.0)
     base.update(kw)
     cfg = SensorConfig(**base)
     return replace(cfg, mapping=replace(cfg.mapping, hpf_hz_at_zero=k2_hz, refractory_us_at_zero=0.0))
@@ -144,3 +145,39 @@ def test_unchanged_pixels_are_not_visited_but_slow_drift_is_not_lost():
     n_expected = int(1.6 // cfg.theta_on_log)
     assert abs(int(np.sum(ev["p"] == 1)) - n_expected) <= 1
     assert np.sum(ev["p"] == 0) == 0
+
+
+def _moving_edge_events(band_frac, width=32, height=8, dt_us=200.0, t_end_us=20_000.0):
+    """A soft edge (plus a drifting texture) moving about 1 px/ms over a small sensor."""
+    xx = np.tile(np.arange(width, dtype=float), height)
+    yy = np.repeat(np.arange(height, dtype=float), width)
+
+    def frame(t_us):
+        pos = 4 + t_us * 1e-3 * (1 + 0.1 * yy)
+        return 50 + 400 / (1 + np.exp(-(xx - pos) / 1.5)) + 30 * np.sin(xx / 3 + t_us * 2e-4)
+
+    cfg = SensorConfig(width=width, height=height, scene_band_frac=band_frac)
+    model = SensorModel(cfg, np.random.default_rng(0))
+    ts = np.arange(0, t_end_us + dt_us, dt_us)
+    out = [model.process(no_leds(), frame(a), a, b, frame(b))[0] for a, b in zip(ts[:-1], ts[1:])]
+    out.append(model.flush()[0])
+    return np.concatenate(out), width
+
+
+def test_visit_bands_change_little_against_exact_visits():
+    """Skipping pixels whose scene stays in their band: same events to 0.5 %, stamps within a few us."""
+    exact, w = _moving_edge_events(0.0)
+    banded, _ = _moving_edge_events(0.9)
+    assert len(exact) > 1000
+    assert abs(len(exact) - len(banded)) <= 0.005 * len(exact)
+    errs = []
+    ka = exact["y"].astype(np.int64) * w + exact["x"]
+    kb = banded["y"].astype(np.int64) * w + banded["x"]
+    for px in np.unique(ka):
+        for p in (0, 1):
+            a = exact["t"][(ka == px) & (exact["p"] == p)]
+            b = banded["t"][(kb == px) & (banded["p"] == p)]
+            k = min(len(a), len(b))
+            errs.extend(np.abs(a[:k] - b[:k]).tolist())
+    errs = np.asarray(errs)
+    assert np.median(errs) <= 5 and np.percentile(errs, 95) <= 30

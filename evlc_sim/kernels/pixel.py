@@ -52,7 +52,10 @@ P_LATENCY = 9
 P_LATENCY_JITTER = 10
 P_MIN_THETA_FRAC = 11
 P_REFR_MODE = 12
-N_PARAMS = 13
+P_BAND_FRAC = 13
+P_REL_EPS = 14
+P_LN_E_REF = 15
+N_PARAMS = 16
 
 #: Refractory modes: ESIM (crossings inside the period are dropped but move the reference) and RESET (the
 #: detector is held in reset for the period and its reference restarts at the photoreceptor level, as in
@@ -66,8 +69,18 @@ _NO_CROSSING = -1.0
 @njit
 def tau_of(E, params):
     """Photoreceptor time constant in us for scene-referred illuminance E (lux-equivalent)."""
-    tau = params[P_TAU_REF] * (params[P_E_REF] / (E + params[P_E_DARK])) ** params[P_TAU_EXP]
-    return min(max(tau, params[P_TAU_MIN]), params[P_TAU_MAX])
+    return 1.0 / k1_of(math.log(E + params[P_E_DARK]), params)
+
+
+@njit
+def k1_of(L, params):
+    """Photoreceptor rate ``1 / tau`` (1/us) for the log input ``L = ln(E + E_dark)``.
+
+    ``tau = tau_ref * (E_ref / (E + E_dark)) ** tau_exp`` clipped to ``[tau_min, tau_max]``, written with
+    the input's logarithm (which the kernel has anyway) so it costs one exp and no pow.
+    """
+    k1 = math.exp(params[P_TAU_EXP] * (L - params[P_LN_E_REF])) / params[P_TAU_REF]
+    return min(max(k1, 1.0 / params[P_TAU_MAX]), 1.0 / params[P_TAU_MIN])
 
 
 @njit
@@ -231,6 +244,11 @@ def first_crossing_ramp(v0, r0, L0, s, k1, k2, th_on, th_off, U):
         (u, polarity); u = -1.0 when there is no crossing before U.
     """
     c, m, a, b, k2 = ramp_coeffs(v0, r0, L0, s, k1, k2)
+    # Cheap certificate of no crossing: |d(u) - d(0)| <= |a| + |b| min(1, k2 U) (+ |m| U without hpf).
+    d0 = c + a + b
+    reach = abs(a) + (abs(b) * min(1.0, k2 * U) if k2 > 0.0 else abs(m) * U)
+    if d0 + reach < th_on and d0 - reach > -th_off:
+        return _NO_CROSSING, 0
     us = -1.0
     if a != 0.0:
         if k2 == 0.0:
@@ -291,12 +309,12 @@ def _segment(ramp, es0, ls0, sl, t0, ta, tb, e_led, params):
     """Input ``(L at ta, slope per us, k1)`` of the segment ``[ta, tb]`` with LED illuminance ``e_led``."""
     dark = params[P_E_DARK]
     if not ramp:
-        e = es0 + e_led
-        return math.log(e + dark), 0.0, 1.0 / tau_of(e, params)
-    e_mid = max(math.exp(ls0 + sl * (0.5 * (ta + tb) - t0)) - dark, 0.0) + e_led
-    k1 = 1.0 / tau_of(e_mid, params)
+        L = math.log(es0 + e_led + dark)
+        return L, 0.0, k1_of(L, params)
     if e_led == 0.0:
-        return ls0 + sl * (ta - t0), sl, k1
+        return ls0 + sl * (ta - t0), sl, k1_of(ls0 + sl * (0.5 * (ta + tb) - t0), params)
+    e_mid = max(math.exp(ls0 + sl * (0.5 * (ta + tb) - t0)) - dark, 0.0) + e_led
+    k1 = k1_of(math.log(e_mid + dark), params)
     la = math.log(max(math.exp(ls0 + sl * (ta - t0)) - dark, 0.0) + e_led + dark)
     if tb <= ta:
         return la, 0.0, k1
@@ -305,9 +323,32 @@ def _segment(ramp, es0, ls0, sl, t0, ta, tb, e_led, params):
 
 
 @njit
+def visit_band(v, r, L, th_on, th_off, params):
+    """Scene illuminance range (lux) that a settled pixel without LEDs can see without crossing.
+
+    While the input stays inside ``[m - pad, M + pad]`` around the hull ``[m, M]`` of V, R and L, so do V (a
+    low-pass of the input) and R (reset to V or leaking towards it), so ``|V - R|`` stays below the band
+    width, which is kept below the smallest threshold the pixel can draw. The width is
+    ``band_frac * theta_min`` (at least the hull plus ``2 rel_eps``); none when that reaches theta_min.
+
+    Returns:
+        ``(lo_lux, hi_lux)``; ``(inf, -inf)`` for an empty band (visit on any change).
+    """
+    th_min = params[P_MIN_THETA_FRAC] * min(th_on, th_off) * 0.999
+    m = min(v, r, L)
+    M = max(v, r, L)
+    w = max(params[P_BAND_FRAC] * th_min, (M - m) + 2.0 * params[P_REL_EPS])
+    if w >= th_min:
+        return math.inf, -math.inf
+    pad = 0.5 * (w - (M - m))
+    dark = params[P_E_DARK]
+    return math.exp(m - pad) - dark, math.exp(M + pad) - dark
+
+
+@njit
 def pixel_window_kernel(
     pix, e_scene, e_scene_end, cptr, cled, cw, eptr, et, elev, led_level0, led_source, t0, t1,
-    st_t, st_v, st_r, st_L, st_k1, st_last, st_n, st_thon, st_thoff,
+    st_t, st_v, st_r, st_L, st_k1, st_last, st_n, st_thon, st_thoff, st_blo, st_bhi,
     th_on_px, th_off_px, params, key, start,
     out_t, out_pix, out_p, out_src, n_out, settled,
 ):
@@ -326,7 +367,8 @@ def pixel_window_kernel(
         led_level0: (J,) uint8 LED levels at ``t0``.
         led_source: (J,) int32 ground-truth source tag of each LED (its ID).
         t0, t1: interval start and (exclusive) end in microseconds.
-        st_*: (H*W,) per-pixel state, updated in place (``st_t`` NaN = never touched).
+        st_*: (H*W,) per-pixel state, updated in place (``st_t`` NaN = never touched); ``st_blo``, ``st_bhi``
+            bound the scene illuminance (lux) that cannot make a pixel without LEDs cross (its visit band).
         th_on_px, th_off_px: (H*W,) fixed-pattern thresholds (log units).
         params: (N_PARAMS,) float64 model parameters.
         key: uint64 key of the counter-based draws.
@@ -361,10 +403,12 @@ def pixel_window_kernel(
         es0 = e_scene[k]
         ramp = e_scene_end[k] != es0 and span > 0.0
         ls0 = 0.0
+        ls1 = 0.0
         sl = 0.0
         if ramp:
             ls0 = math.log(es0 + dark)
-            sl = (math.log(e_scene_end[k] + dark) - ls0) / span
+            ls1 = math.log(e_scene_end[k] + dark)
+            sl = (ls1 - ls0) / span
         e_led = 0.0
         src = np.int32(-1)
         wmax = 0.0
@@ -386,8 +430,8 @@ def pixel_window_kernel(
         if one:
             L_off = math.log(es0 + dark)
             L_on = math.log(es0 + cw[c0] + dark)
-            k1_off = 1.0 / tau_of(es0, params)
-            k1_on = 1.0 / tau_of(es0 + cw[c0], params)
+            k1_off = k1_of(L_off, params)
+            k1_on = k1_of(L_on, params)
             if (not math.isnan(x_t) and L_on - L_off < floor * min(th_on_px[i], th_off_px[i])
                     and L_off <= x_v <= L_on and L_off <= x_r <= L_on and (x_L == L_off or x_L == L_on)):
                 settled[k] = True
@@ -404,8 +448,17 @@ def pixel_window_kernel(
             x_t = t0; x_v = L; x_r = L; x_L = L; x_k1 = k1
             x_last = -1e300
             x_on, x_off = _draw_thresholds(i, x_n, th_on_px, th_off_px, params, key)
+        elif ramp and nc == 0 and x_t < t0 and x_L != ls0:
+            # The scene moved inside the pixel's visit band while it was not visited: no crossing could
+            # happen (the band is narrower than any threshold), the photoreceptor followed the input and
+            # the reference only leaked towards it.
+            v_new = ls0
+            x_r = v_new + (x_r - v_new) * _exp_neg_small(k2 * (t0 - x_t))
+            x_v = v_new
+            x_t = t0; x_L = L; x_k1 = k1
         elif ramp or L != x_L or k1 != x_k1:
-            x_v, x_r = advance_state(x_v, x_r, x_L, 0.0, x_k1, k2, t0 - x_t)
+            if x_t < t0:
+                x_v, x_r = advance_state(x_v, x_r, x_L, 0.0, x_k1, k2, t0 - x_t)
             x_t = t0; x_L = L; x_k1 = k1
         overflow = False
         while True:
@@ -477,10 +530,15 @@ def pixel_window_kernel(
             # The scene is known up to t1 only: end the ramp there, the input stays at its t1 value.
             x_v, x_r = advance_state(x_v, x_r, x_L, s, x_k1, k2, t1 - x_t)
             x_t = t1
-            x_L = math.log(e_scene_end[k] + e_led + dark)
-            x_k1 = 1.0 / tau_of(e_scene_end[k] + e_led, params)
+            x_L = ls1 if e_led == 0.0 else math.log(e_scene_end[k] + e_led + dark)
+            x_k1 = k1_of(x_L, params)
         st_t[i] = x_t; st_v[i] = x_v; st_r[i] = x_r; st_L[i] = x_L; st_k1[i] = x_k1
         st_last[i] = x_last; st_n[i] = x_n; st_thon[i] = x_on; st_thoff[i] = x_off
+        if nc == 0:
+            st_blo[i], st_bhi[i] = visit_band(x_v, x_r, x_L, th_on_px[i], th_off_px[i], params)
+        else:
+            st_blo[i] = math.inf
+            st_bhi[i] = -math.inf
         if reset_mode and x_t < x_last + refr:
             settled[k] = False
         else:
@@ -490,16 +548,14 @@ def pixel_window_kernel(
 
 
 @njit
-def select_scene_pixels(e0, e1, seen, st_t, is_led, rel_eps, dark, out):
-    """Pixels a new scene interval must visit: never touched, or changed by more than ``rel_eps``.
+def select_scene_pixels(e0, e1, st_blo, st_bhi, st_t, is_led, out):
+    """Pixels a new scene interval must visit: never touched, or their scene leaves their visit band.
 
     Args:
-        e0, e1: (H*W,) scene illuminance at the interval ends.
-        seen: (H*W,) scene illuminance each pixel last saw.
+        e0, e1: (H*W,) scene illuminance at the interval ends (lux).
+        st_blo, st_bhi: (H*W,) visit bands (lux), see :func:`visit_band`.
         st_t: (H*W,) state times (NaN = never touched).
         is_led: (H*W,) bool, pixels already listed (LEDs, pending crossings): not repeated.
-        rel_eps: relative illuminance change below which a pixel is left alone.
-        dark: dark illuminance added to every pixel.
         out: (H*W,) int64 output buffer.
 
     Returns:
@@ -509,9 +565,9 @@ def select_scene_pixels(e0, e1, seen, st_t, is_led, rel_eps, dark, out):
     for i in range(e0.shape[0]):
         if is_led[i]:
             continue
-        ref = seen[i] + dark
-        if (math.isnan(st_t[i]) or abs(e1[i] - seen[i]) > rel_eps * ref
-                or abs(e0[i] - seen[i]) > rel_eps * ref):
+        lo = st_blo[i]
+        hi = st_bhi[i]
+        if (math.isnan(st_t[i]) or e0[i] < lo or e0[i] > hi or e1[i] < lo or e1[i] > hi):
             out[n] = i
             n += 1
     return n
@@ -565,8 +621,8 @@ def sort_order(t, pix, p):
 
 
 @njit
-def init_steady_state(e_scene, skip, st_t, st_v, st_r, st_L, st_k1, st_thon, st_thoff, th_on_px, th_off_px,
-                      params, key, t0):
+def init_steady_state(e_scene, skip, st_t, st_v, st_r, st_L, st_k1, st_thon, st_thoff, st_blo, st_bhi,
+                      th_on_px, th_off_px, params, key, t0):
     """Put every untouched pixel (``st_t`` NaN, not ``skip``) in steady state at its scene illuminance."""
     dark = params[P_E_DARK]
     for i in range(e_scene.shape[0]):
@@ -574,8 +630,9 @@ def init_steady_state(e_scene, skip, st_t, st_v, st_r, st_L, st_k1, st_thon, st_
             continue
         L = math.log(e_scene[i] + dark)
         st_t[i] = t0; st_v[i] = L; st_r[i] = L; st_L[i] = L
-        st_k1[i] = 1.0 / tau_of(e_scene[i], params)
+        st_k1[i] = k1_of(L, params)
         st_thon[i], st_thoff[i] = _draw_thresholds(i, 0, th_on_px, th_off_px, params, key)
+        st_blo[i], st_bhi[i] = visit_band(L, L, L, th_on_px[i], th_off_px[i], params)
 
 
 @njit
