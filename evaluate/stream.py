@@ -11,7 +11,9 @@ limit (3 GB):
 * ``decode``: :class:`evlc_sim.decoder.TimeMapDecoder` over every 25 ms window of the sequence;
 * ``localize``: ``evlc-sim localize`` (decoding, detection and SQPnP at every frame; no GT, so no errors);
 * with ``--raw``: ``evlc-sim convert`` to EVT 3.0, and ``evlc-sim info`` on a RAW-only folder (which
-  decodes the whole file once to build its index).
+  decodes the whole file once to build its index);
+* with ``--generate-s S``: the real generator (``evlc-sim generate --raw``, static scenario, high
+  sensitivity) for S seconds, whose memory must not grow with the duration.
 
 The folder is deleted at the end unless ``--keep``. Figures go to ``stream.json`` in ``--out``.
 """
@@ -105,6 +107,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dir", default="/tmp/evlc-stream", metavar="DIR", help="scratch folder (deleted after)")
     ap.add_argument("--raw", action="store_true", help="also convert to EVT 3.0 and index the RAW file")
     ap.add_argument("--keep", action="store_true", help="keep the scratch folder")
+    ap.add_argument("--generate-s", type=float, default=0.0, metavar="S",
+                    help="also run the real generator (static, high sensitivity) for S seconds (default: off)")
     ap.add_argument("--out", default="bench_results", metavar="DIR", help="folder for stream.json")
     args = ap.parse_args(argv)
     scratch = Path(args.dir)
@@ -130,6 +134,10 @@ def main(argv: list[str] | None = None) -> int:
                                                        "--out", str(raw_seq / "prophesee0" / "events.raw"),
                                                        "--quiet"]),
                       ("evlc-sim info on RAW (index build)", [*cli, "info", str(raw_seq)])]
+        if args.generate_s > 0:
+            steps.append((f"evlc-sim generate (static high, {args.generate_s:g} s)",
+                          [*cli, "generate", "--sensitivity", "high", "--duration", str(args.generate_s), "--raw",
+                           "--quiet", "--out", str(scratch / "generated")]))
         for name, cmd in steps:
             print(f"{name} ...", flush=True)
             rss, wall, line = _measure(cmd)
