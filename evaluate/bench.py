@@ -95,10 +95,27 @@ def bench_synthesis(duration_s: float, repeat: int) -> dict:
     return res
 
 
-def bench_hdf5(ev: np.ndarray, repeat: int) -> dict:
+def _read_windows_vs_plain(path: Path, repeat: int) -> tuple[float, float]:
+    """Best times of reading ``path`` in 25 ms windows with :class:`EventsFile` and whole with plain h5py."""
     import h5py
 
-    from evlc_sim.io.events_h5 import EventsFile, EventsWriter
+    from evlc_sim.io.events_h5 import EventsFile
+
+    def read_windows():
+        with EventsFile(path) as f:
+            for _ in f.iter_windows(25_000):
+                pass
+
+    def read_plain():
+        with h5py.File(path) as f:
+            for k in "xytp":
+                f[f"raw_events/{k}"][()]
+
+    return _best(read_windows, repeat), _best(read_plain, repeat)
+
+
+def bench_hdf5(ev: np.ndarray, repeat: int) -> dict:
+    from evlc_sim.io.events_h5 import EventsWriter
 
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "events.hdf5"
@@ -111,17 +128,7 @@ def bench_hdf5(ev: np.ndarray, repeat: int) -> dict:
 
         tw = _best(write, 1)
 
-        def read_windows():
-            with EventsFile(path) as f:
-                for _ in f.iter_windows(25_000):
-                    pass
-
-        def read_plain():
-            with h5py.File(path) as f:
-                for k in "xytp":
-                    f[f"raw_events/{k}"][()]
-
-        tr, tp = _best(read_windows, repeat), _best(read_plain, repeat)
+        tr, tp = _read_windows_vs_plain(path, repeat)
         size = path.stat().st_size
     n = len(ev)
     return {"events": n, "write_mev_s": n / tw / 1e6, "read_windows_mev_s": n / tr / 1e6,
@@ -145,17 +152,7 @@ def bench_foreign_hdf5(ev: np.ndarray, repeat: int) -> dict:
         EventsFile(path).close()  # builds and stores the index
         t_scan = time.perf_counter() - t0
 
-        def read_windows():
-            with EventsFile(path) as f:
-                for _ in f.iter_windows(25_000):
-                    pass
-
-        def read_plain():
-            with h5py.File(path) as f:
-                for k in "xytp":
-                    f[f"raw_events/{k}"][()]
-
-        tr, tp = _best(read_windows, repeat), _best(read_plain, repeat)
+        tr, tp = _read_windows_vs_plain(path, repeat)
     n = len(ev)
     return {"events": n, "first_use_scan_mev_s": n / t_scan / 1e6, "read_windows_mev_s": n / tr / 1e6,
             "plain_h5py_read_mev_s": n / tp / 1e6, "read_vs_plain_h5py": tp / tr}
