@@ -67,15 +67,21 @@ def brute_force_pixel(levels_t, levels_L, t_end, theta_on, theta_off, tau_of_L, 
         L = levels_L[seg]
         v = L + (v - L) * math.exp(-dt / tau_of_L(L))
         t += dt
-        while v - r >= theta_on:
-            r += theta_on
-            times.append(t)
-            pols.append(1)
-        while v - r <= -theta_off:
-            r -= theta_off
-            times.append(t)
-            pols.append(0)
+        r = _esim_crossings(v, r, t, theta_on, theta_off, times, pols)
     return times, pols
+
+
+def _esim_crossings(v, r, t, theta_on, theta_off, times, pols):
+    """Move the reference r by +-theta towards v, appending one event per step; returns the new r."""
+    while v - r >= theta_on:
+        r += theta_on
+        times.append(t)
+        pols.append(1)
+    while v - r <= -theta_off:
+        r -= theta_off
+        times.append(t)
+        pols.append(0)
+    return r
 
 
 def ideal_led_events(t_edges, levels, x=0, y=0):
@@ -178,14 +184,7 @@ def brute_force_ramp_pixel(knots_t, knots_L, theta_on, theta_off, tau_us, k2=0.0
         Lm = 0.5 * (L[k] + L[k + 1])
         v = Lm + (v - Lm) * a
         r += k2 * (v - r) * dt
-        while v - r >= theta_on:
-            r += theta_on
-            times.append(t)
-            pols.append(1)
-        while v - r <= -theta_off:
-            r -= theta_off
-            times.append(t)
-            pols.append(0)
+        r = _esim_crossings(v, r, t, theta_on, theta_off, times, pols)
     return times, pols
 
 
