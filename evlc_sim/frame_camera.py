@@ -69,6 +69,10 @@ class FrameCameraConfig:
             raise ValueError("max_blur_taps must be >= 1")
 
 
+#: Mean photo-charge below which shot noise is drawn from the Poisson law rather than its Gaussian limit.
+_POISSON_BELOW_E = 20.0
+
+
 def expose(lux_taps: list[np.ndarray], cfg: FrameCameraConfig, rng: np.random.Generator) -> np.ndarray:
     """Steps 3-5: from blur taps of scene illuminance to an 8-bit frame.
 
@@ -80,20 +84,20 @@ def expose(lux_taps: list[np.ndarray], cfg: FrameCameraConfig, rng: np.random.Ge
     Returns:
         (H, W) uint8 frame.
     """
+    from .kernels.frame import expose_kernel
+
     e_lux = np.mean(np.stack(lux_taps), axis=0) if len(lux_taps) > 1 else np.asarray(lux_taps[0])
-    scale = np.float32(cfg.exposure_us * 1e-6 * cfg.electrons_per_lux_s)
-    # The photo-charge saturates at the full well after the shot noise (a saturated pixel reads 255).
-    mean_e = np.minimum(e_lux.astype(np.float32) * scale, np.float32(4 * cfg.full_well_e))
-    # Shot noise (Gaussian limit of the Poisson law) and read noise in one draw; Poisson where dim.
-    sigma = np.sqrt(mean_e + np.float32(cfg.read_noise_e ** 2))
-    electrons = mean_e + sigma * rng.standard_normal(mean_e.shape, dtype=np.float32)
-    low = mean_e < 20.0
-    if np.any(low):
-        electrons[low] = (rng.poisson(mean_e[low]).astype(np.float32)
-                          + np.float32(cfg.read_noise_e) * rng.standard_normal(int(low.sum()), dtype=np.float32))
-    dn = np.float32(cfg.black_level_dn) + np.minimum(electrons, np.float32(cfg.full_well_e)) * np.float32(
-        255.0 / cfg.full_well_e * cfg.gain)
-    return np.clip(np.rint(dn), 0, 255).astype(np.uint8)
+    e = np.ascontiguousarray(e_lux, dtype=np.float32).ravel()
+    scale = cfg.exposure_us * 1e-6 * cfg.electrons_per_lux_s
+    normals = rng.standard_normal(e.shape, dtype=np.float32)
+    dim = e * np.float32(scale) < _POISSON_BELOW_E
+    poisson = np.zeros(e.shape, np.float32)
+    if np.any(dim):
+        poisson[dim] = rng.poisson(e[dim].astype(np.float64) * scale)
+    out = np.empty(e.shape, np.uint8)
+    expose_kernel(e, normals, float(scale), float(cfg.full_well_e), float(cfg.read_noise_e),
+                  float(cfg.black_level_dn), 255.0 / cfg.full_well_e * cfg.gain, _POISSON_BELOW_E, poisson, out)
+    return out.reshape(np.shape(e_lux))
 
 
 class FrameCamera:

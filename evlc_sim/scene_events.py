@@ -84,7 +84,7 @@ class SceneEventsConfig:
     dilate_px: int = 2
     grid_px: int = 16
     flow_safety: float = 1.25
-    warp_iterations: int = 3
+    warp_iterations: int = 2
     warp_max_err_px: float = 0.5
     depth_tol_frac: float = 0.02
 

@@ -73,6 +73,14 @@ def _centres_inside_boxes(path: Path) -> tuple[int, int]:
             T = seq.gt_camera_pose(np.array([on[fr]]))[0]
             p = (np.asarray(leds[int(led)]) - T[:3, 3]) @ T[:3, :3]
             u, v = cam.project(p[None])[0] + 0.5  # OpenCV -> CVAT pixel-edge coordinates
+            if not (0 <= u <= cam.width and 0 <= v <= cam.height):
+                # An LED whose centre is just outside the image (up to 2 px, inside the PSF margin) still
+                # lights pixels inside it: its box holds them, not the centre. Count it as inside when the
+                # box touches the border next to the centre.
+                near = min(-u, u - cam.width, -v, v - cam.height, key=abs)
+                assert abs(near) < 2.6
+                inside += box[0] == 0 or box[1] == 0 or box[2] == cam.width or box[3] == cam.height
+                continue
             inside += (box[0] <= u <= box[2]) and (box[1] <= v <= box[3])
         return inside, len(ann)
 
@@ -159,3 +167,45 @@ def test_scene_edge_events_by_sensitivity():
     assert rate["medium"] > 2.0
     assert rate["high"] > 1.3 * rate["medium"]
     assert rate["low"] < 0.2 * rate["medium"]
+
+
+@pytest.fixture(scope="module")
+def moving_sequences(tmp_path_factory):
+    """12 ms of every moving scenario (medium, 600 lux) written with the real writer."""
+    out = {}
+    for scen in ("translation-z", "translation-xyz", "rotation", "dynamic"):
+        path = tmp_path_factory.mktemp("moving") / scen
+        write_sequence(resolve_config(scen, "medium", 600.0, 0.012, 3), path)
+        out[scen] = path
+    return out
+
+
+@pytest.mark.parametrize("scen", ["translation-z", "translation-xyz", "rotation", "dynamic"])
+def test_moving_scenario_generates_every_file_with_scene_events(moving_sequences, scen):
+    path = moving_sequences[scen]
+    for f in LAYOUT_FILES:
+        assert (path / f).is_file(), f
+    with Sequence.open(path) as seq:
+        s = seq.summary()
+        assert s["scenario"] == scen and s["events"] > 0 and s["frames"] >= 1 and s["annotation_boxes"] > 0
+        assert seq.gt_poses is not None
+        t, T = seq.gt_poses
+        # The recorder moves (rotation: mostly about the camera centre, so compare orientations too).
+        dR = T[0, :3, :3].T @ T[-1, :3, :3]
+        assert np.ptp(T[:, :3, 3], axis=0).max() > 1e-3 or np.arccos(min((np.trace(dR) - 1) / 2, 1.0)) > 1e-3
+    summ = load_yaml(path / layout.SEQUENCE)["summary"]
+    assert int(summ["events_by_source"].get("-1", 0)) > 0  # scene-edge events
+    assert summ["scene_sampling"]["keyframes"] >= 2
+    inside, n = _centres_inside_boxes(path)
+    assert n > 0 and inside == n
+
+
+def test_moving_generation_is_window_independent():
+    cfg = resolve_config("dynamic", "medium", 600.0, 0.006, 1, overrides=["frame_camera.enabled=false"])
+    a = SequenceGenerator(cfg)
+    b = SequenceGenerator(resolve_config("dynamic", "medium", 600.0, 0.006, 1,
+                                         overrides=["frame_camera.enabled=false", "window_us=2000"]))
+    ev_a = a.step(a.t_end_us).events
+    ev_b = np.concatenate([b.step().events for _ in range(3)])
+    assert a.done and b.done and len(ev_a) > 0 and np.array_equal(ev_a, ev_b)
+    assert np.array_equal(a.gt_poses()[1], b.gt_poses()[1])

@@ -3,7 +3,7 @@
   <compiler texturedir="../assets"/>
   <asset>
     <texture name="floor_tiles" type="2d" builtin="checker" width="512" height="512"
-             rgb1="0.42 0.42 0.40" rgb2="0.30 0.30 0.29" mark="edge" markrgb="0.18 0.18 0.18"/>
+             rgb1="0.40 0.40 0.38" rgb2="0.35 0.35 0.34" mark="edge" markrgb="0.30 0.30 0.29"/>
     <texture name="aruco_a1" type="2d" file="aruco_a1.png"/>
     <texture name="aprilgrid" type="2d" file="aprilgrid.png"/>
     <texture name="poster_stripes" type="2d" builtin="checker" width="256" height="256"
