@@ -22,12 +22,16 @@ the synthesis window.
 
 **Intermediate samples** (``intermediate``):
 
-* ``"warp"`` (default): the pixels that can change between the two keyframes (where their log values
-  differ by more than ``change_eps_log``, dilated by ``dilate_px``) are backward-warped with depth from
-  both keyframes to the sample's camera pose (:func:`evlc_sim.kernels.warp.warp_pixels`: a fixed-point
-  search for the visible surface, the nearer surface winning where the two keyframes disagree, a time
-  blend where they agree); the other pixels keep the earlier keyframe's value and step to the later one
-  at the keyframe (a step below ``change_eps_log``).
+* ``"warp"`` (default): only the pixels that can change between the two keyframes (where their log
+  values differ by more than ``change_eps_log``, dilated by ``dilate_px``) are recomputed; the others keep
+  the earlier keyframe's value and step to the later one at the keyframe (a step below
+  ``change_eps_log``). Of the changed pixels, those on smooth depth get exact depth-based correspondences
+  between the two keyframes once per keyframe pair and move along them linearly in time at each sample,
+  blending the two keyframes (:func:`evlc_sim.kernels.warp.interpolate_samples`: two bilinear lookups per
+  pixel); those within the keyframe motion of a depth discontinuity, where the visible surface and its
+  flow change, are backward-warped with depth from both keyframes to the sample's camera pose at every
+  sample (:func:`evlc_sim.kernels.warp.warp_pixels`: a fixed-point search for the visible surface, the
+  nearer surface winning where the two keyframes disagree).
 * ``"render"``: every sample is rendered (exact, slow: the brute-force reference).
 * ``"interpolate"``: samples are the log-linear blend of the two keyframes (what the sensor would do with
   keyframes alone; cheapest, its timing error grows with ``keyframe_px``).
@@ -206,7 +210,8 @@ class SceneSampler:
         self.calib = calib
         self.W, self.H = calib.width, calib.height
         self._rays = None
-        self.stats = {"keyframes": 0, "samples": 0, "warped_pixels": 0, "fallback_pixels": 0,
+        self.stats = {"keyframes": 0, "samples": 0, "warped_pixels": 0, "warped_at_depth_edges": 0,
+                      "fallback_pixels": 0,
                       "render_s": 0.0, "warp_s": 0.0}
         self._ka = self._keyframe(0)
         self._kb: _Keyframe | None = None
@@ -287,29 +292,67 @@ class SceneSampler:
             return np.exp((1 - alpha) * np.log(ka.lux + e) + alpha * np.log(kb.lux + e)) - e
         w0 = time.perf_counter()
         if self._active is None:
-            self._active = self._active_pixels(ka, kb)
-        pix = self._active
+            self._active = self._prepare_pair(ka, kb)
+        smooth, qa, oka, qb, okb, edge = self._active
         out = ka.lux.copy()
-        if len(pix):
-            if self._rays is None:
-                self._rays = np.ascontiguousarray(undistorted_rays(self.calib).reshape(-1, 2))
-            c = self.calib
+        c = self.calib
+        if len(smooth):
+            vals = np.empty(len(smooth))
+            nf = kw.interpolate_samples(smooth, self.W, self.H, qa, oka, ka.lux, qb, okb, kb.lux, float(alpha), vals)
+            out[smooth] = vals
+            self.stats["fallback_pixels"] += int(nf)
+        if len(edge):
             T_t = self.cam_pose(t)
             T_tw = invert(T_t)
-            vals = np.empty(len(pix))
+            vals = np.empty(len(edge))
             nf = kw.warp_pixels(
-                pix, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array,
+                edge, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array,
                 ka.lux, ka.depth, invert(ka.T_world_cam) @ T_t, T_tw @ ka.T_world_cam,
                 kb.lux, kb.depth, invert(kb.T_world_cam) @ T_t, T_tw @ kb.T_world_cam,
                 float(alpha), self.cfg.warp_iterations, self.cfg.warp_max_err_px, self.cfg.depth_tol_frac, vals)
-            out[pix] = vals
-            self.stats["warped_pixels"] += len(pix)
+            out[edge] = vals
             self.stats["fallback_pixels"] += int(nf)
+        self.stats["warped_pixels"] += len(smooth) + len(edge)
+        self.stats["warped_at_depth_edges"] += len(edge)
         self.stats["warp_s"] += time.perf_counter() - w0
         return out
 
+    def _prepare_pair(self, ka: _Keyframe, kb: _Keyframe):
+        """Split the active pixels of a keyframe pair into smooth-depth and depth-edge pixels.
+
+        Smooth pixels get their keyframe-to-keyframe correspondences once (the flow is locally uniform, so
+        a sample moves along them linearly); pixels within the keyframe motion of a depth discontinuity
+        (where the surface seen, and so its flow, changes) are backward-warped at every sample.
+        """
+        import cv2
+
+        pix = self._active_pixels(ka, kb)
+        if self._rays is None:
+            self._rays = np.ascontiguousarray(undistorted_rays(self.calib).reshape(-1, 2))
+        k3 = np.ones((3, 3), np.uint8)
+        edge_mask = np.zeros((self.H, self.W), np.uint8)
+        for k in (ka, kb):
+            z = np.where(np.isfinite(k.view.depth_m), k.view.depth_m, 1e6).astype(np.float32)
+            jump = cv2.dilate(z, k3) - cv2.erode(z, k3) > self.cfg.depth_tol_frac * z
+            edge_mask |= jump.astype(np.uint8)
+        motion = max(ka.flow_px_s, kb.flow_px_s) * (kb.t_us - ka.t_us) * 1e-6
+        r = int(math.ceil(motion)) + 1
+        edge_mask = cv2.dilate(edge_mask, np.ones((2 * r + 1, 2 * r + 1), np.uint8)).ravel().astype(bool)
+        at_edge = edge_mask[pix]
+        smooth, edge = pix[~at_edge], pix[at_edge]
+        c = self.calib
+        n = len(smooth)
+        qa, qb = np.empty((n, 2)), np.empty((n, 2))
+        oka, okb = np.empty(n, np.bool_), np.empty(n, np.bool_)
+        tol = self.cfg.depth_tol_frac
+        kw.correspondences(smooth, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array, kb.depth,
+                           invert(ka.T_world_cam) @ kb.T_world_cam, ka.depth, 0.0, tol, qa, oka)
+        kw.correspondences(smooth, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array, ka.depth,
+                           invert(kb.T_world_cam) @ ka.T_world_cam, kb.depth, 0.0, tol, qb, okb)
+        return smooth, qa, oka, qb, okb, edge
+
     def _active_pixels(self, ka: _Keyframe, kb: _Keyframe) -> np.ndarray:
-        """Pixels whose value can change between two keyframes (changed, dilated by the motion)."""
+        """Pixels whose value can change between two keyframes (changed, dilated by ``dilate_px``)."""
         import cv2
 
         e = 1e-3
