@@ -139,6 +139,7 @@ class RawFile(EventSource):
         self._decode = K.decode_evt3 if self.evt == "3.0" else K.decode_evt2
         self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
         self._buf: np.ndarray | None = None
+        self._tbuf: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._load_index(progress)
         self.notes.append(f"Prophesee RAW, EVT {self.evt}, {self.n_words:,} words"
                           + (f", plugin {self.header['plugin_name']}" if "plugin_name" in self.header else ""))
@@ -163,17 +164,28 @@ class RawFile(EventSource):
             raise EvlcError(f"{self.path}: cannot read ({exc})") from None
         return np.frombuffer(buf[: len(buf) - len(buf) % self._wdt.itemsize], self._wdt)
 
-    def _decode_words(self, words: np.ndarray, state: np.ndarray):
-        """Decode up to :data:`SPAN_WORDS` words into the reused buffers; return copies of the outputs."""
-        if self._buf is None:
-            per_word = 12 if self.evt == "3.0" else 1
-            self._buf = np.empty(per_word * SPAN_WORDS + 12, EVENT_DTYPE)
+    def _decode_words(self, words: np.ndarray, state: np.ndarray, n_expected: int | None = None):
+        """Decode up to :data:`SPAN_WORDS` words.
+
+        Returns:
+            (events, triggers). With ``n_expected`` (the span's event count, known from the index) the
+            events are decoded straight into a new array of that size; without it, into a reused buffer
+            (a view, valid until the next call).
+        """
+        if self._tbuf is None:
             self._tbuf = (np.empty(SPAN_WORDS + 1, np.int64), np.empty(SPAN_WORDS + 1, np.uint8),
                           np.empty(SPAN_WORDS + 1, np.uint8))
+        if n_expected is not None:
+            out = np.empty(n_expected + 12, EVENT_DTYPE)  # the kernel keeps 12 slots of slack
+        else:
+            if self._buf is None:
+                self._buf = np.empty((12 if self.evt == "3.0" else 1) * SPAN_WORDS + 12, EVENT_DTYPE)
+            out = self._buf
         tt, tv, tid = self._tbuf
-        pos, n, m = self._decode(words, 0, len(words), state, self.width, self.height, self._buf, tt, tv, tid)
-        assert pos == len(words), "decode buffers are sized for a whole span"
-        return self._buf[:n].copy(), (tt[:m].copy(), tv[:m].copy(), tid[:m].copy())
+        pos, n, m = self._decode(words, 0, len(words), state, self.width, self.height, out, tt, tv, tid)
+        if pos != len(words) or (n_expected is not None and n != n_expected):
+            raise EvlcError(f"{self.path}: the file changed since it was indexed; open it again")
+        return out[:n], (tt[:m].copy(), tv[:m].copy(), tid[:m].copy())
 
     def _span(self, c: int) -> np.ndarray:
         """Decoded events of span ``c`` (cached, a few spans at a time)."""
@@ -181,8 +193,10 @@ class RawFile(EventSource):
             self._cache.move_to_end(c)
             return self._cache[c]
         w0 = int(self._cp_word[c])
-        w1 = int(self._cp_word[c + 1]) if c + 1 < len(self._cp_word) else self.n_words
-        ev, _ = self._decode_words(self._words(w0, w1), self._cp_state[c].copy())
+        last = c + 1 >= len(self._cp_word)
+        w1 = self.n_words if last else int(self._cp_word[c + 1])
+        n = (self.n_events if last else int(self._cp_events[c + 1])) - int(self._cp_events[c])
+        ev, _ = self._decode_words(self._words(w0, w1), self._cp_state[c].copy(), n)
         self._cache[c] = ev
         if len(self._cache) > 4:
             self._cache.popitem(last=False)
