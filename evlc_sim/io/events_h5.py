@@ -327,8 +327,8 @@ class EventsFile(EventSource):
         if self.native:
             return t
         if t.dtype.kind == "f":
-            return np.rint(t).astype(np.int64)
-        return t.astype(np.int64)
+            np.rint(t, out=t)
+        return t.astype(np.int64, copy=False)
 
     def close(self) -> None:
         """Close the file."""
@@ -374,8 +374,12 @@ class EventsFile(EventSource):
             keep = (x >= 0) & (y >= 0) & (x < self.width) & (y < self.height)
         out["x"] = x
         out["y"] = y
-        out["t"] = self._t_chunk(i0, i1)
-        out["p"] = self._field("p", i0, i1) > 0
+        t = self._field("t", i0, i1)
+        if t.dtype.kind == "f":
+            np.rint(t, out=t)
+        out["t"] = t
+        p = self._field("p", i0, i1)
+        out["p"] = p if p.dtype == np.bool_ else p > 0
         return out[keep] if self._filter else out
 
     def triggers(self) -> tuple[np.ndarray, np.ndarray]:
