@@ -248,7 +248,7 @@ def _ray_pixels(u: float, v: float, phi: float, s_from: float, s_to: float, half
 
 def footprint(
     uv: np.ndarray, total_lux: float, scene_lux: np.ndarray, width: int, height: int,
-    cfg: LedOpticsConfig, cutoff_log: float | None = None,
+    cfg: LedOpticsConfig, cutoff_log: float | None = None, e_floor_lux: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Pixels one LED lights and the illuminance it adds to each.
 
@@ -259,6 +259,8 @@ def footprint(
         width, height: image size.
         cfg: optics parameters.
         cutoff_log: smallest kept log change (default ``cfg.cutoff_log``).
+        e_floor_lux: darkest scene illuminance, which sizes the search square (default: the minimum of
+            ``scene_lux``; pass it when imaging many LEDs on one scene to compute it once).
 
     Returns:
         ``(pix, lux)``: (K,) int64 flat pixel indices and (K,) float64 added illuminance, K may be 0.
@@ -267,7 +269,9 @@ def footprint(
     if total_lux <= 0 or not np.all(np.isfinite(uv)):
         return np.zeros(0, np.int64), np.zeros(0)
     # Radius where the halo alone still exceeds the cut-off against a dark scene floor.
-    e_floor = max(float(np.min(scene_lux)) if scene_lux.size else 1.0, 1e-3)
+    if e_floor_lux is None:
+        e_floor_lux = scene_floor_lux(scene_lux)
+    e_floor = e_floor_lux
     need = (math.exp(cut) - 1.0) * e_floor
     a = cfg.halo_radius_px
     peak_halo = cfg.halo_fraction * total_lux * 0.5 / (math.pi * a * a)
@@ -294,6 +298,65 @@ def footprint(
     w = total_lux * psf_weights((pix % width) - u, (pix // width) - v, cfg)
     keep = np.log1p(w / scene_lux[pix]) >= cut
     return pix[keep].astype(np.int64), w[keep]
+
+
+def footprint_fast(
+    uv: np.ndarray, total_lux: float, scene_lux: np.ndarray, width: int, height: int,
+    cfg: LedOpticsConfig, cutoff_log: float | None = None, e_floor_lux: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`footprint` computed by a numba kernel (the same pixels; weights equal to rounding).
+
+    Same arguments and results as :func:`footprint`, which stays the readable reference.
+    """
+    from .kernels import emission as ke
+
+    cut = cfg.cutoff_log if cutoff_log is None else cutoff_log
+    if total_lux <= 0 or not np.all(np.isfinite(uv)):
+        return np.zeros(0, np.int64), np.zeros(0)
+    if e_floor_lux is None:
+        e_floor_lux = scene_floor_lux(scene_lux)
+    need = (math.exp(cut) - 1.0) * e_floor_lux
+    a = cfg.halo_radius_px
+    peak_halo = cfg.halo_fraction * total_lux * 0.5 / (math.pi * a * a)
+    r_halo = a * math.sqrt(max((peak_halo / need) ** (2 / 3) - 1, 0.0)) if peak_halo > need else 0.0
+    r = int(min(cfg.max_radius_px, max(4.0 * cfg.psf_sigma_px + 2, r_halo + 1)))
+    u, v = float(uv[0]), float(uv[1])
+    x0, x1 = max(int(math.floor(u)) - r, 0), min(int(math.floor(u)) + r + 1, width - 1)
+    y0, y1 = max(int(math.floor(v)) - r, 0), min(int(math.floor(v)) + r + 1, height - 1)
+    rays = [np.zeros(0, np.int64)]
+    length = streak_length_px(total_lux, need, cfg)
+    if length > r:
+        rays += [_ray_pixels(u, v, float(phi), r - 1.0, length + 1.0, 3.0 * cfg.streak_width_px, width, height)
+                 for phi in cfg.streak_angles_rad]
+    ray_pix = np.concatenate(rays)
+    cap = max(x1 - x0 + 1, 0) * max(y1 - y0 + 1, 0) + len(ray_pix)
+    out_pix = np.empty(cap, np.int64)
+    out_w = np.empty(cap, np.float64)
+    ang = cfg.streak_angles_rad if cfg.streak_share > 0 else np.zeros(0)
+    n = ke.footprint_kernel(u, v, float(total_lux), np.asarray(scene_lux, np.float64), width, height,
+                            x0, x1, y0, y1, ray_pix, float(cut), optics_params(cfg), np.cos(ang), np.sin(ang),
+                            out_pix, out_w)
+    return out_pix[:n].copy(), out_w[:n].copy()
+
+
+def optics_params(cfg: LedOpticsConfig) -> np.ndarray:
+    """The footprint kernel's parameter vector (:mod:`evlc_sim.kernels.emission` indices)."""
+    from .kernels import emission as ke
+
+    p = np.zeros(ke.N_OPTICS)
+    p[ke.O_SIGMA] = cfg.psf_sigma_px
+    p[ke.O_HALO_FRAC] = cfg.halo_fraction
+    p[ke.O_HALO_A] = cfg.halo_radius_px
+    p[ke.O_STREAK_SHARE] = cfg.streak_share
+    p[ke.O_STREAK_S0] = cfg.streak_scale_px
+    p[ke.O_STREAK_FALL] = cfg.streak_falloff
+    p[ke.O_STREAK_SIG] = cfg.streak_width_px
+    return p
+
+
+def scene_floor_lux(scene_lux: np.ndarray) -> float:
+    """The darkest scene illuminance (at least 1e-3 lux), which :func:`footprint` sizes its square by."""
+    return max(float(np.min(scene_lux)) if scene_lux.size else 1.0, 1e-3)
 
 
 def footprint_box(pix: np.ndarray, width: int) -> tuple[float, float, float, float] | None:

@@ -19,7 +19,7 @@ import numpy as np
 from . import __version__
 from .calibration import Calibration, CalibrationConfig, default_calibration
 from .config import from_dict, load_yaml, merge, parse_override, preset, to_dict, write_yaml
-from .emission import LedOpticsConfig, footprint, footprint_box, image_leds
+from .emission import LedOpticsConfig, footprint_box, footprint_fast, image_leds, scene_floor_lux
 from .errors import EvlcError
 from .events import EVENT_DTYPE, merge_time_sorted
 from .geometry import invert
@@ -289,8 +289,9 @@ class SequenceGenerator:
             scene_lux = self._scene_lux
         imgs = image_leds(self.scene.positions, self.scene.normals, T, cam, self.cfg.optics,
                           self._occluded(T, t_us))
-        fps = [footprint(imgs.uv[j], imgs.total_lux[j], scene_lux, cam.width, cam.height, self.cfg.optics,
-                         cutoff_log) for j in range(len(self.transmitters))]
+        e_floor = scene_floor_lux(scene_lux)
+        fps = [footprint_fast(imgs.uv[j], imgs.total_lux[j], scene_lux, cam.width, cam.height, self.cfg.optics,
+                              cutoff_log, e_floor) for j in range(len(self.transmitters))]
         return fps, scene_lux, imgs
 
     def _led_input_geometry(self, t_us: float, scene_lux: np.ndarray):

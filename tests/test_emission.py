@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from evlc_sim.emission import LedOpticsConfig, footprint, footprint_box, psf_weights, streak_weights
 from evlc_sim.generate import SequenceGenerator, resolve_config
@@ -98,3 +99,23 @@ def test_streak_pixels_fire_events():
     assert len(only) >= 30
     fired = np.isin(only, ev["y"].astype(np.int64) * W + ev["x"])
     assert fired.mean() > 0.9
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    u=st.floats(-1.5, 1280.5), v=st.floats(-1.5, 720.5), log_total=st.floats(2.0, 9.0),
+    lux=st.sampled_from([10.0, 600.0, 1200.0, 30000.0]), streaks=st.sampled_from([0, 4, 6]),
+    seed=st.integers(0, 2**31 - 1),
+)
+def test_footprint_kernel_equals_numpy_reference(u, v, log_total, lux, streaks, seed):
+    """footprint_fast (numba) gives footprint's pixels and weights (to rounding) on any LED image."""
+    from evlc_sim.emission import footprint_fast
+
+    cfg = dataclasses.replace(LedOpticsConfig(), streak_count=streaks)
+    rng = np.random.default_rng(seed)
+    scene = lux * rng.uniform(0.3, 1.0, 1280 * 720)
+    uv = np.array([u, v])
+    a = footprint(uv, 10.0 ** log_total, scene, 1280, 720, cfg)
+    b = footprint_fast(uv, 10.0 ** log_total, scene, 1280, 720, cfg)
+    assert np.array_equal(a[0], b[0])
+    assert np.allclose(a[1], b[1], rtol=1e-10, atol=0.0)
