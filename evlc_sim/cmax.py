@@ -35,9 +35,10 @@ import numpy as np
 
 from .calibration import CameraCalibration
 from .errors import EvlcError
+from .events import EVENT_DTYPE
 from .geometry import exp_so3
-from .kernels.cmax import (iwe_variance_grad_kernel, rotate_points_kernel, splat_gaussian_kernel,
-                           warp_flow_kernel, warp_rotation_kernel)
+from .kernels.cmax import (canvas_events_kernel, iwe_variance_grad_kernel, rotate_points_kernel,
+                           splat_gaussian_kernel, warp_flow_kernel, warp_rotation_kernel)
 
 Warp = Literal["flow", "rotation"]
 WARPS: tuple[str, ...] = ("flow", "rotation")
@@ -53,6 +54,9 @@ class CMaxConfig:
     Attributes:
         warp: motion model, "flow" (2-DOF) or "rotation" (3-DOF).
         sigma_px: standard deviation of the Gaussian that replaces the delta in the IWE (pixels).
+        truncate_sigmas: the Gaussian is cut (continuously, by subtracting its value there) at this many
+            sigmas: the footprint is ``2r+1`` pixels wide with ``r = round(truncate * sigma - 1/2)``; 2.5
+            (a 5 x 5 footprint at sigma = 1) costs half of 3.5 (7 x 7) per event.
         max_events: events used per window (every k-th event when there are more).
         max_iter: Newton-CG iteration cap.
         xtol: Newton-CG convergence on the summed update, in pixels of event displacement (the solver
@@ -63,13 +67,20 @@ class CMaxConfig:
 
     warp: Warp = "flow"
     sigma_px: float = 1.0
-    max_events: int = 3000
+    truncate_sigmas: float = 2.5
+    max_events: int = 2000
     max_iter: int = 50
-    xtol: float = 1e-2
-    hessp_step: float = 1e-3
+    xtol: float = 0.1
+    hessp_step: float = 0.05
     min_events: int = 50
 
+    @property
+    def footprint_radius_px(self) -> int:
+        return max(1, int(round(self.truncate_sigmas * self.sigma_px - 0.5)))
+
     def __post_init__(self) -> None:
+        if not 1.5 <= self.truncate_sigmas <= 5:
+            raise ValueError(f"truncate_sigmas must be in [1.5, 5], got {self.truncate_sigmas}")
         if self.warp not in WARPS:
             raise ValueError(f"warp must be one of {', '.join(WARPS)}, got {self.warp!r}")
         if not 0.2 <= self.sigma_px <= 5:
@@ -147,14 +158,14 @@ class BearingTable:
     def __init__(self, cam: CameraCalibration) -> None:
         self.cam = cam
         xs, ys = np.meshgrid(np.arange(cam.width, dtype=np.float64), np.arange(cam.height, dtype=np.float64))
-        und = cam.undistort(np.stack([xs.ravel(), ys.ravel()], axis=1))
-        self.bx = np.ascontiguousarray(und[:, 0])
-        self.by = np.ascontiguousarray(und[:, 1])
+        #: (H*W, 2) float64 interleaved (x/z, y/z), so that one look-up touches one cache line
+        self.table = np.ascontiguousarray(cam.undistort(np.stack([xs.ravel(), ys.ravel()], axis=1)))
 
     def lookup(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(N,) integer pixels -> (N,) float64 normalised coordinates ``(x/z, y/z)``."""
         i = y.astype(np.int64) * self.cam.width + x.astype(np.int64)
-        return self.bx[i], self.by[i]
+        b = self.table[i]
+        return np.ascontiguousarray(b[:, 0]), np.ascontiguousarray(b[:, 1])
 
 
 class ContrastMaximizer:
@@ -242,11 +253,12 @@ class ContrastMaximizer:
         grad = np.empty(self.n_params)
         ox, oy = self._origin
         n = len(xw)
-        nt = 2 * int(np.ceil(3.0 * self.cfg.sigma_px)) + 1
+        r = self.cfg.footprint_radius_px
+        nt = 2 * r + 1
         if self._work.shape[1] < n or self._work.shape[2] < nt:
             self._work = np.empty((4, max(n, self.cfg.max_events), nt))
             self._foot = np.empty((2, self._work.shape[1]), np.int64)
-        var = iwe_variance_grad_kernel(xw, yw, jac, self.cfg.sigma_px, self.area, self._img, ox, oy, grad,
+        var = iwe_variance_grad_kernel(xw, yw, jac, self.cfg.sigma_px, r, self.area, self._img, ox, oy, grad,
                                        self._work, self._foot)
         return float(var), grad
 
@@ -254,7 +266,7 @@ class ContrastMaximizer:
         """The image of warped events on the sensor grid, (height, width) float64 (for display)."""
         xw, yw, _ = self.warp(theta, win)
         img = np.zeros((self.cam.height, self.cam.width))
-        splat_gaussian_kernel(xw, yw, self.cfg.sigma_px, img, 0, 0)
+        splat_gaussian_kernel(xw, yw, self.cfg.sigma_px, self.cfg.footprint_radius_px, img, 0, 0)
         return img
 
     # -- estimation ------------------------------------------------------------------------------------
@@ -320,18 +332,27 @@ class ContrastMaximizer:
             _, g1 = self.objective((z + (h / norm) * p) / pscale, win)
             return (-g1 * fscale / pscale - g0) * (norm / h)
 
-        out = minimize(fg, start * pscale, jac=True, hessp=hessp, method="Newton-CG",
-                       options={"maxiter": self.cfg.max_iter, "xtol": self.cfg.xtol})
-        theta = np.asarray(out.x, np.float64) / pscale
-        var = -float(out.fun) / fscale
-        if var < best:  # never return something worse than the start
-            theta, var = start, best
+        # Already converged (a warm start on steady motion)? The Newton step along the gradient, with the
+        # curvature measured there, is below xtol: then the solver's line search would only fail slowly.
+        z0 = start * pscale
+        g = fg(z0)[1]
+        curv = float(g @ hessp(z0, g))
+        if curv > 0 and float(g @ g) / curv * float(np.abs(g).sum()) < self.cfg.xtol:
+            theta, var, nit, ok, msg = start, best, 0, True, "converged at the start"
+        else:
+            out = minimize(fg, z0, jac=True, hessp=hessp, method="Newton-CG",
+                           options={"maxiter": self.cfg.max_iter, "xtol": self.cfg.xtol})
+            theta = np.asarray(out.x, np.float64) / pscale
+            var = -float(out.fun) / fscale
+            nit, ok, msg = int(out.nit), bool(out.success), str(out.message)
+            if var < best:  # never return something worse than the start
+                theta, var = start, best
         res.theta = theta
         res.variance = var
-        res.n_iter = int(out.nit)
+        res.n_iter = nit
         res.n_eval = n_eval[0]
-        res.success = bool(out.success) or var > var0
-        res.message = str(out.message)
+        res.success = ok or var > var0
+        res.message = msg
         self._prev = theta.copy()
         res.wall_ms = (time.perf_counter() - tic) * 1e3
         return res
@@ -365,6 +386,8 @@ class MotionCompensator:
         self._theta = np.zeros(N_PARAMS[warp])
         self._t0 = 0
         self._T = 1
+        self._out = np.empty(0, EVENT_DTYPE)
+        self._empty = np.zeros((1, 2))
 
     @property
     def bearings(self) -> BearingTable:
@@ -398,6 +421,23 @@ class MotionCompensator:
         rotate_points_kernel(bx, by, np.asarray(t_us, np.int64), self._t0, self._T, th[0], th[1], th[2], 25,
                              self.R, c.fx, c.fy, c.cx + m, c.cy + m, xr, yr)
         return xr, yr
+
+    def warp_events(self, ev: np.ndarray) -> np.ndarray:
+        """The current window's events (time-sorted :data:`EVENT_DTYPE`) on the canvas grid (rounded).
+
+        Events that leave the canvas are dropped; the order is kept, so the output is time-sorted.
+        """
+        if len(self._out) < len(ev):
+            self._out = np.empty(max(len(ev), 2 * len(self._out)), EVENT_DTYPE)
+        c = self.cam
+        th = np.zeros(3)
+        th[: len(self._theta)] = self._theta
+        rot = self.warp == "rotation"
+        lut = self.bearings.table if rot else self._empty
+        n = canvas_events_kernel(ev, rot, lut, c.width, self._t0, self._T, th[0], th[1], th[2],
+                                 float(self.offset[0]), float(self.offset[1]), self.R, 25, c.fx, c.fy, c.cx, c.cy,
+                                 self.margin, self.width, self.height, self._out)
+        return self._out[:n]
 
     def to_sensor(self, u: np.ndarray, v: np.ndarray, t_us: int) -> tuple[np.ndarray, np.ndarray]:
         """Canvas coordinates to (distorted) sensor pixels at time ``t_us`` of the current window."""

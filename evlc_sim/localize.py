@@ -34,7 +34,6 @@ from .config import to_dict
 from .decoder import DecoderConfig, TimeMapDecoder, detect_num_bits
 from .detection import DetectionConfig, detect_leds
 from .errors import EvlcError
-from .events import EVENT_DTYPE
 from .io.sequence import Sequence
 from .metrics import box_hits, location_errors, summarize_frames
 from .pose import estimate_pose
@@ -220,15 +219,7 @@ def localize_sequence(seq: Sequence, cfg: LocalizeConfig | None = None, *, progr
                 move = comp.reanchor_decoder(dec, t_prev + 1)
                 if len(buf.id):
                     buf.u, buf.v = move(buf.u, buf.v)
-            u, v = comp.to_canvas(ev["x"], ev["y"], ev["t"])
-            ui = np.floor(u + 0.5)
-            vi = np.floor(v + 0.5)
-            inside = (ui >= 0) & (ui < comp.width) & (vi >= 0) & (vi < comp.height)
-            wev = np.empty(int(inside.sum()), EVENT_DTYPE)
-            wev["x"] = ui[inside]
-            wev["y"] = vi[inside]
-            wev["t"] = ev["t"][inside]
-            wev["p"] = ev["p"][inside]
+            wev = comp.warp_events(ev)
         else:
             wev = ev
         # decode in chunks ending at the ON triggers inside the interval

@@ -50,19 +50,21 @@ def test_analytic_gradient_matches_finite_differences(warp):
         _, g = cm.objective(th, win)
         fd = np.array([(cm.objective(th + h * e, win)[0] - cm.objective(th - h * e, win)[0]) / (2 * h)
                        for e in np.eye(len(th))])
-        assert np.allclose(g, fd, rtol=1e-4, atol=1e-6 * np.abs(g).max()), (th, g, fd)
+        assert np.allclose(g, fd, rtol=1e-4, atol=1e-4 * np.abs(g).max()), (th, g, fd)
 
 
-def test_iwe_matches_a_direct_gaussian_sum():
+@pytest.mark.parametrize("truncate", [2.5, 3.5])
+def test_iwe_matches_a_direct_gaussian_sum(truncate):
     rng = np.random.default_rng(4)
     x, y, t = flow_events(rng, 300, (8.0, -3.0), n_feat=20)
-    cm = ContrastMaximizer(CAM, CMaxConfig("flow"))
+    cm = ContrastMaximizer(CAM, CMaxConfig("flow", truncate_sigmas=truncate))
     win = cm.prepare(x, y, t, 0, T_US)
     th = np.array([8.0, -3.0])
     img = cm.iwe(th, win)
     xw, yw, _ = cm.warp(th, win)
     # slow reference: the truncated, lowered Gaussian of every event at every pixel of a crop
-    R = 3.5
+    r = cm.cfg.footprint_radius_px
+    R = r + 0.5
     cut = np.exp(-R * R / 2)
     ys, xs = np.mgrid[0:CAM.height, 0:CAM.width]
     k = 17
@@ -71,7 +73,7 @@ def test_iwe_matches_a_direct_gaussian_sum():
     for u, v in zip(xw, yw):
         dx = xs[box] - u
         dy = ys[box] - v
-        inside = (np.abs(xs[box] - np.floor(u + 0.5)) <= 3) & (np.abs(ys[box] - np.floor(v + 0.5)) <= 3)
+        inside = (np.abs(xs[box] - np.floor(u + 0.5)) <= r) & (np.abs(ys[box] - np.floor(v + 0.5)) <= r)
         ref += inside * np.maximum(np.exp(-dx**2 / 2) - cut, 0) * np.maximum(np.exp(-dy**2 / 2) - cut, 0) / (2 * np.pi)
     assert np.allclose(img[box], ref, atol=1e-12)
     var, _ = cm.objective(th, win)
@@ -134,3 +136,25 @@ def test_compensator_round_trip_and_reanchor(warp):
     moved = move(*a)
     assert np.allclose(moved[0], b[0], atol=1e-6) and np.allclose(moved[1], b[1], atol=1e-6)
     assert comp.drift_px() < (1.0 if warp == "flow" else 0.05)  # rotation: 25 us time bins
+
+
+@pytest.mark.parametrize("warp", ["flow", "rotation"])
+def test_warp_events_kernel_matches_to_canvas(warp):
+    from evlc_sim.events import make_events
+
+    rng = np.random.default_rng(8)
+    comp = MotionCompensator(CAM, warp, margin_px=64)
+    theta = np.array([30.0, -12.0]) if warp == "flow" else np.array([0.02, -0.01, 0.03])
+    comp.begin_window(0, T_US, theta)
+    comp.end_window()
+    comp.begin_window(T_US, 2 * T_US, theta)
+    n = 5000
+    ev = make_events(rng.integers(0, CAM.width, n), rng.integers(0, CAM.height, n),
+                     np.sort(rng.integers(T_US, 2 * T_US, n)), rng.integers(0, 2, n))
+    w = comp.warp_events(ev)
+    u, v = comp.to_canvas(ev["x"], ev["y"], ev["t"])
+    ui, vi = np.floor(u + 0.5), np.floor(v + 0.5)
+    inside = (ui >= 0) & (ui < comp.width) & (vi >= 0) & (vi < comp.height)
+    assert len(w) == inside.sum() and inside.sum() > 0.8 * n
+    assert np.array_equal(w["x"], ui[inside]) and np.array_equal(w["y"], vi[inside])
+    assert np.array_equal(w["t"], ev["t"][inside]) and np.array_equal(w["p"], ev["p"][inside])

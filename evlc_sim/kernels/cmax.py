@@ -2,7 +2,8 @@
 
 The image of warped events (IWE) is the paper's: every warped event adds a sampled Gaussian
 ``N(p; x'_k, sigma^2 I)`` (sigma = 1 px) to the pixels ``p`` of a (2r+1)^2 footprint around
-``round(x'_k)``, r = ceil(3 sigma), lowered by its value at the footprint's edge so that it is continuous. The objective is the variance of the IWE over a canvas of ``area``
+``round(x'_k)`` (r = 2 by default, see :class:`evlc_sim.cmax.CMaxConfig`), lowered by its value at the
+footprint's edge so that it is continuous. The objective is the variance of the IWE over a canvas of ``area``
 pixels (the sensor), ``var = sum(I^2) / area - mu^2`` with ``mu = sum(I) / area``; pixels outside the
 footprints are zero and need no work, so every pass costs O(events x footprint), not O(image).
 
@@ -198,18 +199,19 @@ def _weights(u, c0, nt, inv2s2, e_step, cut, g, e):
 
 
 @njit
-def iwe_variance_grad_kernel(xw, yw, jac, sigma, area, img, ox, oy, grad, work, foot):
+def iwe_variance_grad_kernel(xw, yw, jac, sigma, r, area, img, ox, oy, grad, work, foot):
     """Variance of the Gaussian IWE and its gradient with respect to the warp parameters.
 
     Each event's weight at pixel p is ``w(p_x - x') w(p_y - y') / (2 pi sigma^2)`` with
     ``w(d) = exp(-d^2 / (2 sigma^2)) - exp(-R^2 / (2 sigma^2))`` on the footprint ``|d| <= R``,
-    ``R = r + 1/2``, ``r = ceil(3 sigma)`` (a Gaussian lowered by 0.2 % of its peak so that the IWE, and so
-    the objective, is continuous in the warp parameters).
+    ``R = r + 1/2`` (a Gaussian lowered by its value at R, 4 % of its peak at R = 2.5 sigma, 0.2 % at 3.5
+    sigma, so that the IWE, and so the objective, is continuous in the warp parameters).
 
     Args:
         xw, yw: (N,) float64 warped coordinates (pixels).
         jac: (N, 2, D) float64 ``d (x', y') / d theta``.
         sigma: Gaussian standard deviation in pixels (the paper's epsilon).
+        r: footprint half-width in pixels (the footprint is (2r+1)^2 pixels around round(x')).
         area: canvas area in pixels for the variance (the sensor's width x height).
         img: (Hc, Wc) float64 zeroed canvas; pixel (r, c) is image pixel (oy + r, ox + c).
         ox, oy: canvas origin.
@@ -220,7 +222,6 @@ def iwe_variance_grad_kernel(xw, yw, jac, sigma, area, img, ox, oy, grad, work, 
     Returns:
         The variance (pixels are in events per pixel).
     """
-    r = int(math.ceil(3.0 * sigma))
     nt = 2 * r + 1
     inv2s2 = 1.0 / (2.0 * sigma * sigma)
     inv_s2 = 1.0 / (sigma * sigma)
@@ -302,9 +303,8 @@ def iwe_variance_grad_kernel(xw, yw, jac, sigma, area, img, ox, oy, grad, work, 
 
 
 @njit
-def splat_gaussian_kernel(xw, yw, sigma, img, ox, oy):
+def splat_gaussian_kernel(xw, yw, sigma, r, img, ox, oy):
     """Accumulate the IWE of :func:`iwe_variance_grad_kernel` into ``img`` (not zeroed afterwards)."""
-    r = int(math.ceil(3.0 * sigma))
     nt = 2 * r + 1
     inv2s2 = 1.0 / (2.0 * sigma * sigma)
     e_step = math.exp(-2.0 * inv2s2)
@@ -327,3 +327,72 @@ def splat_gaussian_kernel(xw, yw, sigma, img, ox, oy):
         for b in range(nt):
             for a in range(nt):
                 img[r0 + b, c0 + a] += gy[b] * gx[a] * norm
+
+
+@njit
+def canvas_events_kernel(ev, rotation, lut, sensor_w, t0_us, window_us, th0, th1, th2, off_x, off_y,
+                         R_anchor, bin_us, fx, fy, cx, cy, margin, canvas_w, canvas_h, out):
+    """Motion-compensate a window's events onto the stabilised canvas (rounded to canvas pixels).
+
+    Flow (``rotation`` False): ``u = x - (off + s * theta) + margin`` with ``s = (t - t0) / window``.
+    Rotation: ``u = pi_K(R_anchor exp(s omega^) b(x)) + margin`` with ``b`` from the bearing look-up
+    table and the rotation recomputed once per ``bin_us`` (events are time-sorted).
+
+    Args:
+        ev: (N,) structured events (x, y, t, p), time-sorted.
+        rotation: True for the rotation warp.
+        lut: (W*H, 2) float64 undistorted normalised coordinates per sensor pixel (rotation).
+        sensor_w: sensor width (LUT index = y * sensor_w + x).
+        t0_us, window_us: the window start and length.
+        th0, th1, th2: flow (th0, th1) in px per window, or angular velocity in rad per window.
+        off_x, off_y: integrated flow at the window start (flow).
+        R_anchor: (3, 3) integrated rotation at the window start (rotation).
+        bin_us: rotation cache bin.
+        fx, fy, cx, cy: pinhole of the rotation canvas (without the margin).
+        margin: canvas margin in pixels.
+        canvas_w, canvas_h: canvas size.
+        out: (>= N,) structured output events; x, y are canvas pixels.
+
+    Returns:
+        Number of events written (events that leave the canvas are dropped; order is kept).
+    """
+    E = np.empty((3, 3))
+    R = np.empty((3, 3))
+    cur_bin = np.int64(-1) << 62
+    m = 0
+    for k in range(ev.shape[0]):
+        e = ev[k]
+        s = (e.t - t0_us) / window_us
+        if not rotation:
+            u = e.x - (off_x + s * th0) + margin
+            v = e.y - (off_y + s * th1) + margin
+        else:
+            bn = (e.t - t0_us) // bin_us
+            if bn != cur_bin:
+                cur_bin = bn
+                sb = ((bn + 0.5) * bin_us) / window_us
+                _rodrigues(sb * th0, sb * th1, sb * th2, E)
+                for i in range(3):
+                    for j in range(3):
+                        R[i, j] = R_anchor[i, 0] * E[0, j] + R_anchor[i, 1] * E[1, j] + R_anchor[i, 2] * E[2, j]
+            li = np.int64(e.y) * sensor_w + np.int64(e.x)
+            bx = lut[li, 0]
+            by = lut[li, 1]
+            X = R[0, 0] * bx + R[0, 1] * by + R[0, 2]
+            Y = R[1, 0] * bx + R[1, 1] * by + R[1, 2]
+            Z = R[2, 0] * bx + R[2, 1] * by + R[2, 2]
+            if Z < 1e-6:
+                continue
+            u = fx * X / Z + cx + margin
+            v = fy * Y / Z + cy + margin
+        ui = math.floor(u + 0.5)
+        vi = math.floor(v + 0.5)
+        if ui < 0 or vi < 0 or ui >= canvas_w or vi >= canvas_h:
+            continue
+        o = out[m]
+        o.x = np.uint16(ui)
+        o.y = np.uint16(vi)
+        o.t = e.t
+        o.p = e.p
+        m += 1
+    return m
