@@ -322,7 +322,7 @@ class SensorModel:
                                      self.th_off_px, self.params, self.key, t0_us)
                 self._scene_started = True
             m = kp.select_scene_pixels(np.asarray(scene_lux, np.float64), np.asarray(scene_end, np.float64),
-                                       self.st_blo, self.st_bhi, self.st_t, mark, self._sel)
+                                       self.st_blo, self.st_bhi, mark, self._sel)
             extra.append(self._sel[:m].copy())
         self._scene_ref = scene_end
         mark[inp.pix] = False

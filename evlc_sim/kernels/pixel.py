@@ -548,13 +548,12 @@ def pixel_window_kernel(
 
 
 @njit
-def select_scene_pixels(e0, e1, st_blo, st_bhi, st_t, is_led, out):
+def select_scene_pixels(e0, e1, st_blo, st_bhi, is_led, out):
     """Pixels a new scene interval must visit: never touched, or their scene leaves their visit band.
 
     Args:
         e0, e1: (H*W,) scene illuminance at the interval ends (lux).
-        st_blo, st_bhi: (H*W,) visit bands (lux), see :func:`visit_band`.
-        st_t: (H*W,) state times (NaN = never touched).
+        st_blo, st_bhi: (H*W,) visit bands (lux), see :func:`visit_band` (empty for untouched pixels).
         is_led: (H*W,) bool, pixels already listed (LEDs, pending crossings): not repeated.
         out: (H*W,) int64 output buffer.
 
@@ -567,7 +566,8 @@ def select_scene_pixels(e0, e1, st_blo, st_bhi, st_t, is_led, out):
             continue
         lo = st_blo[i]
         hi = st_bhi[i]
-        if (math.isnan(st_t[i]) or e0[i] < lo or e0[i] > hi or e1[i] < lo or e1[i] > hi):
+        # Untouched pixels have the empty band (inf, -inf), so they are always listed.
+        if e1[i] < lo or e1[i] > hi or e0[i] < lo or e0[i] > hi:
             out[n] = i
             n += 1
     return n
