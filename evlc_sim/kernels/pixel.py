@@ -206,6 +206,8 @@ def advance_state(v0, r0, L0, s, k1, k2, u):
 @njit
 def v_at(v0, L0, s, k1, u):
     """Photoreceptor level after u microseconds of the input ``L0 + s u``."""
+    if s == 0.0:
+        return L0 + (v0 - L0) * math.exp(-k1 * u)
     return L0 - s / k1 + s * u + (v0 - L0 + s / k1) * math.exp(-k1 * u)
 
 
