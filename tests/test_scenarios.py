@@ -209,3 +209,25 @@ def test_moving_generation_is_window_independent():
     ev_b = np.concatenate([b.step().events for _ in range(3)])
     assert a.done and b.done and len(ev_a) > 0 and np.array_equal(ev_a, ev_b)
     assert np.array_equal(a.gt_poses()[1], b.gt_poses()[1])
+
+
+def test_aruco_in_generated_frames_bright_still_vs_dim_moving(static_sequence, tmp_path):
+    """Through the writer and the MPEG-4 video: the static 1200-lux frames show the board, a 10-lux
+    hand-held translation 3.5 m from it does not."""
+    import cv2
+
+    from evlc_sim.frame_camera import read_frames
+
+    det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_6X6_250))
+
+    def count(img):
+        ids = det.detectMarkers(img)[1]
+        return 0 if ids is None else len(ids)
+
+    still = read_frames(static_sequence / layout.FRAMES_MP4)
+    assert min(count(f) for f in still) >= 20  # the board is partly outside the view (aimed at the AprilGrid)
+    out = tmp_path / "dim"
+    write_sequence(resolve_config(config_file=configs_dir() / "scenarios" / "translation-xyz-low-600.yaml",
+                                  lux=10.0, duration_s=0.03, seed=0), out)
+    dim = read_frames(out / layout.FRAMES_MP4)
+    assert len(dim) >= 1 and max(count(f) for f in dim) == 0
