@@ -243,6 +243,7 @@ class CameraRenderer:
                 f"{model.vis.global_.offheight} of scene {scene.name}; add "
                 f'<visual><global offwidth="{W}" offheight="{H}"/></visual> to it'
             )
+        check_intrinsics(calib)
         self.cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if self.cam_id < 0:
             raise EvlcError(f"scene {scene.name} has no camera named {camera!r}")
@@ -396,3 +397,16 @@ def _distortion_map(calib: CameraCalibration):
     map_x = (f * rays[..., 0] + cx).astype(np.float32)
     map_y = (f * rays[..., 1] + cy).astype(np.float32)
     return f, map_x, map_y
+
+
+def check_intrinsics(calib: CameraCalibration) -> None:
+    """Raise EvlcError when MuJoCo cannot render the calibration (non-square pixels, off-centre point).
+
+    MuJoCo cameras have square pixels and the principal point at the image centre; the lens distortion is
+    applied afterwards by the remap, so any OpenCV distortion is fine.
+    """
+    if abs(calib.fx - calib.fy) > 1e-6 * calib.fx:
+        raise EvlcError(f"rendering needs square pixels (fx == fy), got fx={calib.fx}, fy={calib.fy}")
+    if abs(calib.cx - (calib.width - 1) / 2) > 1e-6 or abs(calib.cy - (calib.height - 1) / 2) > 1e-6:
+        raise EvlcError(f"rendering needs the principal point at the image centre ({(calib.width - 1) / 2}, "
+                        f"{(calib.height - 1) / 2}), got ({calib.cx}, {calib.cy})")

@@ -49,7 +49,6 @@ from typing import Callable, Literal
 import numpy as np
 
 from .calibration import CameraCalibration
-from .errors import EvlcError
 from .geometry import invert
 from .kernels import warp as kw
 from .mjscene import CameraRenderer, RenderedView, undistorted_rays
@@ -60,7 +59,8 @@ class SceneEventsConfig:
     """Scene-edge events: sampling of the rendered scene.
 
     Attributes:
-        enabled: render the scene while the camera moves (False: the first render is kept constant).
+        enabled: render the scene while the camera moves (False: the first render is kept for the whole
+            sequence, scene and LED occlusion included: a cheap LED-only mode, wrong for occlusion).
         max_px_per_sample: largest image motion between two scene samples (pixels).
         keyframe_px: largest image motion between two rendered keyframes (pixels; ``"warp"`` and
             ``"interpolate"``).
@@ -362,11 +362,3 @@ class SceneSampler:
         r = self.cfg.dilate_px
         mask = cv2.dilate(d.reshape(self.H, self.W).astype(np.uint8), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
         return np.flatnonzero(mask.ravel()).astype(np.int64)
-
-
-def check_intrinsics(calib: CameraCalibration) -> None:
-    """Raise EvlcError when the calibration cannot be rendered (non-square pixels, off-centre point)."""
-    if abs(calib.fx - calib.fy) > 1e-6 * calib.fx:
-        raise EvlcError(f"rendering needs square pixels (fx == fy), got fx={calib.fx}, fy={calib.fy}")
-    if abs(calib.cx - (calib.width - 1) / 2) > 1e-6 or abs(calib.cy - (calib.height - 1) / 2) > 1e-6:
-        raise EvlcError("rendering needs the principal point at the image centre ((W-1)/2, (H-1)/2)")

@@ -172,3 +172,11 @@ def test_framebuffer_error_says_how_to_fix(tmp_path):
     s = MujocoScene(str(p), 16)
     with pytest.raises(EvlcError, match='<visual><global offwidth="320" offheight="180"/></visual>'):
         s.renderer(_small_cam())
+
+
+def test_unrenderable_intrinsics_are_refused():
+    s = MujocoScene("wall_markers", 16)
+    with pytest.raises(EvlcError, match="square pixels"):
+        s.renderer(CameraCalibration(64, 48, 100.0, 110.0, 31.5, 23.5))
+    with pytest.raises(EvlcError, match="principal point"):
+        s.renderer(CameraCalibration(64, 48, 100.0, 100.0, 30.0, 23.5))
