@@ -85,7 +85,7 @@ class SceneEventsConfig:
     min_keyframe_interval_us: int = 200
     intermediate: Literal["warp", "render", "interpolate"] = "warp"
     change_eps_log: float = 0.01
-    dilate_px: int = 2
+    dilate_px: int = 1
     grid_px: int = 16
     flow_safety: float = 1.25
     warp_iterations: int = 2
