@@ -75,7 +75,7 @@ class LocalizeConfig:
     cmax: CMaxConfig = field(default_factory=CMaxConfig)
     detection: DetectionConfig = field(default_factory=DetectionConfig)
     lookback_us: int = 25000
-    continuity_weight_px_per_m: float = 0.5
+    continuity_weight_px_per_m: float = 1.0
     ransac: bool = False
     ransac_min_leds: int = 6
     canvas_margin_px: int = 96

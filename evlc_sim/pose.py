@@ -44,7 +44,8 @@ def estimate_pose(obs: list[LedObservation], led_map: dict[int, np.ndarray], cam
     """SQPnP on the observed LEDs with known 3-D positions.
 
     All candidates of ``cv2.solvePnPGeneric(..., SOLVEPNP_SQPNP)`` (the image points are undistorted with
-    the calibration inside OpenCV) are scored by RMS reprojection error (plus, when a previous pose is
+    the calibration inside OpenCV), plus for 4 or more coplanar LEDs the two planar solutions of IPPE, are
+    scored by RMS reprojection error (plus, when a previous pose is
     given, ``continuity_weight_px_per_m`` times the jump in position), and the best is returned. With
     ``ransac`` and at least ``ransac_min_leds`` LEDs, ``cv2.solvePnPRansac`` (SQPnP inside) first drops
     LEDs whose reprojection error exceeds ``ransac_reproj_px`` (the paper does not use RANSAC with 4 LEDs).
@@ -81,6 +82,17 @@ def estimate_pose(obs: list[LedObservation], led_map: dict[int, np.ndarray], cam
         return PoseResult(False, f"SQPnP failed: {str(exc).strip().splitlines()[-1]}", n_leds=len(use))
     if n == 0:
         return PoseResult(False, "SQPnP returned no solution", n_leds=len(use))
+    rvecs, tvecs = list(rvecs), list(tvecs)
+    if len(use) >= 4 and sv[2] < 1e-6 * sv[0]:
+        # Coplanar LEDs: the planar pose ambiguity (a flip about the plane) often leaves the right pose out
+        # of SQPnP's candidates; IPPE returns both planar solutions, and the choice below picks one.
+        try:
+            _, rv2, tv2, _ = cv2.solvePnPGeneric(obj.reshape(-1, 1, 3), img.reshape(-1, 1, 2), cam.K,
+                                                 cam.dist_array, flags=cv2.SOLVEPNP_IPPE)
+            rvecs += list(rv2)
+            tvecs += list(tv2)
+        except cv2.error:
+            pass
     best, best_score, best_err = None, np.inf, np.nan
     for rv, tv in zip(rvecs, tvecs):
         proj, _ = cv2.projectPoints(obj, rv, tv, cam.K, cam.dist_array)
@@ -91,4 +103,4 @@ def estimate_pose(obs: list[LedObservation], led_map: dict[int, np.ndarray], cam
             score += continuity_weight_px_per_m * float(np.linalg.norm(T[:3, 3] - prev_T_world_cam[:3, 3]))
         if score < best_score:
             best, best_score, best_err = T, score, err
-    return PoseResult(True, "", best, best_err, len(use), int(n))
+    return PoseResult(True, "", best, best_err, len(use), len(rvecs))

@@ -120,3 +120,34 @@ def test_look_at_keeps_world_up_at_the_image_top():
     right = cam_from_world @ np.array([1.0, 0.0, 1.5, 1.0])  # +x world is to the right looking along +y
     assert above[1] < 0 and abs(above[0]) < 1e-12
     assert right[0] > 0 and abs(right[1]) < 1e-12
+
+
+def _walk_past_the_board(cam, board, dist, noise, n=200, seed=0):
+    rng = np.random.default_rng(seed)
+    pts = np.array(list(board.values()))
+    for k in range(n):
+        az = np.radians(-30 + 60 * k / n)
+        eye = np.array([dist * np.sin(az), dist * np.cos(az), 1.5 + 0.3 * np.sin(k / 20)])
+        T = look_at(eye, np.array([0.0, 0.0, 1.5]))
+        uv = cam.project((pts - T[:3, 3]) @ T[:3, :3]) + rng.normal(0, noise, (4, 2))
+        yield eye, [LedObservation(i, u, v, 1, 1, 1.0) for i, (u, v) in enumerate(uv)]
+
+
+def test_right_candidate_on_four_coplanar_leds_across_a_sequence():
+    cam = default_calibration().event
+    board = {i: np.array([sx * 0.25, 0.0, 1.5 + sz * 0.25]) for i, (sx, sz) in
+             enumerate([(-1, 1), (1, 1), (1, -1), (-1, -1)])}
+    for dist, noise in ((4.0, 0.3), (8.0, 0.3)):
+        prev = None
+        bad_cont = bad_reproj = 0
+        for eye, obs in _walk_past_the_board(cam, board, dist, noise):
+            alone = estimate_pose(obs, board, cam)
+            assert alone.ok and alone.n_candidates >= 2  # SQPnP's and IPPE's planar solutions
+            res = estimate_pose(obs, board, cam, prev, 1.0)
+            prev = res.T_world_cam
+            bad_cont += np.linalg.norm(res.position - eye) > 0.1 * dist
+            bad_reproj += np.linalg.norm(alone.position - eye) > 0.1 * dist
+        if dist < 5:
+            assert bad_cont == 0
+        else:  # at 8 m (a 100 px board with 0.3 px noise) the flip is often the better fit: continuity helps
+            assert bad_cont < bad_reproj
