@@ -5,8 +5,8 @@ coordinates. Steps:
 
 1. **Vote per pixel**: a pixel that decoded several IDs keeps its most frequent one (bit errors and a
    neighbouring LED's halo lose).
-2. **Cluster per ID**: pixels of one ID closer than ``link_px`` (8-connectivity grown to that radius) form
-   a cluster. The cluster with the most decodes is the LED; the others are reflections or streak
+2. **Cluster per ID**: pixels of one ID closer than ``link_px`` form a cluster (connected components of
+   the radius graph). The cluster with the most decodes is the LED; the others are reflections or streak
    fragments that decode to the same ID, and are reported as ``n_clusters``.
 3. **Robust centre**: mean shift (flat kernel of radius ``core_px``, decode-weighted) started at the
    decode-weighted median of the main cluster, so that glare streaks and halo pixels (which decode less
@@ -81,38 +81,17 @@ def _pixel_votes(x: np.ndarray, y: np.ndarray, ids: np.ndarray):
 
 
 def _clusters(px: np.ndarray, py: np.ndarray, link: float) -> np.ndarray:
-    """Connected components of points linked within ``link`` pixels (union-find on a grid hash)."""
+    """Connected components of points linked within ``link`` pixels: (n,) int64 labels."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
     n = len(px)
-    parent = np.arange(n)
-
-    def find(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    cell = max(link, 1.0)
-    cx = np.floor(px / cell).astype(np.int64)
-    cy = np.floor(py / cell).astype(np.int64)
-    grid: dict[tuple[int, int], list[int]] = {}
-    for i in range(n):
-        grid.setdefault((int(cx[i]), int(cy[i])), []).append(i)
-    l2 = link * link
-    for (gx, gy), members in grid.items():
-        for dx in (-1, 0, 1):
-            for dy in (-1, 0, 1):
-                other = grid.get((gx + dx, gy + dy))
-                if other is None:
-                    continue
-                for i in members:
-                    for j in other:
-                        if j <= i:
-                            continue
-                        if (px[i] - px[j]) ** 2 + (py[i] - py[j]) ** 2 <= l2:
-                            ri, rj = find(i), find(j)
-                            if ri != rj:
-                                parent[max(ri, rj)] = min(ri, rj)
-    return np.array([find(i) for i in range(n)], dtype=np.int64)
+    if n <= 1:
+        return np.zeros(n, np.int64)
+    pairs = cKDTree(np.stack([px, py], axis=1)).query_pairs(link, output_type="ndarray")
+    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    return connected_components(g, directed=False)[1].astype(np.int64)
 
 
 def _weighted_median(v: np.ndarray, w: np.ndarray) -> float:
