@@ -14,7 +14,8 @@ Run ``python -m evaluate.bench_pipeline [--quick] [--out DIR]``. It prints a tab
   (about 8 Mev/s): the LED events of a moving synthetic sequence plus scene-edge events of world points
   projected along its ground-truth trajectory, as a multiple of real time.
 
-Timings on a shared machine are noisy; every figure is the best of a few repeats.
+Timings on a shared machine are noisy; every figure is the best of a few repeats, and the pipeline is
+also timed by the process's CPU time (one thread), which other jobs on the machine disturb less.
 """
 
 from __future__ import annotations
@@ -114,7 +115,7 @@ def build_busy_sequence(out: Path, rate_mev_s: float, duration_s: float, seed: i
         # world points on the wall plane y = 0 around the board (edges of posters, frames, ...)
         n_feat = 3000
         P = np.stack([rng.uniform(-1.4, 1.4, n_feat), np.zeros(n_feat), rng.uniform(0.7, 2.3, n_feat)], 1)
-        n_edge = int(n_edge * 1.25)  # some leave the view while the camera turns
+        n_edge = int(n_edge * 1.5)  # some leave the view while the camera turns
         t = np.sort(rng.integers(0, t_end, n_edge)).astype(np.int64)
         k = rng.integers(0, n_feat, n_edge)
         xs = np.empty(n_edge)
@@ -165,13 +166,17 @@ def bench_pipeline(duration_s: float, repeat: int) -> dict:
             for method in ("baseline", "cmax"):
                 cfg = LocalizeConfig(decoder=decoder_config_for(seq), method=method, warp="rotation")
                 out = [None]
+                cpu = [np.inf]
 
                 def run():
+                    c0 = time.process_time()
                     out[0] = localize_sequence(seq, cfg)
+                    cpu[0] = min(cpu[0], time.process_time() - c0)
 
                 wall = _best(run, repeat)
                 s = out[0]["summary"]
-                res[method] = {"wall_s": wall, "x_real_time": duration_s / wall,
+                res[method] = {"wall_s": wall, "x_real_time": duration_s / wall, "cpu_s": cpu[0],
+                               "x_real_time_cpu": duration_s / cpu[0],
                                "events_mev_s": s["events"] / wall / 1e6,
                                "cmax_ms_per_window": s["cmax_ms_per_window"],
                                "detection_rate": s["detection_rate"], "error_m_median": s["error_m"]["median"],
@@ -212,7 +217,8 @@ def main(argv: list[str] | None = None) -> int:
           f"({p['sequence']['edge_events']:,} edge + {p['sequence']['led_events']:,} LED events)")
     for m in ("baseline", "cmax"):
         r = p[m]
-        print(f"{'pipeline ' + m:<52}{r['x_real_time']:>12.2f} x  real time ({r['events_mev_s']:.1f} Mev/s processed); "
+        print(f"{'pipeline ' + m:<52}{r['x_real_time']:>12.2f} x  real time wall, {r['x_real_time_cpu']:.2f}x by CPU time "
+              f"({r['events_mev_s']:.1f} Mev/s processed); "
               f"DR {r['detection_rate']:.3f}, median error {r['error_m_median']}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
