@@ -158,14 +158,16 @@ class BearingTable:
     def __init__(self, cam: CameraCalibration) -> None:
         self.cam = cam
         xs, ys = np.meshgrid(np.arange(cam.width, dtype=np.float64), np.arange(cam.height, dtype=np.float64))
-        #: (H*W, 2) float64 interleaved (x/z, y/z), so that one look-up touches one cache line
-        self.table = np.ascontiguousarray(cam.undistort(np.stack([xs.ravel(), ys.ravel()], axis=1)))
+        #: (H*W, 2) float32 interleaved (x/z, y/z): one look-up touches one cache line, and the 7 MB table
+        #: stays in cache far better than float64 (float32 keeps 1e-4 px at f = 1650 px)
+        self.table = np.ascontiguousarray(cam.undistort(np.stack([xs.ravel(), ys.ravel()], axis=1)),
+                                          dtype=np.float32)
 
     def lookup(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(N,) integer pixels -> (N,) float64 normalised coordinates ``(x/z, y/z)``."""
         i = y.astype(np.int64) * self.cam.width + x.astype(np.int64)
         b = self.table[i]
-        return np.ascontiguousarray(b[:, 0]), np.ascontiguousarray(b[:, 1])
+        return b[:, 0].astype(np.float64), b[:, 1].astype(np.float64)
 
 
 class ContrastMaximizer:
@@ -387,7 +389,7 @@ class MotionCompensator:
         self._t0 = 0
         self._T = 1
         self._out = np.empty(0, EVENT_DTYPE)
-        self._empty = np.zeros((1, 2))
+        self._empty = np.zeros((1, 2), np.float32)
 
     @property
     def bearings(self) -> BearingTable:

@@ -67,6 +67,7 @@ class LocalizeConfig:
         ransac: RANSAC before SQPnP when at least ``ransac_min_leds`` LEDs are seen.
         ransac_min_leds: fewest LEDs for RANSAC.
         canvas_margin_px: margin of the stabilised canvas of the compensation.
+        read_block_events: events read from the file at a time (memory bound of the reader).
     """
 
     decoder: DecoderConfig = field(default_factory=DecoderConfig)
@@ -79,6 +80,7 @@ class LocalizeConfig:
     ransac: bool = False
     ransac_min_leds: int = 6
     canvas_margin_px: int = 96
+    read_block_events: int = 1 << 20
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -123,6 +125,25 @@ def decoder_config_for(seq: Sequence, tolerance: float = 0.1, gate: str = "paper
         return DecoderConfig(base, tolerance, num_bits, gate)  # type: ignore[arg-type]
     except ValueError as exc:
         raise EvlcError(str(exc)) from None
+
+
+class _BlockReader:
+    """Reads the event file in blocks of about ``block`` events and hands out index ranges from them.
+
+    One HDF5 read per block instead of one per 25 ms interval: a compressed chunk that straddles two
+    intervals is decompressed once, not twice. Memory stays bounded by the block (plus one interval).
+    """
+
+    def __init__(self, ev_file, block: int) -> None:
+        self.f, self.block = ev_file, max(int(block), 1)
+        self.i0 = self.i1 = 0
+        self.buf = ev_file.read(0, 0)
+
+    def take(self, i0: int, i1: int) -> np.ndarray:
+        if i0 < self.i0 or i1 > self.i1:
+            self.i0, self.i1 = i0, max(i1, min(i0 + self.block, self.f.n_events))
+            self.buf = self.f.read(self.i0, self.i1)
+        return self.buf[i0 - self.i0:i1 - self.i0]
 
 
 class _Decodes:
@@ -202,12 +223,13 @@ def localize_sequence(seq: Sequence, cfg: LocalizeConfig | None = None, *, progr
     total_us = max(bounds[-1] - t_start, 1)
     bar = _Progress(total_us, enabled=progress)
     i_prev = ev_file.index_at(t_start)
+    block = _BlockReader(ev_file, cfg.read_block_events)
     t_prev = t_start - 1  # events with t > t_prev are not yet read
     k_on = 0
     motion_rec: dict[str, Any] | None = None
     for t_b in bounds:
         i_b = ev_file.index_at(t_b + 1)  # events with t <= t_b
-        ev = ev_file.read(i_prev, i_b)
+        ev = block.take(i_prev, i_b)
         i_prev = i_b
         n_events += len(ev)
         if compensate:

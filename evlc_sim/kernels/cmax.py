@@ -341,7 +341,7 @@ def canvas_events_kernel(ev, rotation, lut, sensor_w, t0_us, window_us, th0, th1
     Args:
         ev: (N,) structured events (x, y, t, p), time-sorted.
         rotation: True for the rotation warp.
-        lut: (W*H, 2) float64 undistorted normalised coordinates per sensor pixel (rotation).
+        lut: (W*H, 2) float32 undistorted normalised coordinates per sensor pixel (rotation).
         sensor_w: sensor width (LUT index = y * sensor_w + x).
         t0_us, window_us: the window start and length.
         th0, th1, th2: flow (th0, th1) in px per window, or angular velocity in rad per window.
@@ -376,8 +376,8 @@ def canvas_events_kernel(ev, rotation, lut, sensor_w, t0_us, window_us, th0, th1
                     for j in range(3):
                         R[i, j] = R_anchor[i, 0] * E[0, j] + R_anchor[i, 1] * E[1, j] + R_anchor[i, 2] * E[2, j]
             li = np.int64(e.y) * sensor_w + np.int64(e.x)
-            bx = lut[li, 0]
-            by = lut[li, 1]
+            bx = np.float64(lut[li, 0])
+            by = np.float64(lut[li, 1])
             X = R[0, 0] * bx + R[0, 1] * by + R[0, 2]
             Y = R[1, 0] * bx + R[1, 1] * by + R[1, 2]
             Z = R[2, 0] * bx + R[2, 1] * by + R[2, 2]
