@@ -37,7 +37,16 @@ the synthesis window.
   keyframes alone; cheapest, its timing error grows with ``keyframe_px``).
 
 ``evaluate.scene_sampling`` and ``tests/test_scene_events.py`` measure the event-timing error of
-``"warp"`` against ``"render"`` at a very high sample rate on a small image.
+``"warp"`` against ``"render"`` at 0.05 px per sample on a small image. Stated error (320x180, objects
+scene, 1 m/s and 0.3 rad/s, Medium biases, 8x MSAA): the warp keeps 0.84 of the reference's events, the
+paired events are off by 1.35 ms median and 4.8 ms at the 90th percentile (about half a pixel of image
+motion: bilinear resampling softens high-contrast edges), against 0.72, 6.0 ms and 14 ms for
+``"interpolate"``; the test bounds are >= 0.8 of the events and a median under 2 ms.
+
+Limits: the flow bound uses the twist at the keyframe (not its maximum over the interval; the hand-held
+twists change little in a few milliseconds); renders are aliased unless ``msaa_samples`` is set on the
+renderer (edges then move in whole pixels between keyframes); LED occlusion is tested against the nearest
+keyframe's depth, so an LED disappears behind an edge up to ``keyframe_px / 2`` pixels of motion late.
 """
 
 from __future__ import annotations
