@@ -64,3 +64,19 @@ def test_demo_end_to_end(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     assert "LEDs decoded: 4 of 4" in r.stdout and "demo: OK" in r.stdout
     assert (tmp_path / "demo" / "sequence.yaml").is_file()
+
+
+def test_localize_cmax_writes_json_and_bad_options_fail_in_one_line(static_sequence, tmp_path, capsys):
+    import json
+
+    from evlc_sim.cli import main
+
+    out = tmp_path / "loc.json"
+    assert main(["localize", str(static_sequence), "--method", "cmax", "--warp", "flow", "--out", str(out),
+                 "--quiet"]) == 0
+    res = json.loads(out.read_text())
+    assert res["summary"]["method"] == "cmax" and res["summary"]["warp"] == "flow"
+    assert "motion compensation: CMax flow warp" in capsys.readouterr().out
+    assert main(["localize", str(static_sequence), "--num-bits", "40", "--quiet"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["evlc-sim: error: num_bits must be 1..32, got 40"]
