@@ -126,7 +126,6 @@ class FrameCamera:
         self.render_s = 0.0
         calib = renderer.calib
         self.W, self.H = calib.width, calib.height
-        self._grid = None
 
     def frame(self, index: int, t_us: float) -> np.ndarray:
         """(H, W) uint8 frame whose exposure starts at ``t_us``."""
@@ -139,8 +138,7 @@ class FrameCamera:
         return expose(taps, self.cfg, rng)
 
     def _taps(self, t_us: float) -> list[np.ndarray]:
-        import cv2
-
+        from .kernels.render import blur_taps
         from .scene_events import flow_field_px_s
 
         if self.static and self._still is not None:
@@ -157,16 +155,12 @@ class FrameCamera:
         n = int(min(self.cfg.max_blur_taps, max(1, math.ceil(blur_px / self.cfg.blur_px_per_tap))))
         if n == 1:
             return [img]
-        if self._grid is None:
-            self._grid = np.meshgrid(np.arange(self.W, dtype=np.float32), np.arange(self.H, dtype=np.float32))
-        gx, gy = self._grid
-        taps = []
-        for k in range(n):
-            tau = ((k + 0.5) / n - 0.5) * exp_s
-            # The pixel p at time t_mid + tau sees what was at p - flow * tau at t_mid (first order).
-            taps.append(cv2.remap(img, gx - du * tau, gy - dv * tau, cv2.INTER_LINEAR,
-                                  borderMode=cv2.BORDER_REPLICATE))
-        return taps
+        # The pixel p at time t_mid + tau sees what was at p - flow * tau at t_mid (first order); the taps
+        # are averaged in one pass.
+        taus = ((np.arange(n) + 0.5) / n - 0.5) * exp_s
+        out = np.empty_like(img)
+        blur_taps(img, np.ascontiguousarray(du, np.float32), np.ascontiguousarray(dv, np.float32), taus, out)
+        return [out]
 
 
 class FrameVideoWriter:

@@ -31,6 +31,7 @@ import numpy as np
 
 from .calibration import CameraCalibration
 from .errors import EvlcError
+from .kernels.render import decode_readout
 from .scene import LEDS_PER_MCU, LedSpec, led_id_table
 
 #: Sites that are LEDs: ``led_m<mcu>_c<channel>``.
@@ -41,6 +42,7 @@ _NAMED_TYPES = ("mjOBJ_BODY", "mjOBJ_GEOM", "mjOBJ_SITE", "mjOBJ_CAMERA", "mjOBJ
 
 # Rec. 709 luminance weights of linear RGB (the event sensor and the Basler are monochrome).
 _LUMA = np.array([0.2126, 0.7152, 0.0722], dtype=np.float32)
+_LUMA_255 = _LUMA.astype(np.float64) / 255.0
 
 
 def scenes_dir() -> Path:
@@ -297,15 +299,12 @@ class CameraRenderer:
         mujoco.mjr_render(self._rect, self._scn, self._ctx)
         mujoco.mjr_readPixels(self._rgb, self._zbuf, self._rect, self._ctx)
         self.n_renders += 1
-        rgb = self._rgb[::-1]  # OpenGL rows run bottom-up
-        value = (rgb.astype(np.float32) @ (_LUMA / 255.0)).astype(np.float32)
-        # Reversed-Z depth buffer b in [0, 1] (1 at the near plane, 0 at the far plane) of a perspective
-        # projection: b = n (f - z) / ((f - n) z)  =>  z = n f / (b (f - n) + n). float64 for precision.
-        b = self._zbuf[::-1].astype(np.float64)
-        n, f = self._near, self._far
-        z = n * f / (b * (f - n) + n)
-        z[b <= 0.0] = np.inf
-        depth = z.astype(np.float32)
+        # OpenGL rows run bottom-up. Reversed-Z depth buffer b in [0, 1] (1 at the near plane, 0 at the far
+        # plane) of a perspective projection: b = n (f - z) / ((f - n) z)  =>  z = n f / (b (f - n) + n).
+        H, W = self._zbuf.shape
+        value = np.empty((H, W), np.float32)
+        depth = np.empty((H, W), np.float32)
+        decode_readout(self._rgb, self._zbuf, _LUMA_255, self._near, self._far, value, depth)
         if self.map_x is not None:
             import cv2
 

@@ -178,6 +178,31 @@ def flow_field_px_s(depth_m: np.ndarray, twist_cam: np.ndarray, calib: CameraCal
     return up[0], up[1]
 
 
+def segment_times(ta_us: int, tb_us: int, grid_us: int, flow_px_s: float, max_px: float) -> list[int]:
+    """Sample times in ``(ta_us, tb_us]``: every grid multiple, and each stretch between them split evenly.
+
+    The keyframe interval is cut at the grid multiples it contains; each piece is split into the fewest
+    equal parts in which the image moves at most ``max_px`` at ``flow_px_s`` (rounded to whole
+    microseconds). Compared with an even split of the whole interval plus the grid points, no sample is
+    spent where a grid point already bounds the motion.
+
+    Returns:
+        Increasing sample times (us), ``tb_us`` last.
+    """
+    g = int(grid_us)
+    cuts = [int(ta_us), *range((int(ta_us) // g + 1) * g, int(tb_us), g), int(tb_us)]
+    times: list[int] = []
+    for s, e in zip(cuts[:-1], cuts[1:]):
+        n = max(1, math.ceil(flow_px_s * (e - s) * 1e-6 / max_px - 1e-9))
+        n = min(n, e - s)
+        times.extend(int(round(s + j * (e - s) / n)) for j in range(1, n + 1))
+    return times
+
+
+#: Offset (lux) of the log used to compare and blend keyframes.
+_LOG_EPS = 1e-3
+
+
 @dataclass
 class _Keyframe:
     t_us: int
@@ -186,6 +211,14 @@ class _Keyframe:
     lux: np.ndarray  # (H*W,) float64 scene illuminance
     depth: np.ndarray  # (H*W,) float64 depth (metres)
     flow_px_s: float
+    _log: np.ndarray | None = None
+
+    @property
+    def log_lux(self) -> np.ndarray:
+        """(H*W,) ``ln(lux + 1e-3)``, computed once."""
+        if self._log is None:
+            self._log = np.log(self.lux + _LOG_EPS)
+        return self._log
 
 
 class SceneSampler:
@@ -277,12 +310,7 @@ class SceneSampler:
         dt = step_px / max(ka.flow_px_s, 1e-9) * 1e6
         dt = int(round(min(max(dt, cfg.min_keyframe_interval_us), cfg.max_keyframe_interval_us)))
         tb = ka.t_us + max(dt, 1)
-        n_sub = max(1, math.ceil(ka.flow_px_s * (tb - ka.t_us) * 1e-6 / cfg.max_px_per_sample - 1e-9))
-        n_sub = min(n_sub, tb - ka.t_us)
-        times = {int(round(ka.t_us + j * (tb - ka.t_us) / n_sub)) for j in range(1, n_sub + 1)}
-        g = self.grid_us
-        times.update(range((ka.t_us // g + 1) * g, tb, g))
-        self._times = sorted(t for t in times if ka.t_us < t <= tb)
+        self._times = segment_times(ka.t_us, tb, self.grid_us, ka.flow_px_s, cfg.max_px_per_sample)
         self._kb = self._keyframe(tb)
         self._active = None
 
@@ -297,8 +325,7 @@ class SceneSampler:
             k = self._keyframe(t)
             return k.lux
         if mode == "interpolate":
-            e = 1e-3
-            return np.exp((1 - alpha) * np.log(ka.lux + e) + alpha * np.log(kb.lux + e)) - e
+            return np.exp((1 - alpha) * ka.log_lux + alpha * kb.log_lux) - _LOG_EPS
         w0 = time.perf_counter()
         if self._active is None:
             self._active = self._prepare_pair(ka, kb)
@@ -364,8 +391,7 @@ class SceneSampler:
         """Pixels whose value can change between two keyframes (changed, dilated by ``dilate_px``)."""
         import cv2
 
-        e = 1e-3
-        d = np.abs(np.log(kb.lux + e) - np.log(ka.lux + e)) > self.cfg.change_eps_log
+        d = np.abs(kb.log_lux - ka.log_lux) > self.cfg.change_eps_log
         # The changed set already holds the pixels an edge sweeps over; the dilation adds the
         # neighbours the bilinear samples and the flow bound's slack reach.
         r = self.cfg.dilate_px
