@@ -194,6 +194,8 @@ class SequenceGenerator:
                 f"{cam.width}x{cam.height}"
             )
         self.t_end_us = int(round(cfg.duration_s * 1e6))
+        self._pose_cache: dict[float, np.ndarray] = {}
+        self._floor_cache: tuple[np.ndarray, float] | None = None
         self.scene = build_scene(cfg.scenario, cfg.scene, cfg.static, cfg.lux, cfg.protocol.num_bits)
         self.trajectory = self._make_trajectory(rng_traj)
         if not self.scene.leds:
@@ -255,8 +257,16 @@ class SequenceGenerator:
 
     # -- geometry -----------------------------------------------------------------------------------------
     def camera_pose(self, t_us: float) -> np.ndarray:
-        """(4, 4) world-from-event-camera pose at ``t_us``."""
-        return self.trajectory.pose(np.array([t_us], dtype=np.float64))[0] @ self.calibration.event.body_from_cam
+        """(4, 4) world-from-event-camera pose at ``t_us`` (read-only; the last few are kept)."""
+        key = float(t_us)
+        T = self._pose_cache.get(key)
+        if T is None:
+            T = self.trajectory.pose(np.array([key], dtype=np.float64))[0] @ self.calibration.event.body_from_cam
+            T.flags.writeable = False
+            if len(self._pose_cache) >= 8:
+                self._pose_cache.pop(next(iter(self._pose_cache)))
+            self._pose_cache[key] = T
+        return T
 
     def frame_camera_pose(self, t_us: float) -> np.ndarray:
         """(4, 4) world-from-frame-camera pose at ``t_us``."""
@@ -289,7 +299,10 @@ class SequenceGenerator:
             scene_lux = self._scene_lux
         imgs = image_leds(self.scene.positions, self.scene.normals, T, cam, self.cfg.optics,
                           self._occluded(T, t_us))
-        e_floor = scene_floor_lux(scene_lux)
+        # The same sample array is seen by several calls (an interval start, annotations): its floor once.
+        if self._floor_cache is None or self._floor_cache[0] is not scene_lux:
+            self._floor_cache = (scene_lux, scene_floor_lux(scene_lux))
+        e_floor = self._floor_cache[1]
         fps = [footprint_fast(imgs.uv[j], imgs.total_lux[j], scene_lux, cam.width, cam.height, self.cfg.optics,
                               cutoff_log, e_floor) for j in range(len(self.transmitters))]
         return fps, scene_lux, imgs

@@ -15,10 +15,10 @@ the image motion: the optical flow of a static world point seen by a moving came
 normalised coordinates ``x, y``, depth ``Z``), evaluated on a grid every ``grid_px`` pixels with the depth
 min-pooled over each grid cell (the nearest surface of the cell moves fastest), times ``flow_safety``.
 
-**Samples** split each keyframe interval evenly so that no pixel moves more than ``max_px_per_sample``
-between samples, and also fall on every multiple of ``grid_us`` (the LED footprint / noise grid). The
-schedule depends only on the config, the seed (through the trajectory) and the rendered depth, never on
-the synthesis window.
+**Samples** fall on every multiple of ``grid_us`` (the LED footprint / noise grid) inside a keyframe
+interval, and each stretch between two of these (or a keyframe) is split evenly into the fewest parts in
+which no pixel moves more than ``max_px_per_sample`` (:func:`segment_times`). The schedule depends only
+on the config, the seed (through the trajectory) and the rendered depth, never on the synthesis window.
 
 **Intermediate samples** (``intermediate``):
 
@@ -28,8 +28,9 @@ the synthesis window.
   ``change_eps_log``). Of the changed pixels, those on smooth depth get exact depth-based correspondences
   between the two keyframes once per keyframe pair and move along them linearly in time at each sample,
   blending the two keyframes (:func:`evlc_sim.kernels.warp.interpolate_samples`: two bilinear lookups per
-  pixel); those within the keyframe motion of a depth discontinuity, where the visible surface and its
-  flow change, are backward-warped with depth from both keyframes to the sample's camera pose at every
+  pixel); those near a depth discontinuity, within the relative motion of its two sides over the keyframe
+  interval (``SceneSampler._depth_edge_band``: one pixel where both sides move alike), where the visible
+  surface and its flow change, are backward-warped with depth from both keyframes to the sample's camera pose at every
   sample (:func:`evlc_sim.kernels.warp.warp_pixels`: a fixed-point search for the visible surface, the
   nearer surface winning where the two keyframes disagree).
 * ``"render"``: every sample is rendered (exact, slow: the brute-force reference).
@@ -46,7 +47,10 @@ motion: bilinear resampling softens high-contrast edges), against 0.72, 6.0 ms a
 Limits: the flow bound uses the twist at the keyframe (not its maximum over the interval; the hand-held
 twists change little in a few milliseconds); renders are aliased unless ``msaa_samples`` is set on the
 renderer (edges then move in whole pixels between keyframes); LED occlusion is tested against the nearest
-keyframe's depth, so an LED disappears behind an edge up to ``keyframe_px / 2`` pixels of motion late.
+keyframe's depth, so an LED disappears behind an edge up to ``keyframe_px / 2`` pixels of motion late. At
+320x180 the image moves less than ``max_px_per_sample`` per ``grid_us``, so the stated error is that of
+grid-spaced samples; at 1280x720 the grid steps are split (about two samples per millisecond in the
+dynamic scenario).
 """
 
 from __future__ import annotations
@@ -211,6 +215,7 @@ class _Keyframe:
     lux: np.ndarray  # (H*W,) float64 scene illuminance
     depth: np.ndarray  # (H*W,) float64 depth (metres)
     flow_px_s: float
+    twist: np.ndarray  # (6,) camera-frame [w (rad/s), v (m/s)] at t_us
     _log: np.ndarray | None = None
 
     @property
@@ -299,9 +304,10 @@ class SceneSampler:
         lux = (self.scale * view.value.astype(np.float64)).ravel()
         self.stats["keyframes"] += 1
         self.stats["render_s"] += time.perf_counter() - w0
-        flow = 0.0 if self.static else flow_bound_px_s(view.depth_m, self.cam_twist(t_us), self.calib,
+        twist = np.zeros(6) if self.static else np.asarray(self.cam_twist(t_us), np.float64)
+        flow = 0.0 if self.static else flow_bound_px_s(view.depth_m, twist, self.calib,
                                                        self.cfg.grid_px) * self.cfg.flow_safety
-        return _Keyframe(int(t_us), T, view, lux, view.depth_m.astype(np.float64).ravel(), flow)
+        return _Keyframe(int(t_us), T, view, lux, view.depth_m.astype(np.float64).ravel(), flow, twist)
 
     def _next_keyframe(self) -> None:
         cfg = self.cfg
@@ -333,20 +339,16 @@ class SceneSampler:
         out = ka.lux.copy()
         c = self.calib
         if len(smooth):
-            vals = np.empty(len(smooth))
-            nf = kw.interpolate_samples(smooth, self.W, self.H, qa, oka, ka.lux, qb, okb, kb.lux, float(alpha), vals)
-            out[smooth] = vals
+            nf = kw.interpolate_samples(smooth, self.W, self.H, qa, oka, ka.lux, qb, okb, kb.lux, float(alpha), out)
             self.stats["fallback_pixels"] += int(nf)
         if len(edge):
             T_t = self.cam_pose(t)
             T_tw = invert(T_t)
-            vals = np.empty(len(edge))
             nf = kw.warp_pixels(
                 edge, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array,
                 ka.lux, ka.depth, invert(ka.T_world_cam) @ T_t, T_tw @ ka.T_world_cam,
                 kb.lux, kb.depth, invert(kb.T_world_cam) @ T_t, T_tw @ kb.T_world_cam,
-                float(alpha), self.cfg.warp_iterations, self.cfg.warp_max_err_px, self.cfg.depth_tol_frac, vals)
-            out[edge] = vals
+                float(alpha), self.cfg.warp_iterations, self.cfg.warp_max_err_px, self.cfg.depth_tol_frac, out)
             self.stats["fallback_pixels"] += int(nf)
         self.stats["warped_pixels"] += len(smooth) + len(edge)
         self.stats["warped_at_depth_edges"] += len(edge)
@@ -357,7 +359,7 @@ class SceneSampler:
         """Split the active pixels of a keyframe pair into smooth-depth and depth-edge pixels.
 
         Smooth pixels get their keyframe-to-keyframe correspondences once (the flow is locally uniform, so
-        a sample moves along them linearly); pixels within the keyframe motion of a depth discontinuity
+        a sample moves along them linearly); pixels within the relative motion of a depth discontinuity
         (where the surface seen, and so its flow, changes) are backward-warped at every sample.
         """
         import cv2
@@ -365,15 +367,7 @@ class SceneSampler:
         pix = self._active_pixels(ka, kb)
         if self._rays is None:
             self._rays = np.ascontiguousarray(undistorted_rays(self.calib).reshape(-1, 2))
-        k3 = np.ones((3, 3), np.uint8)
-        edge_mask = np.zeros((self.H, self.W), np.uint8)
-        for k in (ka, kb):
-            z = np.where(np.isfinite(k.view.depth_m), k.view.depth_m, 1e6).astype(np.float32)
-            jump = cv2.dilate(z, k3) - cv2.erode(z, k3) > self.cfg.depth_tol_frac * z
-            edge_mask |= jump.astype(np.uint8)
-        motion = max(ka.flow_px_s, kb.flow_px_s) * (kb.t_us - ka.t_us) * 1e-6
-        r = int(math.ceil(motion)) + 1
-        edge_mask = cv2.dilate(edge_mask, np.ones((2 * r + 1, 2 * r + 1), np.uint8)).ravel().astype(bool)
+        edge_mask = self._depth_edge_band(ka, kb).ravel()
         at_edge = edge_mask[pix]
         smooth, edge = pix[~at_edge], pix[at_edge]
         c = self.calib
@@ -386,6 +380,41 @@ class SceneSampler:
         kw.correspondences(smooth, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array, ka.depth,
                            invert(kb.T_world_cam) @ ka.T_world_cam, kb.depth, 0.0, tol, qb, okb)
         return smooth, qa, oka, qb, okb, edge
+
+    def _depth_edge_band(self, ka: _Keyframe, kb: _Keyframe) -> np.ndarray:
+        """(H, W) bool: pixels near a depth discontinuity of either keyframe, within its relative motion.
+
+        Across a depth jump between surfaces at ``z_near`` and ``z_far`` (the 3x3 minimum and maximum depth)
+        the two sides' image velocities differ only by their translational parts (the rotational flow is
+        the same at the same pixel): by ``|g| (1 / z_near - 1 / z_far)`` with
+        ``g = (fx (x v_z - v_x), fy (y v_z - v_y))``. Where the two sides move alike (rotation, distant
+        background) a surface slides under nothing, the keyframe correspondences stay right and the band
+        is one pixel; elsewhere a jump pixel is dilated by its relative displacement over the keyframe
+        interval (times ``flow_safety``) plus one pixel.
+        """
+        import cv2
+
+        k3 = np.ones((3, 3), np.uint8)
+        dt_s = (kb.t_us - ka.t_us) * 1e-6
+        x, y = self._rays[:, 0].reshape(self.H, self.W), self._rays[:, 1].reshape(self.H, self.W)
+        c = self.calib
+        radius = np.zeros((self.H, self.W), np.int32)
+        for k in (ka, kb):
+            z = np.where(np.isfinite(k.view.depth_m), k.view.depth_m, 1e6).astype(np.float32)
+            z_far, z_near = cv2.dilate(z, k3), cv2.erode(z, k3)
+            jump = z_far - z_near > self.cfg.depth_tol_frac * z
+            if not jump.any():
+                continue
+            vx, vy, vz = k.twist[3:]
+            gx = c.fx * (x[jump] * vz - vx)
+            gy = c.fy * (y[jump] * vz - vy)
+            rel = np.hypot(gx, gy) * (1.0 / z_near[jump] - 1.0 / z_far[jump]) * dt_s * self.cfg.flow_safety
+            r = np.ceil(rel).astype(np.int32) + 1
+            radius[jump] = np.maximum(radius[jump], r)
+        band = np.zeros((self.H, self.W), np.uint8)
+        for r in np.unique(radius[radius > 0]).tolist():
+            band |= cv2.dilate((radius == r).astype(np.uint8), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
+        return band.astype(bool)
 
     def _active_pixels(self, ka: _Keyframe, kb: _Keyframe) -> np.ndarray:
         """Pixels whose value can change between two keyframes (changed, dilated by ``dilate_px``)."""

@@ -105,7 +105,7 @@ def interpolate_samples(pix, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alpha, ou
     Args:
         pix: (K,) int64 flat pixel indices; q_a, ok_a: (K, 2), (K,) correspondences into A (from B);
         val_a: (H*W,) float64 keyframe A; q_b, ok_b, val_b: the same for B (from A).
-        alpha: time fraction in [0, 1]; out: (K,) float64.
+        alpha: time fraction in [0, 1]; out: (H*W,) float64 sample image, written at ``pix`` only.
 
     Returns:
         Number of pixels with neither correspondence accepted.
@@ -123,7 +123,7 @@ def interpolate_samples(pix, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alpha, ou
             wb = 1.0
         if wa + wb == 0.0:
             n_fallback += 1
-            out[k] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
+            out[i] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
             continue
         acc = 0.0
         if wa > 0.0:
@@ -131,7 +131,7 @@ def interpolate_samples(pix, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alpha, ou
         if wb > 0.0:
             acc += wb * _bilinear(val_b, W, H, px + (1.0 - alpha) * (q_b[k, 0] - px),
                                   py + (1.0 - alpha) * (q_b[k, 1] - py))
-        out[k] = acc / (wa + wb)
+        out[i] = acc / (wa + wb)
     return n_fallback
 
 
@@ -194,7 +194,7 @@ def warp_pixels(pix, rays, W, H, fx, fy, cx, cy, dist,
         n_iter: fixed-point iterations; max_err_px: reprojection tolerance for accepting a warp.
         depth_tol: relative depth difference above which the two warps saw different surfaces (the
             nearer one is visible at t and wins).
-        out: (K,) float64 output values.
+        out: (H*W,) float64 sample image, written at ``pix`` only.
 
     Returns:
         Number of pixels that fell back to the per-pixel time blend (neither warp accepted).
@@ -208,16 +208,16 @@ def warp_pixels(pix, rays, W, H, fx, fy, cx, cy, dist,
                                 max_err_px)
         if oka and okb:
             if za < zb * (1.0 - depth_tol):  # B's surface is hidden behind A's at t
-                out[k] = va
+                out[i] = va
             elif zb < za * (1.0 - depth_tol):
-                out[k] = vb
+                out[i] = vb
             else:
-                out[k] = (1.0 - alpha) * va + alpha * vb
+                out[i] = (1.0 - alpha) * va + alpha * vb
         elif oka:
-            out[k] = va
+            out[i] = va
         elif okb:
-            out[k] = vb
+            out[i] = vb
         else:
             n_fallback += 1
-            out[k] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
+            out[i] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
     return n_fallback
