@@ -171,8 +171,8 @@ class SequenceGenerator:
     Per scene-sample interval (:mod:`evlc_sim.scene_events`; one interval per window for a still camera)
     the LED footprints are re-projected at the interval start (occlusion by the depth test against the
     nearest rendered keyframe), the sensor gets the LED edges and the scene illuminance at both ends, and
-    on every ``footprint_update_us`` grid point the background noise of the elapsed grid step joins the
-    stream before the readout. Annotations (per ON trigger) and frames (per third ON trigger) are made as
+    on every ``footprint_update_us`` grid point the background noise of the elapsed grid step (its rates
+    from the latest rendered keyframe's illuminance) joins the stream before the readout. Annotations (per ON trigger) and frames (per third ON trigger) are made as
     the synthesis passes their times.
 
     Args:
@@ -382,7 +382,13 @@ class SequenceGenerator:
         src = np.concatenate([p[1] for p in parts]) if parts else np.zeros(0, np.int32)
         # Background activity and hot pixels join the pixels' stream before the readout.
         ev, src = merge_time_sorted(ev, src, *self.noise.process(self._noise_lux, self._noise_t, b))
-        self._noise_t, self._noise_lux = b, self._scene_lux
+        # Noise rates follow the illuminance of the latest rendered keyframe (a few pixels of motion old at
+        # most; the rates change slowly with lux), so the noise model's per-map tile bounds are reused
+        # until the next keyframe.
+        lux = self._scene_lux
+        if self.sampler is not None and not self.sampler.static:
+            lux = self.sampler.keyframe_lux
+        self._noise_t, self._noise_lux = b, lux
         return self.readout.process(ev, src, b)
 
     def _annotate(self, a: int, b: int, scene_lux: np.ndarray) -> None:

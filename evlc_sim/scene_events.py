@@ -287,6 +287,11 @@ class SceneSampler:
         self.stats["samples"] += 1
         return t, img
 
+    @property
+    def keyframe_lux(self) -> np.ndarray:
+        """(H*W,) float64 scene illuminance of the latest rendered keyframe at or before ``t_us``."""
+        return self._ka.lux
+
     def depth_view(self, t_us: float) -> tuple[np.ndarray, np.ndarray]:
         """``(T_world_cam, depth)`` of the rendered keyframe nearest to ``t_us`` (for occlusion tests)."""
         k = self._ka
