@@ -200,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
     print("CMax windows ...", flush=True)
     results["cmax"] = bench_cmax(8 if args.quick else 20)
     print("pipeline on a busy sequence ...", flush=True)
-    results["pipeline"] = bench_pipeline(0.5 if args.quick else 2.0, 1 if args.quick else 2)
+    results["pipeline"] = bench_pipeline(0.5 if args.quick else 3.0, 1 if args.quick else 3)
     d = results["decoder"]
     print(f"\n{'figure':<52}{'value':>14}  {'baseline / ratio':<40}")
     print(f"{'decoder (1 core)':<52}{d['decoder_mev_s']:>10.1f} M/s  "

@@ -68,7 +68,7 @@ class CMaxConfig:
     warp: Warp = "flow"
     sigma_px: float = 1.0
     truncate_sigmas: float = 2.5
-    max_events: int = 2000
+    max_events: int = 1500
     max_iter: int = 50
     xtol: float = 0.1
     hessp_step: float = 0.05
@@ -424,10 +424,11 @@ class MotionCompensator:
                              self.R, c.fx, c.fy, c.cx + m, c.cy + m, xr, yr)
         return xr, yr
 
-    def warp_events(self, ev: np.ndarray) -> np.ndarray:
+    def warp_events(self, ev: np.ndarray, on_only: bool = False) -> np.ndarray:
         """The current window's events (time-sorted :data:`EVENT_DTYPE`) on the canvas grid (rounded).
 
-        Events that leave the canvas are dropped; the order is kept, so the output is time-sorted.
+        Events that leave the canvas are dropped (and OFF events with ``on_only``, which the decoder
+        ignores anyway); the order is kept, so the output is time-sorted.
         """
         if len(self._out) < len(ev):
             self._out = np.empty(max(len(ev), 2 * len(self._out)), EVENT_DTYPE)
@@ -436,7 +437,7 @@ class MotionCompensator:
         th[: len(self._theta)] = self._theta
         rot = self.warp == "rotation"
         lut = self.bearings.table if rot else self._empty
-        n = canvas_events_kernel(ev, rot, lut, c.width, self._t0, self._T, th[0], th[1], th[2],
+        n = canvas_events_kernel(ev, on_only, rot, lut, c.width, self._t0, self._T, th[0], th[1], th[2],
                                  float(self.offset[0]), float(self.offset[1]), self.R, 25, c.fx, c.fy, c.cx, c.cy,
                                  self.margin, self.width, self.height, self._out)
         return self._out[:n]

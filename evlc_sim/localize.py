@@ -241,7 +241,7 @@ def localize_sequence(seq: Sequence, cfg: LocalizeConfig | None = None, *, progr
                 move = comp.reanchor_decoder(dec, t_prev + 1)
                 if len(buf.id):
                     buf.u, buf.v = move(buf.u, buf.v)
-            wev = comp.warp_events(ev)
+            wev = comp.warp_events(ev, on_only=True)  # the decoder reads ON events only
         else:
             wev = ev
         # decode in chunks ending at the ON triggers inside the interval

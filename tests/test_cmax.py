@@ -158,3 +158,6 @@ def test_warp_events_kernel_matches_to_canvas(warp):
     assert len(w) == inside.sum() and inside.sum() > 0.8 * n
     assert np.array_equal(w["x"], ui[inside]) and np.array_equal(w["y"], vi[inside])
     assert np.array_equal(w["t"], ev["t"][inside]) and np.array_equal(w["p"], ev["p"][inside])
+    on = comp.warp_events(ev, on_only=True)
+    keep = inside & (ev["p"] == 1)
+    assert np.array_equal(on["x"], ui[keep]) and np.array_equal(on["t"], ev["t"][keep])

@@ -330,7 +330,7 @@ def splat_gaussian_kernel(xw, yw, sigma, r, img, ox, oy):
 
 
 @njit
-def canvas_events_kernel(ev, rotation, lut, sensor_w, t0_us, window_us, th0, th1, th2, off_x, off_y,
+def canvas_events_kernel(ev, on_only, rotation, lut, sensor_w, t0_us, window_us, th0, th1, th2, off_x, off_y,
                          R_anchor, bin_us, fx, fy, cx, cy, margin, canvas_w, canvas_h, out):
     """Motion-compensate a window's events onto the stabilised canvas (rounded to canvas pixels).
 
@@ -340,6 +340,7 @@ def canvas_events_kernel(ev, rotation, lut, sensor_w, t0_us, window_us, th0, th1
 
     Args:
         ev: (N,) structured events (x, y, t, p), time-sorted.
+        on_only: drop OFF events (the decoder reads only ON events).
         rotation: True for the rotation warp.
         lut: (W*H, 2) float32 undistorted normalised coordinates per sensor pixel (rotation).
         sensor_w: sensor width (LUT index = y * sensor_w + x).
@@ -362,6 +363,8 @@ def canvas_events_kernel(ev, rotation, lut, sensor_w, t0_us, window_us, th0, th1
     m = 0
     for k in range(ev.shape[0]):
         e = ev[k]
+        if on_only and e.p == 0:
+            continue
         s = (e.t - t0_us) / window_us
         if not rotation:
             u = e.x - (off_x + s * th0) + margin
