@@ -5,7 +5,8 @@ Run ``python -m evaluate.bench [--quick] [--out DIR]``. It prints a table and wr
 * decoder: events/s of the time-map decoder on one core, against a plain NumPy pass that reads the same
   four arrays once (the memory-bandwidth floor), and as a multiple of real time for the paper's event-rate
   profiles;
-* LED synthesis: events/s of the sensor model on the static scenario, as a multiple of real time;
+* LED synthesis: events/s of the generator on the static scenario's analytic wall (LEDs, noise, readout;
+  no rendering or frames), as a multiple of real time;
 * HDF5: write and windowed-read throughput of the sequence writer/reader against a plain h5py read of the
   same datasets (``--only io`` adds a real-layout file and Prophesee RAW EVT 3.0: write, decode, windowed
   read, against the ``evt3`` package's decoder when installed).
@@ -76,13 +77,15 @@ def bench_decoder(ev: np.ndarray, repeat: int) -> dict:
 def bench_synthesis(duration_s: float, repeat: int) -> dict:
     from evlc_sim.generate import SequenceGenerator, resolve_config
 
-    SequenceGenerator(resolve_config("static", "high", 1200, 0.02, 1)).step()  # compile
+    # LED synthesis alone: the analytic wall (no rendering, no frame camera), LEDs + noise + readout.
+    led_only = ["scene.backend=analytic"]
+    SequenceGenerator(resolve_config("static", "high", 1200, 0.02, 1, overrides=led_only)).step()  # compile
     res = {}
     for sens in ("low", "high"):
         n = [0]
 
         def run():
-            g = SequenceGenerator(resolve_config("static", sens, 1200, duration_s, 1))
+            g = SequenceGenerator(resolve_config("static", sens, 1200, duration_s, 1, overrides=led_only))
             n[0] = 0
             while not g.done:
                 n[0] += len(g.step().events)
