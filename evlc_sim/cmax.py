@@ -37,7 +37,7 @@ from .calibration import CameraCalibration
 from .errors import EvlcError
 from .events import EVENT_DTYPE
 from .geometry import exp_so3
-from .kernels.cmax import (canvas_events_kernel, iwe_variance_grad_kernel, rotate_points_kernel,
+from .kernels.cmax import (bearing_table_kernel, canvas_events_kernel, iwe_variance_grad_kernel, rotate_points_kernel,
                            splat_gaussian_kernel, warp_flow_kernel, warp_rotation_kernel)
 
 Warp = Literal["flow", "rotation"]
@@ -157,11 +157,11 @@ class BearingTable:
 
     def __init__(self, cam: CameraCalibration) -> None:
         self.cam = cam
-        xs, ys = np.meshgrid(np.arange(cam.width, dtype=np.float64), np.arange(cam.height, dtype=np.float64))
         #: (H*W, 2) float32 interleaved (x/z, y/z): one look-up touches one cache line, and the 7 MB table
         #: stays in cache far better than float64 (float32 keeps 1e-4 px at f = 1650 px)
-        self.table = np.ascontiguousarray(cam.undistort(np.stack([xs.ravel(), ys.ravel()], axis=1)),
-                                          dtype=np.float32)
+        self.table = np.empty((cam.width * cam.height, 2), np.float32)
+        bearing_table_kernel(cam.width, cam.height, cam.fx, cam.fy, cam.cx, cam.cy, *map(float, cam.dist),
+                             self.table)
 
     def lookup(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(N,) integer pixels -> (N,) float64 normalised coordinates ``(x/z, y/z)``."""

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .kernels.detection import radius_components_kernel
+
 
 @dataclass(frozen=True)
 class DetectionConfig:
@@ -82,16 +84,13 @@ def _pixel_votes(x: np.ndarray, y: np.ndarray, ids: np.ndarray):
 
 def _clusters(px: np.ndarray, py: np.ndarray, link: float) -> np.ndarray:
     """Connected components of points linked within ``link`` pixels: (n,) int64 labels."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
-
-    n = len(px)
-    if n <= 1:
-        return np.zeros(n, np.int64)
-    pairs = cKDTree(np.stack([px, py], axis=1)).query_pairs(link, output_type="ndarray")
-    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    return connected_components(g, directed=False)[1].astype(np.int64)
+    order = np.argsort(px, kind="stable")
+    lab = np.empty(len(px), np.int64)
+    radius_components_kernel(np.ascontiguousarray(px[order], np.float64),
+                             np.ascontiguousarray(py[order], np.float64), float(link), lab)
+    out = np.empty(len(px), np.int64)
+    out[order] = order[lab]  # label = an original index of the component
+    return out
 
 
 def _weighted_median(v: np.ndarray, w: np.ndarray) -> float:

@@ -161,3 +161,18 @@ def test_warp_events_kernel_matches_to_canvas(warp):
     on = comp.warp_events(ev, on_only=True)
     keep = inside & (ev["p"] == 1)
     assert np.array_equal(on["x"], ui[keep]) and np.array_equal(on["t"], ev["t"][keep])
+
+
+def test_bearing_table_matches_opencv_undistortion():
+    from evlc_sim.cmax import BearingTable
+
+    tab = BearingTable(CAM)
+    rng = np.random.default_rng(9)
+    x, y = rng.integers(0, CAM.width, 500), rng.integers(0, CAM.height, 500)
+    x[:2], y[:2] = [0, CAM.width - 1], [0, CAM.height - 1]  # the corners, where distortion is largest
+    bx, by = tab.lookup(x, y)
+    ref = CAM.undistort(np.stack([x, y], axis=1).astype(float))
+    assert np.abs(bx - ref[:, 0]).max() < 1e-7 and np.abs(by - ref[:, 1]).max() < 1e-7  # float32 table
+    # and it inverts the projection: to 1e-4 px
+    uv = CAM.project(np.stack([bx, by, np.ones_like(bx)], axis=1))
+    assert np.abs(uv - np.stack([x, y], axis=1)).max() < 1e-3

@@ -70,3 +70,27 @@ def test_min_decodes_rejects_single_spurious_decodes():
     x, y, ids = np.array([10, 500]), np.array([10, 500]), np.array([5, 6])
     assert detect_leds(x, y, ids, cfg=DetectionConfig(min_decodes=2)) == []
     assert len(detect_leds(x, y, ids)) == 2
+
+
+def test_clusters_match_a_brute_force_reference():
+    from evlc_sim.detection import _clusters
+
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        n = int(rng.integers(1, 60))
+        px, py = rng.integers(0, 40, n).astype(float), rng.integers(0, 40, n).astype(float)
+        lab = _clusters(px, py, 4.0)
+        # reference: flood fill over the full distance matrix
+        d2 = (px[:, None] - px[None]) ** 2 + (py[:, None] - py[None]) ** 2
+        ref = -np.ones(n, int)
+        for s in range(n):
+            if ref[s] >= 0:
+                continue
+            stack, ref[s] = [s], s
+            while stack:
+                i = stack.pop()
+                for j in np.flatnonzero((d2[i] <= 16.0) & (ref < 0)):
+                    ref[j] = s
+                    stack.append(j)
+        same = lab[:, None] == lab[None]
+        assert np.array_equal(same, ref[:, None] == ref[None])

@@ -399,3 +399,37 @@ def canvas_events_kernel(ev, on_only, rotation, lut, sensor_w, t0_us, window_us,
         o.p = e.p
         m += 1
     return m
+
+
+@njit
+def bearing_table_kernel(width, height, fx, fy, cx, cy, k1, k2, p1, p2, k3, out):
+    """Undistorted normalised coordinates of every pixel (OpenCV plumb-bob model), by fixed-point iteration.
+
+    The same iteration as OpenCV's ``undistortPoints``, run until the update is below 1e-14 (at most 100
+    times), for every pixel centre ``(x, y)``.
+
+    Args:
+        width, height: sensor size.
+        fx, fy, cx, cy: intrinsics; k1, k2, p1, p2, k3: distortion.
+        out: (height * width, 2) float32 output ``(x/z, y/z)``.
+    """
+    for y in range(height):
+        for x in range(width):
+            xd = (x - cx) / fx
+            yd = (y - cy) / fy
+            u = xd
+            v = yd
+            for _ in range(100):
+                r2 = u * u + v * v
+                rad = 1.0 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2
+                dx = 2.0 * p1 * u * v + p2 * (r2 + 2.0 * u * u)
+                dy = p1 * (r2 + 2.0 * v * v) + 2.0 * p2 * u * v
+                nu = (xd - dx) / rad
+                nv = (yd - dy) / rad
+                done = abs(nu - u) + abs(nv - v) < 1e-14
+                u = nu
+                v = nv
+                if done:
+                    break
+            out[y * width + x, 0] = u
+            out[y * width + x, 1] = v
