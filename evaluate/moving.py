@@ -1,7 +1,7 @@
-"""Stop-gap moving sequences for the localization evaluation, until the scenario issue lands them.
+"""Fast moving sequences for the localization evaluation and tests (no rendering).
 
-The generator on main synthesises only the ``static`` scenario. This module writes the same static wall
-scene (4 LEDs on a 0.5 m board, evenly lit wall) with the recorder moving along a hand-held trajectory of
+The MuJoCo scenarios (``configs/scenarios/``) render scene edges and frames but take minutes per simulated
+second. This module writes the analytic static wall scene (4 LEDs on a 0.5 m board, evenly lit wall) with the recorder moving along a hand-held trajectory of
 :mod:`evlc_sim.trajectory` (``rotation``, ``translation-xyz``, ``translation-z``), through the real
 generator and writer: :func:`write_moving_sequence` swaps the generator's trajectory for the duration
 of one :func:`evlc_sim.generate.write_sequence` call. The sequence's ``sequence.yaml`` records the
