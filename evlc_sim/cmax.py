@@ -37,7 +37,7 @@ from .calibration import CameraCalibration
 from .errors import EvlcError
 from .events import EVENT_DTYPE
 from .geometry import exp_so3
-from .kernels.cmax import (canvas_events_kernel, iwe_variance_grad_kernel, rotate_points_kernel,
+from .kernels.cmax import (bearing_table_kernel, canvas_events_kernel, iwe_variance_grad_kernel, rotate_points_kernel,
                            splat_gaussian_kernel, warp_flow_kernel, warp_rotation_kernel)
 
 Warp = Literal["flow", "rotation"]
@@ -68,7 +68,7 @@ class CMaxConfig:
     warp: Warp = "flow"
     sigma_px: float = 1.0
     truncate_sigmas: float = 2.5
-    max_events: int = 2000
+    max_events: int = 1500
     max_iter: int = 50
     xtol: float = 0.1
     hessp_step: float = 0.05
@@ -157,11 +157,11 @@ class BearingTable:
 
     def __init__(self, cam: CameraCalibration) -> None:
         self.cam = cam
-        xs, ys = np.meshgrid(np.arange(cam.width, dtype=np.float64), np.arange(cam.height, dtype=np.float64))
         #: (H*W, 2) float32 interleaved (x/z, y/z): one look-up touches one cache line, and the 7 MB table
         #: stays in cache far better than float64 (float32 keeps 1e-4 px at f = 1650 px)
-        self.table = np.ascontiguousarray(cam.undistort(np.stack([xs.ravel(), ys.ravel()], axis=1)),
-                                          dtype=np.float32)
+        self.table = np.empty((cam.width * cam.height, 2), np.float32)
+        bearing_table_kernel(cam.width, cam.height, cam.fx, cam.fy, cam.cx, cam.cy, *map(float, cam.dist),
+                             self.table)
 
     def lookup(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(N,) integer pixels -> (N,) float64 normalised coordinates ``(x/z, y/z)``."""
@@ -424,10 +424,11 @@ class MotionCompensator:
                              self.R, c.fx, c.fy, c.cx + m, c.cy + m, xr, yr)
         return xr, yr
 
-    def warp_events(self, ev: np.ndarray) -> np.ndarray:
+    def warp_events(self, ev: np.ndarray, on_only: bool = False) -> np.ndarray:
         """The current window's events (time-sorted :data:`EVENT_DTYPE`) on the canvas grid (rounded).
 
-        Events that leave the canvas are dropped; the order is kept, so the output is time-sorted.
+        Events that leave the canvas are dropped (and OFF events with ``on_only``, which the decoder
+        ignores anyway); the order is kept, so the output is time-sorted.
         """
         if len(self._out) < len(ev):
             self._out = np.empty(max(len(ev), 2 * len(self._out)), EVENT_DTYPE)
@@ -436,7 +437,7 @@ class MotionCompensator:
         th[: len(self._theta)] = self._theta
         rot = self.warp == "rotation"
         lut = self.bearings.table if rot else self._empty
-        n = canvas_events_kernel(ev, rot, lut, c.width, self._t0, self._T, th[0], th[1], th[2],
+        n = canvas_events_kernel(ev, on_only, rot, lut, c.width, self._t0, self._T, th[0], th[1], th[2],
                                  float(self.offset[0]), float(self.offset[1]), self.R, 25, c.fx, c.fy, c.cx, c.cy,
                                  self.margin, self.width, self.height, self._out)
         return self._out[:n]

@@ -330,7 +330,7 @@ def splat_gaussian_kernel(xw, yw, sigma, r, img, ox, oy):
 
 
 @njit
-def canvas_events_kernel(ev, rotation, lut, sensor_w, t0_us, window_us, th0, th1, th2, off_x, off_y,
+def canvas_events_kernel(ev, on_only, rotation, lut, sensor_w, t0_us, window_us, th0, th1, th2, off_x, off_y,
                          R_anchor, bin_us, fx, fy, cx, cy, margin, canvas_w, canvas_h, out):
     """Motion-compensate a window's events onto the stabilised canvas (rounded to canvas pixels).
 
@@ -340,6 +340,7 @@ def canvas_events_kernel(ev, rotation, lut, sensor_w, t0_us, window_us, th0, th1
 
     Args:
         ev: (N,) structured events (x, y, t, p), time-sorted.
+        on_only: drop OFF events (the decoder reads only ON events).
         rotation: True for the rotation warp.
         lut: (W*H, 2) float32 undistorted normalised coordinates per sensor pixel (rotation).
         sensor_w: sensor width (LUT index = y * sensor_w + x).
@@ -362,6 +363,8 @@ def canvas_events_kernel(ev, rotation, lut, sensor_w, t0_us, window_us, th0, th1
     m = 0
     for k in range(ev.shape[0]):
         e = ev[k]
+        if on_only and e.p == 0:
+            continue
         s = (e.t - t0_us) / window_us
         if not rotation:
             u = e.x - (off_x + s * th0) + margin
@@ -396,3 +399,37 @@ def canvas_events_kernel(ev, rotation, lut, sensor_w, t0_us, window_us, th0, th1
         o.p = e.p
         m += 1
     return m
+
+
+@njit
+def bearing_table_kernel(width, height, fx, fy, cx, cy, k1, k2, p1, p2, k3, out):
+    """Undistorted normalised coordinates of every pixel (OpenCV plumb-bob model), by fixed-point iteration.
+
+    The same iteration as OpenCV's ``undistortPoints``, run until the update is below 1e-14 (at most 100
+    times), for every pixel centre ``(x, y)``.
+
+    Args:
+        width, height: sensor size.
+        fx, fy, cx, cy: intrinsics; k1, k2, p1, p2, k3: distortion.
+        out: (height * width, 2) float32 output ``(x/z, y/z)``.
+    """
+    for y in range(height):
+        for x in range(width):
+            xd = (x - cx) / fx
+            yd = (y - cy) / fy
+            u = xd
+            v = yd
+            for _ in range(100):
+                r2 = u * u + v * v
+                rad = 1.0 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2
+                dx = 2.0 * p1 * u * v + p2 * (r2 + 2.0 * u * u)
+                dy = p1 * (r2 + 2.0 * v * v) + 2.0 * p2 * u * v
+                nu = (xd - dx) / rad
+                nv = (yd - dy) / rad
+                done = abs(nu - u) + abs(nv - v) < 1e-14
+                u = nu
+                v = nv
+                if done:
+                    break
+            out[y * width + x, 0] = u
+            out[y * width + x, 1] = v
