@@ -10,7 +10,7 @@ samples of three samplers:
 All renders use 8x multisample anti-aliasing here, so that edges move continuously (an aliased render
 moves them in whole pixels, which is itself a timing error of up to the time an edge takes to cross a
 pixel).
-* **warp** (the default): keyframes every 6 px, depth-warped samples every 0.5 px;
+* **warp** (the default): keyframes every 6 px, depth-warped samples every 0.9 px and every 1 ms;
 * **interpolate**: keyframes every 6 px, log-linear samples in between (ESIM with sparse renders).
 
 Events are paired per pixel and polarity in order (the k-th ON event of a pixel with the k-th of the

@@ -42,15 +42,18 @@ on the config, the seed (through the trajectory) and the rendered depth, never o
 scene, 1 m/s and 0.3 rad/s, Medium biases, 8x MSAA): the warp keeps 0.84 of the reference's events, the
 paired events are off by 1.35 ms median and 4.8 ms at the 90th percentile (about half a pixel of image
 motion: bilinear resampling softens high-contrast edges), against 0.72, 6.0 ms and 14 ms for
-``"interpolate"``; the test bounds are >= 0.8 of the events and a median under 2 ms.
+``"interpolate"``; the test bounds are >= 0.8 of the events and a median under 2 ms. At 1280x720 (20 ms,
+``python -m evaluate.scene_sampling --width 1280 --duration-ms 20``) the warp keeps 1.02 of the events,
+0.33 ms median and 1.1 ms p90 (interpolation: 0.99, 1.4 ms, 3.4 ms); ``max_px_per_sample`` at 0.5 px (42
+samples instead of 22) gives 1.01, 0.32 ms and 1.1 ms: the resampling of edges, not the sample spacing,
+sets the error, hence the default of 0.9 px.
 
 Limits: the flow bound uses the twist at the keyframe (not its maximum over the interval; the hand-held
 twists change little in a few milliseconds); renders are aliased unless ``msaa_samples`` is set on the
 renderer (edges then move in whole pixels between keyframes); LED occlusion is tested against the nearest
-keyframe's depth, so an LED disappears behind an edge up to ``keyframe_px / 2`` pixels of motion late. At
-320x180 the image moves less than ``max_px_per_sample`` per ``grid_us``, so the stated error is that of
-grid-spaced samples; at 1280x720 the grid steps are split (about two samples per millisecond in the
-dynamic scenario).
+keyframe's depth, so an LED disappears behind an edge up to ``keyframe_px / 2`` pixels of motion late. In that
+motion the image moves less than 0.9 px per ``grid_us``, so the default samples are the grid points (the
+0.5 px run at 1280x720 splits every grid step in two).
 """
 
 from __future__ import annotations
@@ -92,7 +95,7 @@ class SceneEventsConfig:
     """
 
     enabled: bool = True
-    max_px_per_sample: float = 0.5
+    max_px_per_sample: float = 0.9
     keyframe_px: float = 6.0
     max_keyframe_interval_us: int = 50000
     min_keyframe_interval_us: int = 200
