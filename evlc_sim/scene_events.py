@@ -220,6 +220,7 @@ class _Keyframe:
     flow_px_s: float
     twist: np.ndarray  # (6,) camera-frame [w (rad/s), v (m/s)] at t_us
     _log: np.ndarray | None = None
+    _jumps: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def log_lux(self) -> np.ndarray:
@@ -402,27 +403,37 @@ class SceneSampler:
         """
         import cv2
 
-        k3 = np.ones((3, 3), np.uint8)
         dt_s = (kb.t_us - ka.t_us) * 1e-6
-        x, y = self._rays[:, 0].reshape(self.H, self.W), self._rays[:, 1].reshape(self.H, self.W)
-        c = self.calib
-        radius = np.zeros((self.H, self.W), np.int32)
+        idx = []
+        rad = []
         for k in (ka, kb):
-            z = np.where(np.isfinite(k.view.depth_m), k.view.depth_m, 1e6).astype(np.float32)
-            z_far, z_near = cv2.dilate(z, k3), cv2.erode(z, k3)
-            jump = z_far - z_near > self.cfg.depth_tol_frac * z
-            if not jump.any():
-                continue
-            vx, vy, vz = k.twist[3:]
-            gx = c.fx * (x[jump] * vz - vx)
-            gy = c.fy * (y[jump] * vz - vy)
-            rel = np.hypot(gx, gy) * (1.0 / z_near[jump] - 1.0 / z_far[jump]) * dt_s * self.cfg.flow_safety
-            r = np.ceil(rel).astype(np.int32) + 1
-            radius[jump] = np.maximum(radius[jump], r)
+            pix, rate = self._jump_rates(k)
+            idx.append(pix)
+            rad.append(np.ceil(rate * dt_s * self.cfg.flow_safety).astype(np.int64) + 1)
+        pix, r_all = np.concatenate(idx), np.concatenate(rad)
         band = np.zeros((self.H, self.W), np.uint8)
-        for r in np.unique(radius[radius > 0]).tolist():
-            band |= cv2.dilate((radius == r).astype(np.uint8), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
+        for r in np.unique(r_all).tolist():
+            seed = np.zeros(self.H * self.W, np.uint8)
+            seed[pix[r_all == r]] = 1
+            band |= cv2.dilate(seed.reshape(self.H, self.W), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
         return band.astype(bool)
+
+    def _jump_rates(self, k: _Keyframe) -> tuple[np.ndarray, np.ndarray]:
+        """Depth-jump pixels of a keyframe (flat, int64) and their relative image speed (px/s), once."""
+        if k._jumps is None:
+            import cv2
+
+            k3 = np.ones((3, 3), np.uint8)
+            z = np.where(np.isfinite(k.view.depth_m), k.view.depth_m, 1e6).astype(np.float32)
+            z_far, z_near = cv2.dilate(z, k3).ravel(), cv2.erode(z, k3).ravel()
+            pix = np.flatnonzero(z_far - z_near > self.cfg.depth_tol_frac * z.ravel())
+            c = self.calib
+            vx, vy, vz = k.twist[3:]
+            gx = c.fx * (self._rays[pix, 0] * vz - vx)
+            gy = c.fy * (self._rays[pix, 1] * vz - vy)
+            rate = np.hypot(gx, gy) * (1.0 / z_near[pix].astype(np.float64) - 1.0 / z_far[pix])
+            k._jumps = (pix.astype(np.int64), rate)
+        return k._jumps
 
     def _active_pixels(self, ka: _Keyframe, kb: _Keyframe) -> np.ndarray:
         """Pixels whose value can change between two keyframes (changed, dilated by ``dilate_px``)."""
