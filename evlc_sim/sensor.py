@@ -6,7 +6,11 @@ documented, parameterised guess that a sim-to-real fit can replace:
 * contrast thresholds (log units): ``theta = theta_at_zero * exp(bias / code_scale)`` separately for
   ``bias_diff_on`` and ``bias_diff_off`` (a larger offset is a less sensitive pixel);
 * high-pass filter cut-off: ``f_hpf = hpf_hz_at_zero * exp(bias_hpf / hpf_code_scale)``, applied as a leak
-  of the detector's reference towards the photoreceptor with ``tau_hpf = 1 / (2 pi f_hpf)``;
+  of the detector's reference towards the photoreceptor with ``tau_hpf = 1 / (2 pi f_hpf)``. The defaults
+  (0.1 Hz, 15 codes) give 0.74 / 5.5 / 300 Hz for the High / Medium / Low presets (bias_hpf 30 / 60 / 120),
+  chosen so that, as the paper describes its presets, Low fires on LED edges (rise times of tens of us)
+  but hardly on scene edges (transitions of milliseconds at walking speed: about 1/100 of Medium's rate on
+  the moving objects scene), while Medium and High fire on both;
 * refractory period: ``refractory_us_at_zero * exp(-bias_refr / refr_code_scale)``;
 * fastest photoreceptor time constant (bias_fo): ``tau_min_us_at_zero * exp(-bias_fo / fo_code_scale)``.
 
@@ -56,8 +60,8 @@ class BiasMapping:
     theta_on_at_zero_log: float = 0.13
     theta_off_at_zero_log: float = 0.13
     diff_code_scale: float = 90.0
-    hpf_hz_at_zero: float = 0.5
-    hpf_code_scale: float = 25.0
+    hpf_hz_at_zero: float = 0.1
+    hpf_code_scale: float = 15.0
     refractory_us_at_zero: float = 40.0
     refr_code_scale: float = 80.0
     tau_min_us_at_zero: float = 3.0

@@ -147,7 +147,7 @@ def test_same_seed_same_bytes_whatever_the_window(tmp_path):
 def test_scene_edge_events_by_sensitivity():
     """Moving camera, objects scene, 320x180, 20 ms: Medium and High fire on edges, Low almost not.
 
-    Measured (events per pixel per second): Low 0.46 (almost all ON), Medium 3.5, High 5.5.
+    Measured (events per pixel per second): Low 0.02 (all ON), Medium 3.5, High 5.3.
     """
     from evlc_sim.geometry import look_at
     from evlc_sim.mjscene import MujocoScene
@@ -166,7 +166,7 @@ def test_scene_edge_events_by_sensitivity():
         rate[sens] = len(ev) / (320 * 180) / 0.02
     assert rate["medium"] > 2.0
     assert rate["high"] > 1.3 * rate["medium"]
-    assert rate["low"] < 0.2 * rate["medium"]
+    assert rate["low"] < 0.02 * rate["medium"]
 
 
 @pytest.fixture(scope="module")
