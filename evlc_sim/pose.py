@@ -44,7 +44,8 @@ def estimate_pose(obs: list[LedObservation], led_map: dict[int, np.ndarray], cam
     """SQPnP on the observed LEDs with known 3-D positions.
 
     All candidates of ``cv2.solvePnPGeneric(..., SOLVEPNP_SQPNP)`` (the image points are undistorted with
-    the calibration inside OpenCV), plus for 4 or more coplanar LEDs the two planar solutions of IPPE, are
+    the calibration inside OpenCV), plus for 3 LEDs the (up to four) P3P solutions and for 4 or more
+    coplanar LEDs the two planar solutions of IPPE, are
     scored by RMS reprojection error (plus, when a previous pose is
     given, ``continuity_weight_px_per_m`` times the jump in position), and the best is returned. With
     ``ransac`` and at least ``ransac_min_leds`` LEDs, ``cv2.solvePnPRansac`` (SQPnP inside) first drops
@@ -83,6 +84,16 @@ def estimate_pose(obs: list[LedObservation], led_map: dict[int, np.ndarray], cam
     if n == 0:
         return PoseResult(False, "SQPnP returned no solution", n_leds=len(use))
     rvecs, tvecs = list(rvecs), list(tvecs)
+    if len(use) == 3:
+        # Three points fit up to four poses exactly (the P3P ambiguity) and SQPnP returns one of them: add
+        # them all, so that continuity with the previous pose can choose.
+        try:
+            _, rv3, tv3 = cv2.solveP3P(obj.reshape(-1, 1, 3), img.reshape(-1, 1, 2), cam.K, cam.dist_array,
+                                       flags=cv2.SOLVEPNP_P3P)
+            rvecs += list(rv3)
+            tvecs += list(tv3)
+        except cv2.error:
+            pass
     if len(use) >= 4 and sv[2] < 1e-6 * sv[0]:
         # Coplanar LEDs: the planar pose ambiguity (a flip about the plane) often leaves the right pose out
         # of SQPnP's candidates; IPPE returns both planar solutions, and the choice below picks one.

@@ -151,3 +151,30 @@ def test_right_candidate_on_four_coplanar_leds_across_a_sequence():
             assert bad_cont == 0
         else:  # at 8 m (a 100 px board with 0.3 px noise) the flip is often the better fit: continuity helps
             assert bad_cont < bad_reproj
+
+
+def test_three_leds_continuity_picks_the_right_p3p_solution():
+    """Three LEDs fit up to four poses exactly; with the previous pose the right one is chosen.
+
+    The rotation scenario's geometry: the camera 2.4 m up looks down at three corners of a floor board
+    and turns a little about its centre; the previous pose is the true one moved by 2 cm. SQPnP alone
+    returns the mirrored exact fit with the right pose only approximate, so continuity needs the exact P3P
+    solutions: every frame must come out within 5 cm of the truth (0.3 px of noise on 3 points at 2.4 m).
+    """
+    cam = default_calibration().event
+    corners = np.array([[1.355, -0.145, 0.0205], [0.645, -0.145, 0.0205], [1.355, -0.855, 0.0205]])
+    led_map = dict(enumerate(corners))
+    rng = np.random.default_rng(5)
+    wrong = 0
+    for _ in range(40):
+        eye = np.array([0.14, 0.0, 2.35]) + rng.normal(0, 0.05, 3)
+        T_wc = look_at(eye, np.array([1.0, 0.0, 0.0]))
+        T_wc = T_wc @ make_transform(exp_so3(rng.normal(0, np.radians(4), 3)), np.zeros(3))
+        uv = cam.project((corners - T_wc[:3, 3]) @ T_wc[:3, :3]) + rng.normal(0, 0.3, (3, 2))
+        obs = [LedObservation(i, u, v, 1, 1, 1.0) for i, (u, v) in enumerate(uv)]
+        prev = T_wc.copy()
+        prev[:3, 3] += rng.normal(0, 0.02, 3)
+        res = estimate_pose(obs, led_map, cam, prev, 1.0)
+        assert res.ok
+        wrong += int(np.linalg.norm(res.position - eye) > 0.05)
+    assert wrong == 0
