@@ -15,7 +15,6 @@ Run ``python -m evaluate.bench [--quick] [--out DIR]``. It prints a table and wr
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import tempfile
@@ -23,6 +22,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from evaluate._report import write_json
 
 # Mean event rates of the paper's dataset table (events / duration), Mev/s.
 PROFILES_MEV_S = {
@@ -233,10 +234,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'HDF5 windowed read':<44}{h['read_windows_mev_s']:>10.1f} M/s  "
           f"plain h5py {h['plain_h5py_read_mev_s']:.1f} M/s, ratio {h['read_vs_plain_h5py']:.2f}")
     print(f"{'HDF5 write':<44}{h['write_mev_s']:>10.1f} M/s  {h['bytes_per_event']:.2f} bytes/event on disk")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "bench.json").write_text(json.dumps(results, indent=1) + "\n")
-    print(f"\nwrote {out / 'bench.json'}")
+    print()
+    write_json(args.out, "bench.json", results)
     return 0
 
 
@@ -257,9 +256,8 @@ def _main_io(ev: np.ndarray, repeat: int, out: Path) -> int:
     extra = (f"evt3 package decode {r['evt3_package_decode_mev_s']:.1f} M/s, ratio {r['read_vs_evt3_package']:.2f}"
              if "evt3_package_decode_mev_s" in r else "")
     print(f"{'RAW EVT 3.0 windowed read':<44}{r['read_windows_mev_s']:>10.1f} M/s  {extra}")
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_io.json").write_text(json.dumps(res, indent=1) + "\n")
-    print(f"\nwrote {out / 'bench_io.json'}")
+    print()
+    write_json(out, "bench_io.json", res)
     return 0
 
 

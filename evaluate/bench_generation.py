@@ -19,11 +19,12 @@ render; LED events only), so the ratio shows what the moving scene costs. Goal o
 from __future__ import annotations
 
 import argparse
-import json
 import platform
 import tempfile
 import time
 from pathlib import Path
+
+from evaluate._report import write_json
 
 
 def run(scenario: str, sensitivity: str, lux: float, duration_s: float, seed: int = 0) -> dict:
@@ -79,10 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  {'stage':<14} {'wall s':>8} {'share':>7}")
     for k, v in res["stages_s"].items():
         print(f"  {k:<14} {v:>8.2f} {100 * res['stage_share'][k]:>6.1f}%")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_generation.json").write_text(json.dumps({"run": res, "baseline_static": base}, indent=1) + "\n")
-    print(f"wrote {out / 'bench_generation.json'}")
+    write_json(args.out, "bench_generation.json", {"run": res, "baseline_static": base})
     return 0
 
 

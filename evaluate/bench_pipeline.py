@@ -21,7 +21,6 @@ also timed by the process's CPU time (one thread), which other jobs on the machi
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import tempfile
@@ -30,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from evaluate._report import write_json
 from evaluate.bench import PROFILES_MEV_S, _best, bench_decoder, make_stream
 
 WINDOW_US = 25_000
@@ -220,10 +220,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{'pipeline ' + m:<52}{r['x_real_time']:>12.2f} x  real time wall, {r['x_real_time_cpu']:.2f}x by CPU time "
               f"({r['events_mev_s']:.1f} Mev/s processed); "
               f"DR {r['detection_rate']:.3f}, median error {r['error_m_median']}")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_pipeline.json").write_text(json.dumps(results, indent=1) + "\n")
-    print(f"\nwrote {out / 'bench_pipeline.json'}")
+    print()
+    write_json(args.out, "bench_pipeline.json", results)
     return 0
 
 

@@ -9,11 +9,10 @@ for the same number of poses. Writes ``bench_trajectory.json``.
 from __future__ import annotations
 
 import argparse
-import json
-from pathlib import Path
 
 import numpy as np
 
+from evaluate._report import write_json
 from evaluate.bench import _best
 
 
@@ -50,10 +49,7 @@ def main(argv: list[str] | None = None) -> int:
         tboth = _best(lambda: tr.pose_twist(t_us), repeat)
         rows["kinds"][kind] = {"pose_s": tp, "twist_s": tt, "pose_twist_s": tboth, "ratio_to_baseline": tboth / tb}
         print(f"{kind:<18}{tp * 1e3:>10.1f}{tt * 1e3:>10.1f}{tboth * 1e3:>10.1f}{tboth / tb:>18.1f}")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_trajectory.json").write_text(json.dumps(rows, indent=1) + "\n")
-    print(f"wrote {out / 'bench_trajectory.json'}")
+    write_json(args.out, "bench_trajectory.json", rows)
     return 0
 
 

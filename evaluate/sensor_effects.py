@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from evlc_sim.emission import footprint_box
-from evlc_sim.events import SOURCE_HOT_PIXEL, SOURCE_NOISE
+from evlc_sim.events import SOURCE_NOISE
 from evlc_sim.generate import SequenceGenerator, resolve_config
 from evlc_sim.noise import NoiseConfig, NoiseModel, background_rates_hz
 from evlc_sim.sensor import SensorConfig

@@ -268,28 +268,13 @@ def footprint(
     cut = cfg.cutoff_log if cutoff_log is None else cutoff_log
     if total_lux <= 0 or not np.all(np.isfinite(uv)):
         return np.zeros(0, np.int64), np.zeros(0)
-    # Radius where the halo alone still exceeds the cut-off against a dark scene floor.
-    if e_floor_lux is None:
-        e_floor_lux = scene_floor_lux(scene_lux)
-    e_floor = e_floor_lux
-    need = (math.exp(cut) - 1.0) * e_floor
-    a = cfg.halo_radius_px
-    peak_halo = cfg.halo_fraction * total_lux * 0.5 / (math.pi * a * a)
-    r_halo = a * math.sqrt(max((peak_halo / need) ** (2 / 3) - 1, 0.0)) if peak_halo > need else 0.0
-    r = int(min(cfg.max_radius_px, max(4.0 * cfg.psf_sigma_px + 2, r_halo + 1)))
+    (x0, x1, y0, y1), rays = _footprint_extent(uv, total_lux, scene_lux, width, height, cfg, cut, e_floor_lux)
     u, v = float(uv[0]), float(uv[1])
-    x0, x1 = max(int(math.floor(u)) - r, 0), min(int(math.floor(u)) + r + 1, width - 1)
-    y0, y1 = max(int(math.floor(v)) - r, 0), min(int(math.floor(v)) + r + 1, height - 1)
     parts = []
     if x1 >= x0 and y1 >= y0:
         XX, YY = np.meshgrid(np.arange(x0, x1 + 1), np.arange(y0, y1 + 1))
         parts.append((YY * width + XX).ravel().astype(np.int64))
-    # Diffraction spikes reaching beyond the square: rasterise each ray as far as it can pass the cut-off.
-    length = streak_length_px(total_lux, need, cfg)
-    if length > r:
-        for phi in cfg.streak_angles_rad:
-            parts.append(_ray_pixels(u, v, float(phi), r - 1.0, length + 1.0, 3.0 * cfg.streak_width_px,
-                                     width, height))
+    parts += rays
     if not parts:
         return np.zeros(0, np.int64), np.zeros(0)
     pix = np.unique(np.concatenate(parts)) if len(parts) > 1 else parts[0]
@@ -298,6 +283,32 @@ def footprint(
     w = total_lux * psf_weights((pix % width) - u, (pix // width) - v, cfg)
     keep = np.log1p(w / scene_lux[pix]) >= cut
     return pix[keep].astype(np.int64), w[keep]
+
+
+def _footprint_extent(uv: np.ndarray, total_lux: float, scene_lux: np.ndarray, width: int, height: int,
+                      cfg: LedOpticsConfig, cut: float, e_floor_lux: float | None
+                      ) -> tuple[tuple[int, int, int, int], list[np.ndarray]]:
+    """Where one LED's footprint can reach: the square ``(x0, x1, y0, y1)`` and the ray pixels beyond it.
+
+    The square's radius is where the halo alone still exceeds the cut-off against the darkest scene
+    illuminance; each diffraction spike reaching beyond it is rasterised as far as it can pass the cut-off.
+    """
+    if e_floor_lux is None:
+        e_floor_lux = scene_floor_lux(scene_lux)
+    need = (math.exp(cut) - 1.0) * e_floor_lux
+    a = cfg.halo_radius_px
+    peak_halo = cfg.halo_fraction * total_lux * 0.5 / (math.pi * a * a)
+    r_halo = a * math.sqrt(max((peak_halo / need) ** (2 / 3) - 1, 0.0)) if peak_halo > need else 0.0
+    r = int(min(cfg.max_radius_px, max(4.0 * cfg.psf_sigma_px + 2, r_halo + 1)))
+    u, v = float(uv[0]), float(uv[1])
+    x0, x1 = max(int(math.floor(u)) - r, 0), min(int(math.floor(u)) + r + 1, width - 1)
+    y0, y1 = max(int(math.floor(v)) - r, 0), min(int(math.floor(v)) + r + 1, height - 1)
+    length = streak_length_px(total_lux, need, cfg)
+    rays = []
+    if length > r:
+        rays = [_ray_pixels(u, v, float(phi), r - 1.0, length + 1.0, 3.0 * cfg.streak_width_px, width, height)
+                for phi in cfg.streak_angles_rad]
+    return (x0, x1, y0, y1), rays
 
 
 def footprint_fast(
@@ -313,21 +324,9 @@ def footprint_fast(
     cut = cfg.cutoff_log if cutoff_log is None else cutoff_log
     if total_lux <= 0 or not np.all(np.isfinite(uv)):
         return np.zeros(0, np.int64), np.zeros(0)
-    if e_floor_lux is None:
-        e_floor_lux = scene_floor_lux(scene_lux)
-    need = (math.exp(cut) - 1.0) * e_floor_lux
-    a = cfg.halo_radius_px
-    peak_halo = cfg.halo_fraction * total_lux * 0.5 / (math.pi * a * a)
-    r_halo = a * math.sqrt(max((peak_halo / need) ** (2 / 3) - 1, 0.0)) if peak_halo > need else 0.0
-    r = int(min(cfg.max_radius_px, max(4.0 * cfg.psf_sigma_px + 2, r_halo + 1)))
+    (x0, x1, y0, y1), rays = _footprint_extent(uv, total_lux, scene_lux, width, height, cfg, cut, e_floor_lux)
     u, v = float(uv[0]), float(uv[1])
-    x0, x1 = max(int(math.floor(u)) - r, 0), min(int(math.floor(u)) + r + 1, width - 1)
-    y0, y1 = max(int(math.floor(v)) - r, 0), min(int(math.floor(v)) + r + 1, height - 1)
-    rays = [np.zeros(0, np.int64)]
-    length = streak_length_px(total_lux, need, cfg)
-    if length > r:
-        rays += [_ray_pixels(u, v, float(phi), r - 1.0, length + 1.0, 3.0 * cfg.streak_width_px, width, height)
-                 for phi in cfg.streak_angles_rad]
+    rays = [np.zeros(0, np.int64)] + rays
     ray_pix = np.concatenate(rays)
     cap = max(x1 - x0 + 1, 0) * max(y1 - y0 + 1, 0) + len(ray_pix)
     out_pix = np.empty(cap, np.int64)

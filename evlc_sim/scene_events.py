@@ -371,8 +371,6 @@ class SceneSampler:
         a sample moves along them linearly); pixels within the relative motion of a depth discontinuity
         (where the surface seen, and so its flow, changes) are backward-warped at every sample.
         """
-        import cv2
-
         pix = self._active_pixels(ka, kb)
         if self._rays is None:
             self._rays = np.ascontiguousarray(undistorted_rays(self.calib).reshape(-1, 2))
