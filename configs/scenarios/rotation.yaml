@@ -11,4 +11,4 @@ trajectory:
   azimuth_deg: -90.0
   elevation_deg: 70.0
   rotation_amplitude_deg: [6.0, 4.0, 6.0]
-  rotation_rate_hz: [0.5, 0.4, 0.6]
+  rotation_rate_hz: [0.25, 0.2, 0.3]
