@@ -190,9 +190,10 @@ def test_moving_scenario_generates_every_file_with_scene_events(moving_sequences
         assert s["scenario"] == scen and s["events"] > 0 and s["frames"] >= 1 and s["annotation_boxes"] > 0
         assert seq.gt_poses is not None
         t, T = seq.gt_poses
-        # The recorder moves (rotation: mostly about the camera centre, so compare orientations too).
+        # The recorder moves (rotation: mostly about the camera centre, so compare orientations too; the
+        # 10 ms between the first and last GT pose turn the rotation scenario by about 1 mrad).
         dR = T[0, :3, :3].T @ T[-1, :3, :3]
-        assert np.ptp(T[:, :3, 3], axis=0).max() > 1e-3 or np.arccos(min((np.trace(dR) - 1) / 2, 1.0)) > 1e-3
+        assert np.ptp(T[:, :3, 3], axis=0).max() > 1e-3 or np.arccos(min((np.trace(dR) - 1) / 2, 1.0)) > 2e-4
     summ = load_yaml(path / layout.SEQUENCE)["summary"]
     assert int(summ["events_by_source"].get("-1", 0)) > 0  # scene-edge events
     assert summ["scene_sampling"]["keyframes"] >= 2
