@@ -7,7 +7,6 @@ sequence is a pure function of the resolved config and its seed, whatever the wi
 from __future__ import annotations
 
 import json
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +29,7 @@ from .io.events_h5 import EventsWriter
 from .io.sequence import write_led_map, write_poses
 from .kernels.rng import derive_key
 from .noise import NoiseConfig, NoiseModel
+from .progress import Progress
 from .protocol import ProtocolConfig, Transmitter, TransmitterBank
 from .readout import Readout, ReadoutConfig
 from .frame_camera import FrameCamera, FrameCameraConfig, FrameVideoWriter
@@ -500,7 +500,7 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
             src_ds = fs.create_dataset("source", shape=(0,), maxshape=(None,), dtype=np.int32,
                                        chunks=(1 << 16,), compression="gzip", shuffle=True)
             fs.attrs["meaning"] = "per event of /raw_events: LED id (>= 0), -1 scene edge, -2 noise, -3 hot pixel"
-            bar = _Progress(gen.t_end_us, enabled=progress)
+            bar = Progress(gen.t_end_us, enabled=progress)
             video = None
             if gen.frame_cam is not None:
                 video = FrameVideoWriter(tmp / layout.FRAMES_MP4, gen.calibration.frame.width,
@@ -597,31 +597,3 @@ def _write_transmitter_gt(tmp: Path, gen: SequenceGenerator) -> None:
             g = f.create_group(f"LED-{tx.led_id}")
             g.create_dataset("t_rise_us", data=t, compression="gzip")
             g.create_dataset("symbol", data=sym, compression="gzip")
-
-
-class _Progress:
-    """A one-line progress bar on stderr (simulated time, events, speed)."""
-
-    def __init__(self, total_us: int, enabled: bool) -> None:
-        self.total = total_us
-        self.enabled = enabled
-        self.t0 = time.perf_counter()
-        self._last = 0.0
-
-    def update(self, t_us: int, n_events: int) -> None:
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if now - self._last < 0.2 and t_us < self.total:
-            return
-        self._last = now
-        frac = t_us / self.total if self.total else 1.0
-        bar = "#" * int(30 * frac)
-        speed = (t_us / 1e6) / max(now - self.t0, 1e-9)
-        sys.stderr.write(f"\r[{bar:<30}] {100 * frac:5.1f}%  {t_us / 1e6:7.2f} s  {n_events / 1e6:8.2f} Mev  "
-                         f"{speed:5.2f}x real time")
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")

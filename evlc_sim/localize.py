@@ -182,7 +182,7 @@ def localize_sequence(seq: Sequence, cfg: LocalizeConfig | None = None, *, progr
         ``t_us``, ``leds``, ``ok`` and, with a pose, ``position_m``, ``reproj_error_px`` and (with GT)
         ``error_l1_m`` / ``error_m``; with CMax also ``motion`` (the interval's estimate).
     """
-    from .generate import _Progress
+    from .progress import Progress
 
     if cfg is None:
         cfg = LocalizeConfig(decoder=decoder_config_for(seq))
@@ -221,7 +221,7 @@ def localize_sequence(seq: Sequence, cfg: LocalizeConfig | None = None, *, progr
     t_start = min(int(on[0]), ev_file.t_first_us if ev_file.n_events else int(on[0]))
     bounds = sorted(set(int(t) for t in frames_t if t >= t_start) | {int(on[-1])})
     total_us = max(bounds[-1] - t_start, 1)
-    bar = _Progress(total_us, enabled=progress)
+    bar = Progress(total_us, enabled=progress)
     i_prev = ev_file.index_at(t_start)
     block = _BlockReader(ev_file, cfg.read_block_events)
     t_prev = t_start - 1  # events with t > t_prev are not yet read
