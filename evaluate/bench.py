@@ -75,6 +75,15 @@ def bench_decoder(ev: np.ndarray, repeat: int) -> dict:
             "x_real_time": {k: rate / (v * 1e6) for k, v in PROFILES_MEV_S.items()}}
 
 
+def print_decoder_rows(d: dict, width: int) -> None:
+    """The table head and the decoder rows (rate, plain-pass baseline, x real time per profile)."""
+    print(f"\n{'figure':<{width}}{'value':>14}  {'baseline / ratio':<40}")
+    print(f"{'decoder (1 core)':<{width}}{d['decoder_mev_s']:>10.1f} M/s  "
+          f"plain NumPy pass {d['plain_numpy_pass_mev_s']:.0f} M/s, ratio {d['decoder_vs_plain_pass']:.2f}")
+    for k, v in d["x_real_time"].items():
+        print(f"{'  x real time, ' + k:<{width}}{v:>12.1f} x")
+
+
 def bench_synthesis(duration_s: float, repeat: int) -> dict:
     from evlc_sim.generate import SequenceGenerator, resolve_config
 
@@ -221,12 +230,7 @@ def main(argv: list[str] | None = None) -> int:
         "synthesis": bench_synthesis(0.2 if args.quick else 1.0, repeat),
         "hdf5": bench_hdf5(ev[: n // 2], 1 if args.quick else 2),
     }
-    d = results["decoder"]
-    print(f"\n{'figure':<44}{'value':>14}  {'baseline / ratio':<40}")
-    print(f"{'decoder (1 core)':<44}{d['decoder_mev_s']:>10.1f} M/s  "
-          f"plain NumPy pass {d['plain_numpy_pass_mev_s']:.0f} M/s, ratio {d['decoder_vs_plain_pass']:.2f}")
-    for k, v in d["x_real_time"].items():
-        print(f"{'  x real time, ' + k:<44}{v:>12.1f} x")
+    print_decoder_rows(results["decoder"], 44)
     for sens, s in results["synthesis"].items():
         print(f"{'LED synthesis, static ' + sens:<44}{s['mev_s']:>10.2f} M/s  "
               f"{s['sim_s_per_wall_s']:.2f} sim s / wall s; {s['x_real_time_busiest_profile']:.2f}x the 8 Mev/s profile")

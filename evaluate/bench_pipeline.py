@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from evaluate._report import write_json
-from evaluate.bench import PROFILES_MEV_S, _best, bench_decoder, make_stream
+from evaluate.bench import PROFILES_MEV_S, _best, bench_decoder, make_stream, print_decoder_rows
 
 WINDOW_US = 25_000
 
@@ -201,12 +201,7 @@ def main(argv: list[str] | None = None) -> int:
     results["cmax"] = bench_cmax(8 if args.quick else 20)
     print("pipeline on a busy sequence ...", flush=True)
     results["pipeline"] = bench_pipeline(0.5 if args.quick else 3.0, 1 if args.quick else 3)
-    d = results["decoder"]
-    print(f"\n{'figure':<52}{'value':>14}  {'baseline / ratio':<40}")
-    print(f"{'decoder (1 core)':<52}{d['decoder_mev_s']:>10.1f} M/s  "
-          f"plain NumPy pass {d['plain_numpy_pass_mev_s']:.0f} M/s, ratio {d['decoder_vs_plain_pass']:.2f}")
-    for k, v in d["x_real_time"].items():
-        print(f"{'  x real time, ' + k:<52}{v:>12.1f} x")
+    print_decoder_rows(results["decoder"], 52)
     for warp, profs in results["cmax"].items():
         for prof, r in profs.items():
             print(f"{'CMax ' + warp + ', ' + prof:<52}{r['ms_per_window_median']:>10.1f} ms  "
