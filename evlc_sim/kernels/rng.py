@@ -55,9 +55,9 @@ def _quantile_table(n: int = 4096, u_min: float = 1e-4) -> np.ndarray:
     return np.array([nd.inv_cdf(float(x)) for x in u])
 
 
-#: Quantile table of :func:`normal_pair` (4096 bins, linear inside a bin, tails clipped at 3.72 sigma).
+#: Quantile table of :func:`normal_pair` (4096 bins to match the 12 bin bits of :func:`_q`, linear inside a
+#: bin, tails clipped at 3.72 sigma).
 _QTABLE = _quantile_table()
-_QBINS = 4096
 
 
 @njit
