@@ -235,6 +235,7 @@ class SensorModel:
         empty = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.uint8), np.zeros(0, np.int32))
         self._pending = empty  # (t, pix, p, src) stamped at or after the last window end
         self._cap = 1 << 16
+        self._false = np.zeros(0, np.bool_)
         self._buf: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def process(
@@ -265,19 +266,20 @@ class SensorModel:
         """
         scene_end = scene_lux if scene_lux_end is None else scene_lux_end
         pix, cptr, cled, cw = self._listed(inp, scene_lux, scene_end, float(t0_us))
-        e0 = np.ascontiguousarray(scene_lux[pix], dtype=np.float64)
-        e1 = e0 if scene_lux_end is None else np.ascontiguousarray(scene_end[pix], dtype=np.float64)
+        knot_e = np.empty((len(pix), 2), dtype=np.float64)
+        knot_e[:, 0] = scene_lux[pix]
+        knot_e[:, 1] = knot_e[:, 0] if scene_lux_end is None else scene_end[pix]
+        knot_t = np.array([t0_us, t1_us], dtype=np.float64)
         settled = np.zeros(len(pix), dtype=np.bool_)
         out_t, out_pix, out_p, out_src = self._buffers()
         start = 0
         parts = [self._pending]
         while True:
             n_out, start = kp.pixel_window_kernel(
-                pix, e0, e1, cptr, cled, cw, inp.eptr, inp.et_us, inp.elev, inp.level0, inp.led_ids,
-                float(t0_us), float(t1_us),
+                pix, knot_e, knot_t, cptr, cled, cw, inp.eptr, inp.et_us, inp.elev, inp.level0, inp.led_ids,
                 self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1, self.st_last, self.st_n,
                 self.st_thon, self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px, self.th_off_px, self.params,
-                self.key, start,
+                self.key, start, False, self._no_pending(len(pix)),
                 out_t, out_pix, out_p, out_src, 0, settled,
             )
             parts.append((out_t[:n_out].copy(), out_pix[:n_out].copy(), out_p[:n_out].copy(),
@@ -371,6 +373,12 @@ class SensorModel:
             out.append(self.process(inp, scene_lux, float(a), float(b))[0])
         out.append(self.flush()[0])
         return np.concatenate(out)
+
+    def _no_pending(self, n: int) -> np.ndarray:
+        """(n,) False: no crossing known to be pending (the kernel's ``pending0`` without band skipping)."""
+        if len(self._false) < n:
+            self._false = np.zeros(max(n, 2 * len(self._false)), np.bool_)
+        return self._false[:n]
 
     def _buffers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The kernel's output buffers (kept between calls, reallocated only when ``_cap`` grows)."""

@@ -349,43 +349,49 @@ def visit_band(v, r, L, th_on, th_off, params):
 
 @njit
 def pixel_window_kernel(
-    pix, e_scene, e_scene_end, cptr, cled, cw, eptr, et, elev, led_level0, led_source, t0, t1,
+    pix, knot_e, knot_t, cptr, cled, cw, eptr, et, elev, led_level0, led_source,
     st_t, st_v, st_r, st_L, st_k1, st_last, st_n, st_thon, st_thoff, st_blo, st_bhi,
-    th_on_px, th_off_px, params, key, start,
+    th_on_px, th_off_px, params, key, start, band_skip, pending0,
     out_t, out_pix, out_p, out_src, n_out, settled,
 ):
-    """Advance every listed pixel from its stored state to ``t1`` and write its events.
+    """Advance every listed pixel from its stored state to the last knot time and write its events.
 
     Args:
         pix: (K,) int64 flat pixel indices (row * width + col) to process.
-        e_scene: (K,) float64 scene illuminance of each pixel at ``t0`` (lux-equivalent).
-        e_scene_end: (K,) float64 scene illuminance at ``t1``; where it differs from ``e_scene`` the scene's
-            ``ln(E + E_dark)`` is linear in time over the interval (then ``[t0, t1)`` must be a whole
-            interval between two scene samples), elsewhere the scene is constant.
+        knot_e: (K, n + 1) float64 scene illuminance of each pixel at the knot times (lux-equivalent).
+            Between two knots where the values differ the scene's ``ln(E + E_dark)`` is linear in time (the
+            knots must then be scene samples), elsewhere the scene is constant.
+        knot_t: (n + 1,) float64 increasing knot times (us): ``[t0, t1]`` for one interval, or the scene
+            samples of a keyframe interval.
         cptr, cled, cw: CSR of LED contributions per listed pixel: (K+1,) int64 offsets, (nnz,) int64 LED
             indices, (nnz,) float64 illuminance added when that LED is on.
-        eptr, et, elev: CSR of LED edges in ``[t0, t1)``: (J+1,) offsets, (M,) float64 times (us),
-            (M,) uint8 levels after each edge.
-        led_level0: (J,) uint8 LED levels at ``t0``.
+        eptr, et, elev: CSR of LED edges in ``[knot_t[0], knot_t[-1])``: (J+1,) offsets, (M,) float64
+            times (us), (M,) uint8 levels after each edge.
+        led_level0: (J,) uint8 LED levels at ``knot_t[0]``.
         led_source: (J,) int32 ground-truth source tag of each LED (its ID).
-        t0, t1: interval start and (exclusive) end in microseconds.
         st_*: (H*W,) per-pixel state, updated in place (``st_t`` NaN = never touched); ``st_blo``, ``st_bhi``
             bound the scene illuminance (lux) that cannot make a pixel without LEDs cross (its visit band).
         th_on_px, th_off_px: (H*W,) fixed-pattern thresholds (log units).
         params: (N_PARAMS,) float64 model parameters.
         key: uint64 key of the counter-based draws.
         start: index into ``pix`` to resume from.
+        band_skip: skip the knot intervals of a pixel without LEDs whose scene stays inside its visit band
+            while no crossing is pending (False: every interval of every listed pixel is computed).
+        pending0: (K,) bool, a crossing may be pending at ``knot_t[0]`` (with ``band_skip``, a pending
+            pixel's intervals are computed until none is).
         out_t, out_pix, out_p, out_src: output buffers (int64 stamp us, int64 pixel, uint8, int32).
         n_out: number of events already in the buffers.
-        settled: (K,) bool, set True where no crossing is pending after ``t1``.
+        settled: (K,) bool, set True where no crossing is pending after the last knot.
 
     Returns:
         (n_out, next): events in the buffers and the index of the first unprocessed pixel (``K`` when
         all are done; less when the buffers filled, in which case that pixel's state is untouched).
 
     A pixel lit by one LED whose modulation depth ``|ln(E_on / E_off)|`` is below the smallest threshold it
-    can draw, whose scene is constant and whose state lies between the two input levels cannot fire: it is
-    skipped (its state is not advanced, so a later change restarts it from its last computed state).
+    can draw, whose scene is constant and whose state lies between the two input levels cannot fire: that
+    interval is skipped (its state is not advanced, so a later change restarts it from its last computed
+    state). Skipping in-band intervals gives the events of computing them: the band is narrower than any
+    threshold the pixel can draw.
     """
     cap = out_t.shape[0]
     k2 = params[P_K2]
@@ -395,22 +401,13 @@ def pixel_window_kernel(
     jit = params[P_LATENCY_JITTER]
     dark = params[P_E_DARK]
     floor = params[P_MIN_THETA_FRAC]
-    span = t1 - t0
+    n_int = knot_t.shape[0] - 1
     cursor = np.empty(64, dtype=np.int64)
     level = np.empty(64, dtype=np.uint8)
     for k in range(start, pix.shape[0]):
         i = pix[k]
         c0 = cptr[k]
         nc = cptr[k + 1] - c0
-        es0 = e_scene[k]
-        ramp = e_scene_end[k] != es0 and span > 0.0
-        ls0 = 0.0
-        ls1 = 0.0
-        sl = 0.0
-        if ramp:
-            ls0 = math.log(es0 + dark)
-            ls1 = math.log(e_scene_end[k] + dark)
-            sl = (ls1 - ls0) / span
         e_led = 0.0
         src = np.int32(-1)
         wmax = 0.0
@@ -426,114 +423,143 @@ def pixel_window_kernel(
         # The pixel's state in locals (written back at the end; left untouched if the buffers fill).
         x_t = st_t[i]; x_v = st_v[i]; x_r = st_r[i]; x_L = st_L[i]; x_k1 = st_k1[i]
         x_last = st_last[i]; x_n = st_n[i]; x_on = st_thon[i]; x_off = st_thoff[i]
-        # One LED on a constant scene (the common case): the input takes two values, computed once.
-        one = nc == 1 and not ramp
-        L_off = L_on = k1_off = k1_on = 0.0
-        if one:
-            L_off = math.log(es0 + dark)
-            L_on = math.log(es0 + cw[c0] + dark)
-            k1_off = k1_of(L_off, params)
-            k1_on = k1_of(L_on, params)
-            if (not math.isnan(x_t) and L_on - L_off < floor * min(th_on_px[i], th_off_px[i])
-                    and L_off <= x_v <= L_on and L_off <= x_r <= L_on and (x_L == L_off or x_L == L_on)):
-                settled[k] = True
-                continue
+        blo = st_blo[i]
+        bhi = st_bhi[i]
+        pending = pending0[k] or not band_skip
         n_start = n_out
-        te, cn = _next_edge(c0, nc, cled, cursor, eptr, et, t1)
-        if one:
-            L = L_on if level[0] else L_off
-            k1 = k1_on if level[0] else k1_off
-            s = 0.0
-        else:
-            L, s, k1 = _segment(ramp, es0, ls0, sl, t0, t0, te, e_led, params)
-        if math.isnan(x_t):
-            x_t = t0; x_v = L; x_r = L; x_L = L; x_k1 = k1
-            x_last = -1e300
-            x_on, x_off = _draw_thresholds(i, x_n, th_on_px, th_off_px, params, key)
-        elif ramp and nc == 0 and x_t < t0 and x_L != ls0:
-            # The scene moved inside the pixel's visit band while it was not visited: no crossing could
-            # happen (the band is narrower than any threshold), the photoreceptor followed the input and
-            # the reference only leaked towards it.
-            v_new = ls0
-            x_r = v_new + (x_r - v_new) * _exp_neg_small(k2 * (t0 - x_t))
-            x_v = v_new
-            x_t = t0; x_L = L; x_k1 = k1
-        elif ramp or L != x_L or k1 != x_k1:
-            if x_t < t0:
-                x_v, x_r = advance_state(x_v, x_r, x_L, 0.0, x_k1, k2, t0 - x_t)
-            x_t = t0; x_L = L; x_k1 = k1
-        overflow = False
-        while True:
-            # Crossings of the current segment before te.
+        visited = False
+        for jk in range(n_int):
+            t0 = knot_t[jk]
+            t1 = knot_t[jk + 1]
+            es0 = knot_e[k, jk]
+            es1 = knot_e[k, jk + 1]
+            if band_skip and nc == 0 and not pending and blo <= es0 <= bhi and blo <= es1 <= bhi:
+                continue
+            span = t1 - t0
+            ramp = es1 != es0 and span > 0.0
+            ls0 = 0.0
+            ls1 = 0.0
+            sl = 0.0
+            if ramp:
+                ls0 = math.log(es0 + dark)
+                ls1 = math.log(es1 + dark)
+                sl = (ls1 - ls0) / span
+            # One LED on a constant scene (the common case): the input takes two values, computed once.
+            one = nc == 1 and not ramp
+            L_off = L_on = k1_off = k1_on = 0.0
+            if one:
+                L_off = math.log(es0 + dark)
+                L_on = math.log(es0 + cw[c0] + dark)
+                k1_off = k1_of(L_off, params)
+                k1_on = k1_of(L_on, params)
+                if (not math.isnan(x_t) and L_on - L_off < floor * min(th_on_px[i], th_off_px[i])
+                        and L_off <= x_v <= L_on and L_off <= x_r <= L_on and (x_L == L_off or x_L == L_on)):
+                    continue  # this interval cannot fire: the state stays as it is
+            te, cn = _next_edge(c0, nc, cled, cursor, eptr, et, t1)
+            if one:
+                L = L_on if level[0] else L_off
+                k1 = k1_on if level[0] else k1_off
+                s = 0.0
+            else:
+                L, s, k1 = _segment(ramp, es0, ls0, sl, t0, t0, te, e_led, params)
+            if math.isnan(x_t):
+                x_t = t0; x_v = L; x_r = L; x_L = L; x_k1 = k1
+                x_last = -1e300
+                x_on, x_off = _draw_thresholds(i, x_n, th_on_px, th_off_px, params, key)
+            elif ramp and nc == 0 and x_t < t0 and x_L != ls0:
+                # The scene moved inside the pixel's visit band while it was not visited: no crossing could
+                # happen (the band is narrower than any threshold), the photoreceptor followed the input and
+                # the reference only leaked towards it.
+                v_new = ls0
+                x_r = v_new + (x_r - v_new) * _exp_neg_small(k2 * (t0 - x_t))
+                x_v = v_new
+                x_t = t0; x_L = L; x_k1 = k1
+            elif ramp or L != x_L or k1 != x_k1:
+                if x_t < t0:
+                    x_v, x_r = advance_state(x_v, x_r, x_L, 0.0, x_k1, k2, t0 - x_t)
+                x_t = t0; x_L = L; x_k1 = k1
+            overflow = False
             while True:
-                if reset_mode and x_t < x_last + refr:
-                    t_rel = x_last + refr  # end of the reset: the reference restarts at V
-                    if t_rel >= te:
+                # Crossings of the current segment before te.
+                while True:
+                    if reset_mode and x_t < x_last + refr:
+                        t_rel = x_last + refr  # end of the reset: the reference restarts at V
+                        if t_rel >= te:
+                            break
+                        du = t_rel - x_t
+                        x_v = v_at(x_v, x_L, s, x_k1, du)
+                        x_t = t_rel; x_r = x_v; x_L += s * du
+                    if s == 0.0:
+                        u, pol = first_crossing(x_v, x_r, x_L, x_k1, k2, x_on, x_off)
+                    else:
+                        u, pol = first_crossing_ramp(x_v, x_r, x_L, s, x_k1, k2, x_on, x_off, te - x_t)
+                    if u < 0.0 or x_t + u >= te:
                         break
-                    du = t_rel - x_t
-                    x_v = v_at(x_v, x_L, s, x_k1, du)
-                    x_t = t_rel; x_r = x_v; x_L += s * du
-                if s == 0.0:
-                    u, pol = first_crossing(x_v, x_r, x_L, x_k1, k2, x_on, x_off)
-                else:
-                    u, pol = first_crossing_ramp(x_v, x_r, x_L, s, x_k1, k2, x_on, x_off, te - x_t)
-                if u < 0.0 or x_t + u >= te:
+                    tc = x_t + u
+                    vc = v_at(x_v, x_L, s, x_k1, u)
+                    n = x_n
+                    x_n = n + 1
+                    if tc - x_last >= refr:
+                        if n_out >= cap:
+                            overflow = True
+                            break
+                        stamp = tc + lat
+                        if jit > 0.0:
+                            stamp += jit * normal_pair(key, np.uint64(2 * i + 1), np.uint64(n))[0]
+                        if stamp < tc:
+                            stamp = tc
+                        out_t[n_out] = np.int64(math.floor(stamp))
+                        out_pix[n_out] = i
+                        out_p[n_out] = pol
+                        out_src[n_out] = src
+                        n_out += 1
+                        x_last = tc
+                    x_t = tc
+                    x_v = vc
+                    x_r = vc
+                    x_L += s * u
+                    x_on, x_off = _draw_thresholds(i, n + 1, th_on_px, th_off_px, params, key)
+                if overflow or cn < 0:
                     break
-                tc = x_t + u
-                vc = v_at(x_v, x_L, s, x_k1, u)
-                n = x_n
-                x_n = n + 1
-                if tc - x_last >= refr:
-                    if n_out >= cap:
-                        overflow = True
-                        break
-                    stamp = tc + lat
-                    if jit > 0.0:
-                        stamp += jit * normal_pair(key, np.uint64(2 * i + 1), np.uint64(n))[0]
-                    if stamp < tc:
-                        stamp = tc
-                    out_t[n_out] = np.int64(math.floor(stamp))
-                    out_pix[n_out] = i
-                    out_p[n_out] = pol
-                    out_src[n_out] = src
-                    n_out += 1
-                    x_last = tc
-                x_t = tc
-                x_v = vc
-                x_r = vc
-                x_L += s * u
-                x_on, x_off = _draw_thresholds(i, n + 1, th_on_px, th_off_px, params, key)
-            if overflow or cn < 0:
-                break
-            # Apply the input change at te.
-            lev = elev[cursor[cn]]
-            cursor[cn] += 1
-            t_change = te
-            te, cn_next = _next_edge(c0, nc, cled, cursor, eptr, et, t1)
-            changed = lev != level[cn]
-            if changed:
-                level[cn] = lev
-                e_led = 0.0
-                for c in range(nc):
-                    if level[c]:
-                        e_led += cw[c0 + c]
-            if changed or ramp:
-                x_v, x_r = advance_state(x_v, x_r, x_L, s, x_k1, k2, t_change - x_t)
-                if one:
-                    L = L_on if lev else L_off
-                    k1 = k1_on if lev else k1_off
+                # Apply the input change at te.
+                lev = elev[cursor[cn]]
+                cursor[cn] += 1
+                t_change = te
+                te, cn_next = _next_edge(c0, nc, cled, cursor, eptr, et, t1)
+                changed = lev != level[cn]
+                if changed:
+                    level[cn] = lev
+                    e_led = 0.0
+                    for c in range(nc):
+                        if level[c]:
+                            e_led += cw[c0 + c]
+                if changed or ramp:
+                    x_v, x_r = advance_state(x_v, x_r, x_L, s, x_k1, k2, t_change - x_t)
+                    if one:
+                        L = L_on if lev else L_off
+                        k1 = k1_on if lev else k1_off
+                    else:
+                        L, s, k1 = _segment(ramp, es0, ls0, sl, t0, t_change, te, e_led, params)
+                    x_t = t_change; x_L = L; x_k1 = k1
+                cn = cn_next
+            if overflow:
+                return n_start, k
+            if ramp:
+                # The scene is known up to t1 only: end the ramp there, the input stays at its t1 value.
+                x_v, x_r = advance_state(x_v, x_r, x_L, s, x_k1, k2, t1 - x_t)
+                x_t = t1
+                x_L = ls1 if e_led == 0.0 else math.log(es1 + e_led + dark)
+                x_k1 = k1_of(x_L, params)
+            visited = True
+            if band_skip and nc == 0 and jk < n_int - 1:
+                blo, bhi = visit_band(x_v, x_r, x_L, th_on_px[i], th_off_px[i], params)
+                if reset_mode and x_t < x_last + refr:
+                    pending = True
                 else:
-                    L, s, k1 = _segment(ramp, es0, ls0, sl, t0, t_change, te, e_led, params)
-                x_t = t_change; x_L = L; x_k1 = k1
-            cn = cn_next
-        if overflow:
-            return n_start, k
-        if ramp:
-            # The scene is known up to t1 only: end the ramp there, the input stays at its t1 value.
-            x_v, x_r = advance_state(x_v, x_r, x_L, s, x_k1, k2, t1 - x_t)
-            x_t = t1
-            x_L = ls1 if e_led == 0.0 else math.log(e_scene_end[k] + e_led + dark)
-            x_k1 = k1_of(x_L, params)
+                    pending = first_crossing(x_v, x_r, x_L, x_k1, k2, x_on, x_off)[0] >= 0.0
+        if not visited:
+            settled[k] = not pending0[k]
+            continue
         st_t[i] = x_t; st_v[i] = x_v; st_r[i] = x_r; st_L[i] = x_L; st_k1[i] = x_k1
         st_last[i] = x_last; st_n[i] = x_n; st_thon[i] = x_on; st_thoff[i] = x_off
         if nc == 0:
