@@ -370,16 +370,14 @@ class SequenceGenerator:
             # Events stamped at or after the end are not part of the sequence.
             self.sensor.flush()
             self.readout.flush()
-        ev = np.concatenate(evs) if evs else np.zeros(0, EVENT_DTYPE)
-        src = np.concatenate(srcs) if srcs else np.zeros(0, np.int32)
+        ev, src = _joined(evs, srcs)
         return WindowOutput(t0, t1_us, ev, src, frames)
 
     def _flush_grid(self, b: int) -> tuple[np.ndarray, np.ndarray]:
         """Pixel events since the last grid point, merged with that grid step's noise, through the readout."""
         parts = self._pending
         self._pending = []
-        ev = np.concatenate([p[0] for p in parts]) if parts else np.zeros(0, EVENT_DTYPE)
-        src = np.concatenate([p[1] for p in parts]) if parts else np.zeros(0, np.int32)
+        ev, src = _joined([p[0] for p in parts], [p[1] for p in parts])
         # Background activity and hot pixels join the pixels' stream before the readout.
         ev, src = merge_time_sorted(ev, src, *self.noise.process(self._noise_lux, self._noise_t, b))
         # Noise rates follow the illuminance of the latest rendered keyframe (a few pixels of motion old at
@@ -474,6 +472,15 @@ class SequenceGenerator:
                 out["sampling"]["frame_render_s"] = self.frame_cam.render_s
         out["timing"] = dict(self.timing)
         return out
+
+
+def _joined(evs: list, srcs: list) -> tuple[np.ndarray, np.ndarray]:
+    """The events and sources of consecutive parts as one pair of arrays (a single part is not copied)."""
+    if len(evs) == 1:
+        return evs[0], srcs[0]
+    if not evs:
+        return np.zeros(0, EVENT_DTYPE), np.zeros(0, np.int32)
+    return np.concatenate(evs), np.concatenate(srcs)
 
 
 def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = False,

@@ -43,6 +43,7 @@ import numpy as np
 
 from .events import EVENT_DTYPE, SOURCE_HOT_PIXEL, SOURCE_NOISE
 from .kernels import noise as kn
+from .kernels.pixel import emit_sorted
 from .kernels.rng import derive_key
 
 
@@ -131,6 +132,10 @@ def background_rates_hz(e_lux: np.ndarray, params: np.ndarray) -> tuple[np.ndarr
     return on, off
 
 
+#: The pending outputs of :func:`emit_sorted`, unused here (every noise event lies before the interval end).
+_NO_PENDING = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.uint8), np.zeros(0, np.int32))
+
+
 @dataclass
 class NoiseStats:
     """Ground-truth counters (events the pixels produced, before the readout)."""
@@ -184,6 +189,7 @@ class NoiseModel:
         self._groups_for: np.ndarray | None = None
         self._gbound = np.zeros(0)
         self._gcdf = np.zeros(0)
+        self._g_on_hz = self._g_off_hz = np.zeros(0)
 
     def _groups(self, e_lux: np.ndarray) -> None:
         """Rate bounds of the tiles for this illuminance map (cached while the same array comes back)."""
@@ -199,6 +205,12 @@ class NoiseModel:
         bound = on_lo + off_lo + leak_extra
         self._gbound = np.concatenate([bound * (1 + 1e-9), self.hot_rate_hz])
         self._gcdf = np.cumsum(self._gbound * self._gw * self._gh)
+        n_hot = len(self.hot_pix)
+        r_on, r_off = np.empty(self._n_tiles + n_hot), np.empty(self._n_tiles + n_hot)
+        kn.uniform_tile_rates(emin, emax, self.params, r_on[: self._n_tiles], r_off[: self._n_tiles])
+        r_on[self._n_tiles:] = np.nan
+        r_off[self._n_tiles:] = np.nan
+        self._g_on_hz, self._g_off_hz = r_on, r_off
         self._groups_for = e_lux
 
     def process(self, scene_lux: np.ndarray, t0_us: int, t1_us: int) -> tuple[np.ndarray, np.ndarray]:
@@ -228,23 +240,24 @@ class NoiseModel:
         out_p = np.empty(m, np.uint8)
         out_g = np.empty(m, np.int64)
         n = kn.fill_bins(self.key, b0, counts, self.bin_us, self._gcdf, self._gx0, self._gy0, self._gw,
-                         self._gh, self._gbound, self._gon, e_lux, self.width, self.params,
+                         self._gh, self._gbound, self._gon, self._g_on_hz, self._g_off_hz, e_lux, self.width,
+                         self.params,
                          out_t, out_pix, out_p, out_g)
         self.stats.candidates += m
-        ev = np.empty(n, EVENT_DTYPE)
-        ev["t"] = out_t[:n]
-        ev["x"] = out_pix[:n] % self.width
-        ev["y"] = out_pix[:n] // self.width
-        ev["p"] = out_p[:n]
-        hot = out_g[:n] >= self._n_tiles
-        src = np.where(hot, SOURCE_HOT_PIXEL, SOURCE_NOISE).astype(np.int32)
-        self.hot_events += np.bincount(out_g[:n][hot] - self._n_tiles, minlength=len(self.hot_pix))
-        bg = ~hot
-        n_on = int(np.sum(ev["p"][bg]))
+        g = out_g[:n]
+        hot = g >= self._n_tiles
+        src = np.where(hot, np.int32(SOURCE_HOT_PIXEL), np.int32(SOURCE_NOISE))
+        if len(self.hot_pix):
+            self.hot_events += np.bincount(g[hot] - self._n_tiles, minlength=len(self.hot_pix))
+        n_bg = n - int(np.count_nonzero(hot))
+        n_on = int(np.count_nonzero(out_p[:n][~hot]))
         self.stats.background_on += n_on
-        self.stats.background_off += int(np.sum(bg)) - n_on
-        order = np.lexsort((ev["p"], ev["x"], ev["y"], ev["t"]))
-        return ev[order], src[order]
+        self.stats.background_off += n_bg - n_on
+        # Sorted by (t, pixel, p), stably: the order of (t, y, x, p).
+        ev = np.empty(n, EVENT_DTYPE)
+        src_out = np.empty(n, np.int32)
+        emit_sorted(out_t[:n], out_pix[:n], out_p[:n], src, t1_us, self.width, ev, src_out, *_NO_PENDING)
+        return ev, src_out
 
     def ground_truth(self) -> dict:
         """The content of ``gt/noise.json``: model, hot-pixel list and event counts."""

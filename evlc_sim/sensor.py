@@ -237,6 +237,8 @@ class SensorModel:
         self._cap = 1 << 16
         self._false = np.zeros(0, np.bool_)
         self._buf: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._pend_bufs: list = [None, None]
+        self._pend_flip = 0
 
     def process(
         self, inp: LedInput, scene_lux: np.ndarray, t0_us: float, t1_us: float,
@@ -271,33 +273,59 @@ class SensorModel:
         knot_e[:, 1] = knot_e[:, 0] if scene_lux_end is None else scene_end[pix]
         knot_t = np.array([t0_us, t1_us], dtype=np.float64)
         settled = np.zeros(len(pix), dtype=np.bool_)
-        out_t, out_pix, out_p, out_src = self._buffers()
+        # The pending events go first into the kernel's buffers, which are then sorted in place: no copies
+        # unless a window overflows them (then the filled parts are set aside and the buffers reused).
+        n0 = len(self._pending[0])
+        while self._cap < 2 * n0:
+            self._cap *= 4
+        bufs = self._buffers()
+        for b, q in zip(bufs, self._pending):
+            b[:n0] = q
         start = 0
-        parts = [self._pending]
+        parts = []
         while True:
             n_out, start = kp.pixel_window_kernel(
                 pix, knot_e, knot_t, cptr, cled, cw, inp.eptr, inp.et_us, inp.elev, inp.level0, inp.led_ids,
                 self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1, self.st_last, self.st_n,
                 self.st_thon, self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px, self.th_off_px, self.params,
                 self.key, start, False, self._no_pending(len(pix)),
-                out_t, out_pix, out_p, out_src, 0, settled,
+                *bufs, n0, settled,
             )
-            parts.append((out_t[:n_out].copy(), out_pix[:n_out].copy(), out_p[:n_out].copy(),
-                          out_src[:n_out].copy()))
             if start >= len(pix):
                 break
-            if n_out == 0:  # one pixel alone needs more room than the buffer has
+            if n_out == n0:  # one pixel alone needs more room than the buffer has
                 self._cap *= 4
-                out_t, out_pix, out_p, out_src = self._buffers()
+                old = bufs
+                bufs = self._buffers()
+                for b, q in zip(bufs, old):
+                    b[:n0] = q[:n0]
+            else:
+                parts.append(tuple(b[:n_out].copy() for b in bufs))
+                n0 = 0
         self._live = pix[~settled]
-        t, pxl, pol, src = (np.concatenate([q[f] for q in parts]) for f in range(4))
+        if parts:
+            parts.append(tuple(b[:n_out] for b in bufs))
+            t, pxl, pol, src = (np.concatenate([q[f] for q in parts]) for f in range(4))
+        else:
+            t, pxl, pol, src = (b[:n_out] for b in bufs)
         n = len(t)
         ev = np.empty(n, dtype=EVENT_DTYPE)
         src_out = np.empty(n, dtype=np.int32)
-        pend = (np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.uint8), np.empty(n, np.int32))
+        pend = self._pending_buffers(n)
         cut = kp.emit_sorted(t, pxl, pol, src, int(math.ceil(t1_us)), self.cfg.width, ev, src_out, *pend)
-        self._pending = tuple(a[: n - cut].copy() for a in pend)
+        self._pending = tuple(a[: n - cut] for a in pend)
         return ev[:cut], src_out[:cut]
+
+    def _pending_buffers(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Two alternating sets of pending-event arrays of at least ``n`` entries (the set written now must
+        not be the one that holds the pending events read in this call)."""
+        self._pend_flip ^= 1
+        cur = self._pend_bufs[self._pend_flip]
+        if cur is None or len(cur[0]) < n:
+            m = max(n, 1024)
+            cur = (np.empty(m, np.int64), np.empty(m, np.int64), np.empty(m, np.uint8), np.empty(m, np.int32))
+            self._pend_bufs[self._pend_flip] = cur
+        return cur
 
     def _as_events(self, t: np.ndarray, pix: np.ndarray, p: np.ndarray) -> np.ndarray:
         ev = np.empty(len(t), dtype=EVENT_DTYPE)
@@ -391,7 +419,7 @@ class SensorModel:
         """Events stamped after the last window end (call once at the end of a sequence)."""
         t, pix, p, src = self._pending
         self._pending = (t[:0], pix[:0], p[:0], src[:0])
-        return self._as_events(t, pix, p), src
+        return self._as_events(t, pix, p), src.copy()
 
 
 def check_sensor_config(cfg: SensorConfig) -> None:

@@ -123,21 +123,42 @@ def test_windowed_equals_whole():
     assert len(whole[0]) > 1000
 
 
-def test_kernel_matches_reference():
+def _tiled_lux_map():
+    """Left half: one illuminance per 16 x 16 tile (the tiles' shared rates are used); right half: varying."""
+    e = _lux_map(0.05, 3000).reshape(H, W)
+    tiles = np.logspace(-1, 3, (H // 16) * (W // 32)).reshape(H // 16, W // 32)
+    e[:, : W // 2] = np.kron(tiles, np.ones((16, 16)))
+    return np.ascontiguousarray(e.ravel())
+
+
+@pytest.mark.parametrize("lux_map", [lambda: _lux_map(0.05, 3000), _tiled_lux_map])
+def test_kernel_matches_reference(lux_map):
     m = _model(5, hot_pixel_fraction=2e-3)
-    e = _lux_map(0.05, 3000)
+    e = lux_map()
     m._groups(e)
+    assert np.isnan(m._g_on_hz).any()
     b0, nb = 17, 6
     counts = np.empty(nb, np.int64)
     kn.bin_counts(m.key, b0, float(m._gcdf[-1]) * m.bin_us * 1e-6, counts)
     n_c = int(counts.sum())
     outs = [np.empty(n_c, np.int64), np.empty(n_c, np.int64), np.empty(n_c, np.uint8), np.empty(n_c, np.int64)]
     n = kn.fill_bins(m.key, b0, counts, m.bin_us, m._gcdf, m._gx0, m._gy0, m._gw, m._gh, m._gbound, m._gon,
-                     e, W, m.params, *outs)
+                     m._g_on_hz, m._g_off_hz, e, W, m.params, *outs)
     got = list(zip(*(o[:n].tolist() for o in outs)))
     ref = noise_bins_reference(int(m.key), b0, nb, m.bin_us, m._gcdf, m._gx0, m._gy0, m._gw, m._gh,
                                m._gbound, m._gon, e, W, m.params)
     assert n > 50 and got == ref
+
+
+def test_uniform_tile_rates_are_the_pixels_rates():
+    m = _model(0)
+    e = _tiled_lux_map()
+    m._groups(e)
+    tile = (np.arange(W * H) // W // 16) * m._tx + (np.arange(W * H) % W) // 16
+    uni = ~np.isnan(m._g_on_hz[tile])
+    assert uni.sum() == W * H // 2
+    for i in np.flatnonzero(uni)[::37]:
+        assert (m._g_on_hz[tile[i]], m._g_off_hz[tile[i]]) == kn.rate_on_off(e[i], m.params)
 
 
 def test_tile_bounds_cover_every_pixel():

@@ -112,8 +112,23 @@ def tile_extrema(e_lux, width, height, tile, emin, emax):
 
 
 @njit
-def fill_bins(key, b0, counts, bin_us, gcdf, gx0, gy0, gw, gh, gbound, gon, e_lux, width, params,
-              out_t, out_pix, out_p, out_group):
+def uniform_tile_rates(emin, emax, params, r_on, r_off):
+    """(ON, OFF) rates of every tile whose pixels all have one illuminance (``emin == emax``), else NaN.
+
+    :func:`fill_bins` uses them instead of reading the candidate pixel's illuminance and recomputing its
+    rates: the same numbers, without the random access into the illuminance map.
+    """
+    for g in range(emin.shape[0]):
+        if emin[g] == emax[g]:
+            r_on[g], r_off[g] = rate_on_off(emin[g], params)
+        else:
+            r_on[g] = math.nan
+            r_off[g] = math.nan
+
+
+@njit
+def fill_bins(key, b0, counts, bin_us, gcdf, gx0, gy0, gw, gh, gbound, gon, g_on_hz, g_off_hz, e_lux, width,
+              params, out_t, out_pix, out_p, out_group):
     """Draw the candidates of consecutive bins and keep the thinned ones.
 
     Args:
@@ -124,6 +139,8 @@ def fill_bins(key, b0, counts, bin_us, gcdf, gx0, gy0, gw, gh, gbound, gon, e_lu
         gx0, gy0, gw, gh: (G,) int64 group rectangles (first column, first row, width, height).
         gbound: (G,) float64 per-pixel rate bound of each group (events/s).
         gon: (G,) float64 ON fraction of a fixed-rate group (hot pixel), or ``BACKGROUND``.
+        g_on_hz, g_off_hz: (G,) float64 rates shared by every pixel of a background group
+            (:func:`uniform_tile_rates`), NaN where they differ (then read from ``e_lux``).
         e_lux: (H*W,) float64 illuminance per pixel (background groups).
         width: image width.
         params: rate parameters (``R_*`` indices).
@@ -159,7 +176,10 @@ def fill_bins(key, b0, counts, bin_us, gcdf, gx0, gy0, gw, gh, gbound, gon, e_lu
             if gon[g] >= 0.0:
                 p = 1 if u_pol < gon[g] else 0
             else:
-                on, off = rate_on_off(e_lux[pix], params)
+                on = g_on_hz[g]
+                off = g_off_hz[g]
+                if math.isnan(on):
+                    on, off = rate_on_off(e_lux[pix], params)
                 r = on + off
                 if u_acc * gbound[g] >= r:
                     continue

@@ -130,9 +130,14 @@ def first_crossing(v0, r0, L, k1, k2, th_on, th_off):
     if b > 0.0:
         level = th_on
         pol = 1
+        # arg below is outside (0, 1) when level - b >= 0 or level - b <= a < 0: tested without dividing.
+        if level - b >= 0.0 or level - b <= a:
+            return _NO_CROSSING, 0
     else:
         level = -th_off
         pol = 0
+        if level - b <= 0.0 or level - b >= a:
+            return _NO_CROSSING, 0
     # The crossing of a exp(-k1 u) + b (the b term not decaying) comes first, since the decay makes |d|
     # smaller: none there means none at all; otherwise Newton from it climbs monotonically to the root
     # (the curve is concave/convex on that side), and a derivative of the wrong sign means we passed u*.
@@ -450,11 +455,11 @@ def pixel_window_kernel(
             if one:
                 L_off = math.log(es0 + dark)
                 L_on = math.log(es0 + cw[c0] + dark)
-                k1_off = k1_of(L_off, params)
-                k1_on = k1_of(L_on, params)
                 if (not math.isnan(x_t) and L_on - L_off < floor * min(th_on_px[i], th_off_px[i])
                         and L_off <= x_v <= L_on and L_off <= x_r <= L_on and (x_L == L_off or x_L == L_on)):
                     continue  # this interval cannot fire: the state stays as it is
+                k1_off = k1_of(L_off, params)
+                k1_on = k1_of(L_on, params)
             te, cn = _next_edge(c0, nc, cled, cursor, eptr, et, t1)
             if one:
                 L = L_on if level[0] else L_off
@@ -602,53 +607,6 @@ def select_scene_pixels(e0, e1, st_blo, st_bhi, is_led, out):
 
 
 @njit
-def sort_order(t, pix, p):
-    """Permutation that sorts events by (t, pix, p), stable; a counting sort on t (int64 us).
-
-    Args:
-        t: (N,) int64 stamps; pix: (N,) int64 flat pixel indices; p: (N,) uint8 polarities.
-
-    Returns:
-        (N,) int64 order.
-    """
-    n = t.shape[0]
-    order = np.empty(n, dtype=np.int64)
-    if n == 0:
-        return order
-    tmin = t[0]
-    tmax = t[0]
-    for i in range(n):
-        if t[i] < tmin:
-            tmin = t[i]
-        if t[i] > tmax:
-            tmax = t[i]
-    nb = tmax - tmin + 1
-    pos = np.zeros(nb + 1, dtype=np.int64)
-    for i in range(n):
-        pos[t[i] - tmin + 1] += 1
-    for b in range(nb):
-        pos[b + 1] += pos[b]
-    fill = pos[:-1].copy()
-    for i in range(n):
-        b = t[i] - tmin
-        order[fill[b]] = i
-        fill[b] += 1
-    # Within one microsecond: insertion sort by (pix, p); buckets hold a few events.
-    for b in range(nb):
-        lo = pos[b]
-        hi = pos[b + 1]
-        for a in range(lo + 1, hi):
-            cur = order[a]
-            kc = pix[cur] * 2 + p[cur]
-            q = a - 1
-            while q >= lo and pix[order[q]] * 2 + p[order[q]] > kc:
-                order[q + 1] = order[q]
-                q -= 1
-            order[q + 1] = cur
-    return order
-
-
-@njit
 def init_steady_state(e_scene, skip, st_t, st_v, st_r, st_L, st_k1, st_thon, st_thoff, st_blo, st_bhi,
                       th_on_px, th_off_px, params, key, t0):
     """Put every untouched pixel (``st_t`` NaN, not ``skip``) in steady state at its scene illuminance."""
@@ -665,33 +623,109 @@ def init_steady_state(e_scene, skip, st_t, st_v, st_r, st_L, st_k1, st_thon, st_
 
 @njit
 def emit_sorted(t, pix, p, src, t1, width, ev_out, src_out, pend_t, pend_pix, pend_p, pend_src):
-    """Sort events by (t, pix, p) and split them at ``t1``: earlier ones as records, later ones pending.
+    """Sort events by (t, pix, p), stably, and split them at ``t1``: earlier ones as records, later ones pending.
+
+    A counting sort on t (int64 us) scatters every event straight to its place (records before ``t1``,
+    the pending arrays after); within one microsecond an insertion sort orders by (pix, p), which costs one
+    comparison per event when the input is already in pixel order (the pixel kernel's output is).
 
     Args:
         t, pix, p, src: (N,) int64 stamps, int64 flat pixels, uint8 polarities, int32 sources.
         t1: window end (us); width: sensor width (pixels).
         ev_out: (N,) EVENT_DTYPE records; src_out: (N,) int32.
-        pend_t, pend_pix, pend_p, pend_src: (N,) outputs for the events stamped at or after ``t1``.
+        pend_t, pend_pix, pend_p, pend_src: (N,) outputs for the events stamped at or after ``t1`` (may be
+            shorter when none is).
 
     Returns:
         Number of events written to ``ev_out`` (the other ``N - n`` are in the pending arrays).
     """
-    order = sort_order(t, pix, p)
-    n = 0
-    m = 0
-    for q in range(t.shape[0]):
-        i = order[q]
-        if t[i] < t1:
-            ev_out[n]["t"] = t[i]
-            ev_out[n]["x"] = pix[i] % width
-            ev_out[n]["y"] = pix[i] // width
-            ev_out[n]["p"] = p[i]
-            src_out[n] = src[i]
-            n += 1
+    n = t.shape[0]
+    if n == 0:
+        return 0
+    tmin = t[0]
+    tmax = t[0]
+    for i in range(n):
+        if t[i] < tmin:
+            tmin = t[i]
+        if t[i] > tmax:
+            tmax = t[i]
+    nb = tmax - tmin + 1
+    pos = np.zeros(nb + 1, dtype=np.int64)
+    for i in range(n):
+        pos[t[i] - tmin + 1] += 1
+    for b in range(nb):
+        pos[b + 1] += pos[b]
+    b1 = min(max(t1 - tmin, 0), nb)
+    cut = pos[b1]
+    fill = pos[:-1].copy()
+    for i in range(n):
+        b = t[i] - tmin
+        q = fill[b]
+        fill[b] = q + 1
+        if q < cut:
+            ev_out[q]["t"] = t[i]
+            ev_out[q]["x"] = pix[i] % width
+            ev_out[q]["y"] = pix[i] // width
+            ev_out[q]["p"] = p[i]
+            src_out[q] = src[i]
         else:
-            pend_t[m] = t[i]
-            pend_pix[m] = pix[i]
-            pend_p[m] = p[i]
-            pend_src[m] = src[i]
-            m += 1
-    return n
+            q -= cut
+            pend_t[q] = t[i]
+            pend_pix[q] = pix[i]
+            pend_p[q] = p[i]
+            pend_src[q] = src[i]
+    for b in range(nb):
+        lo = pos[b]
+        hi = pos[b + 1]
+        if hi - lo < 2:
+            continue
+        if b < b1:
+            _sort_bucket_records(ev_out, src_out, lo, hi, width)
+        else:
+            _sort_bucket_arrays(pend_pix, pend_p, pend_src, lo - cut, hi - cut)
+    return cut
+
+
+@njit
+def _sort_bucket_records(ev, src, lo, hi, width):
+    """Stable insertion sort of the records ``ev[lo:hi]`` (one stamp) by (pixel, polarity)."""
+    for a in range(lo + 1, hi):
+        kc = (np.int64(ev[a]["y"]) * width + ev[a]["x"]) * 2 + ev[a]["p"]
+        q = a - 1
+        if (np.int64(ev[q]["y"]) * width + ev[q]["x"]) * 2 + ev[q]["p"] <= kc:
+            continue
+        x = ev[a]["x"]
+        y = ev[a]["y"]
+        pp = ev[a]["p"]
+        s = src[a]
+        while q >= lo and (np.int64(ev[q]["y"]) * width + ev[q]["x"]) * 2 + ev[q]["p"] > kc:
+            ev[q + 1]["x"] = ev[q]["x"]
+            ev[q + 1]["y"] = ev[q]["y"]
+            ev[q + 1]["p"] = ev[q]["p"]
+            src[q + 1] = src[q]
+            q -= 1
+        ev[q + 1]["x"] = x
+        ev[q + 1]["y"] = y
+        ev[q + 1]["p"] = pp
+        src[q + 1] = s
+
+
+@njit
+def _sort_bucket_arrays(pix, p, src, lo, hi):
+    """Stable insertion sort of ``[lo, hi)`` of the pending arrays (one stamp) by (pixel, polarity)."""
+    for a in range(lo + 1, hi):
+        kc = pix[a] * 2 + p[a]
+        q = a - 1
+        if pix[q] * 2 + p[q] <= kc:
+            continue
+        xp = pix[a]
+        pp = p[a]
+        s = src[a]
+        while q >= lo and pix[q] * 2 + p[q] > kc:
+            pix[q + 1] = pix[q]
+            p[q + 1] = p[q]
+            src[q + 1] = src[q]
+            q -= 1
+        pix[q + 1] = xp
+        p[q + 1] = pp
+        src[q + 1] = s
