@@ -232,3 +232,16 @@ def noise_bins_reference(key, b0, nb, bin_us, gcdf, gx0, gy0, gw, gh, gbound, go
                 p = int(u[5] * r < float(on[0]))
             out.append((t, pix, p, g))
     return out
+
+
+def emit_sorted_reference(t, pix, p, src, t1, width):
+    """Python version of ``kernels.pixel.emit_sorted``: a stable sort by (t, pix, p), split at ``t1``.
+
+    Returns:
+        ``(records, pending)``: lists of (t, x, y, p, src) before ``t1`` and (t, pix, p, src) from ``t1`` on.
+    """
+    rows = sorted(range(len(t)), key=lambda i: (int(t[i]), int(pix[i]), int(p[i]), i))
+    records = [(int(t[i]), int(pix[i]) % width, int(pix[i]) // width, int(p[i]), int(src[i]))
+               for i in rows if t[i] < t1]
+    pending = [(int(t[i]), int(pix[i]), int(p[i]), int(src[i])) for i in rows if t[i] >= t1]
+    return records, pending

@@ -190,3 +190,41 @@ def test_full_model_windowing_is_invisible(windows, seed, e_scene):
     whole, _ = single_pixel_run(cfg, e_scene, 5e4, t_edges, levels, 30_000, windows=1, seed=seed)
     parts, _ = single_pixel_run(cfg, e_scene, 5e4, t_edges, levels, 30_000, windows=windows, seed=seed)
     assert len(whole) > 0 and whole.tobytes() == parts.tobytes()
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 300), st.integers(1, 40), st.integers(1, 60), st.integers(0, 2**32 - 1))
+def test_emit_sorted_matches_reference(n, t_span, n_pix, seed):
+    """Counting sort + in-bucket insertion sort = a stable sort by (t, pix, p), split at t1, records written."""
+    from evlc_sim.events import EVENT_DTYPE
+    from evlc_sim.kernels.pixel import emit_sorted
+    from reference import emit_sorted_reference
+
+    rng = np.random.default_rng(seed)
+    width = 7
+    t = rng.integers(1000, 1000 + t_span, n).astype(np.int64)
+    pix = rng.integers(0, n_pix, n).astype(np.int64)
+    if seed % 2:  # the pixel kernel's layout: pixel-major, time-sorted per pixel
+        o = np.lexsort((t, pix))
+        t, pix = t[o], pix[o]
+    p = rng.integers(0, 2, n).astype(np.uint8)
+    src = rng.integers(-3, 5, n).astype(np.int32)
+    t1 = 1000 + int(rng.integers(-2, t_span + 2))
+    ev = np.empty(n, EVENT_DTYPE)
+    src_out = np.empty(n, np.int32)
+    pend = (np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.uint8), np.empty(n, np.int32))
+    cut = emit_sorted(t, pix, p, src, t1, width, ev, src_out, *pend)
+    records, pending = emit_sorted_reference(t, pix, p, src, t1, width)
+    got = [(int(e["t"]), int(e["x"]), int(e["y"]), int(e["p"]), int(s)) for e, s in zip(ev[:cut], src_out[:cut])]
+    assert got == records
+    assert list(zip(*(a[: n - cut].tolist() for a in pend))) == pending
+
+
+def test_small_output_buffers_give_the_same_events():
+    """A window that overflows the kernel's buffers (set aside, grown, pending events kept first) changes nothing."""
+    outs = []
+    for cap in (1 << 16, 4, 64):
+        g = SequenceGenerator(resolve_config("static", "high", 1200, 0.03, 1, overrides=["scene.backend=analytic"]))
+        g.sensor._cap = cap
+        outs.append(np.concatenate([g.step(g.t_us + 7000).events for _ in range(5)]).tobytes())
+    assert len(outs[0]) > 0 and outs[1] == outs[0] and outs[2] == outs[0]
