@@ -73,14 +73,19 @@ def run_sampler(scene, calib: CameraCalibration, motion: ScrewMotion, cfg: Scene
                         threshold_noise_frac=0.0, latency_jitter_us=0.0)
     sensor = SensorModel(sens, np.random.default_rng(seed))
     r = scene.renderer(calib, msaa_samples=msaa)
-    sampler = SceneSampler(r, lux, motion.pose, motion.cam_twist, cfg, 1000, static=False)
+    sampler = SceneSampler(r, lux, motion.pose, motion.cam_twist, cfg, 1000, static=False, images=False)
     inp = _empty_input()
     out = []
     w0 = time.perf_counter()
+    seen = -1
     while sampler.t_us < duration_us:
-        a, lux_a = sampler.t_us, sampler.lux
-        b, lux_b = sampler.advance()
-        out.append(sensor.process(inp, lux_a, a, b, None if lux_b is lux_a else lux_b)[0])
+        a = sampler.t_us
+        b, _ = sampler.advance()
+        if sampler.pair_index != seen:  # a keyframe interval starts: its pixel-major scene pass
+            pair = sampler.pair
+            sensor.begin_scene_pair(pair.t_us, pair.pix, pair.lux, np.zeros(0, np.int64), sampler.view0)
+            seen = sampler.pair_index
+        out.append(sensor.process(inp, None, a, b)[0])
     out.append(sensor.flush()[0])
     wall = time.perf_counter() - w0
     r.close()

@@ -291,16 +291,25 @@ def _footprint_extent(uv: np.ndarray, total_lux: float, scene_lux: np.ndarray, w
     """Where one LED's footprint can reach: the square ``(x0, x1, y0, y1)`` and the ray pixels beyond it.
 
     The square's radius is where the halo alone still exceeds the cut-off against the darkest scene
-    illuminance; each diffraction spike reaching beyond it is rasterised as far as it can pass the cut-off.
+    illuminance within ``max_radius_px`` of the LED (the square never reaches farther); each diffraction
+    spike reaching beyond it is rasterised as far as it can pass the cut-off against ``e_floor_lux`` (the
+    darkest scene of the image, as the spikes are not bounded by the radius).
     """
     if e_floor_lux is None:
         e_floor_lux = scene_floor_lux(scene_lux)
     need = (math.exp(cut) - 1.0) * e_floor_lux
+    u, v = float(uv[0]), float(uv[1])
+    R = int(cfg.max_radius_px)
+    cu, cv = int(math.floor(u)), int(math.floor(v))
+    xs0, xs1, ys0, ys1 = max(cu - R, 0), min(cu + R + 1, width - 1), max(cv - R, 0), min(cv + R + 1, height - 1)
+    need_sq = need
+    if xs1 >= xs0 and ys1 >= ys0:
+        local = float(scene_lux.reshape(height, width)[ys0:ys1 + 1, xs0:xs1 + 1].min())
+        need_sq = (math.exp(cut) - 1.0) * max(local, e_floor_lux)
     a = cfg.halo_radius_px
     peak_halo = cfg.halo_fraction * total_lux * 0.5 / (math.pi * a * a)
-    r_halo = a * math.sqrt(max((peak_halo / need) ** (2 / 3) - 1, 0.0)) if peak_halo > need else 0.0
+    r_halo = a * math.sqrt(max((peak_halo / need_sq) ** (2 / 3) - 1, 0.0)) if peak_halo > need_sq else 0.0
     r = int(min(cfg.max_radius_px, max(4.0 * cfg.psf_sigma_px + 2, r_halo + 1)))
-    u, v = float(uv[0]), float(uv[1])
     x0, x1 = max(int(math.floor(u)) - r, 0), min(int(math.floor(u)) + r + 1, width - 1)
     y0, y1 = max(int(math.floor(v)) - r, 0), min(int(math.floor(v)) + r + 1, height - 1)
     length = streak_length_px(total_lux, need, cfg)

@@ -163,6 +163,62 @@ class FrameCamera:
         return [out]
 
 
+class FrameWorker:
+    """Makes the frames of a :class:`FrameCamera` ahead of time in one background thread.
+
+    The thread builds the camera (``make_camera``: its GL context belongs to that thread), renders, blurs
+    and exposes the next ``lookahead`` frames while the caller synthesises events; rendering and the
+    numba kernels release the GIL, so the two run on two cores. Frames depend only on their index and
+    time, so they are the same bytes as when made in the caller's thread.
+
+    Args:
+        make_camera: builds the frame camera (called in the worker thread).
+        times_us: (F,) exposure start of every frame of the sequence.
+        lookahead: frames made ahead of the one asked for.
+    """
+
+    def __init__(self, make_camera, times_us: np.ndarray, lookahead: int = 3) -> None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        self._ex = ThreadPoolExecutor(1, thread_name_prefix="evlc-frames")
+        self.cam: FrameCamera = self._ex.submit(make_camera).result()
+        self.times_us = np.asarray(times_us)
+        self.lookahead = int(lookahead)
+        self._futures: dict = {}
+        self._submitted = 0
+
+    @property
+    def render_s(self) -> float:
+        """Seconds the worker spent rendering and blurring."""
+        return self.cam.render_s
+
+    def frame(self, index: int) -> np.ndarray:
+        """(H, W) uint8 frame ``index`` (frames must be asked for in increasing order)."""
+        if index not in self._futures:
+            if index < self._submitted:
+                raise ValueError(f"frame {index} was skipped or already taken")
+            self._submitted = index
+        self._submit_upto(index + 1 + self.lookahead)
+        return self._futures.pop(index).result()
+
+    def _submit_upto(self, end: int) -> None:
+        end = min(end, len(self.times_us))
+        while self._submitted < end:
+            k = self._submitted
+            self._futures[k] = self._ex.submit(self.cam.frame, k, float(self.times_us[k]))
+            self._submitted += 1
+
+    def close(self) -> None:
+        """Drop the frames made ahead, free the camera's GL context in its thread, stop the thread."""
+        for f in self._futures.values():
+            f.cancel()
+        self._futures.clear()
+        if self._ex is not None:
+            self._ex.submit(self.cam.r.close).result()
+            self._ex.shutdown(wait=True)
+            self._ex = None
+
+
 class FrameVideoWriter:
     """Streams 8-bit monochrome frames into ``basler0/frames.mp4`` (MPEG-4, OpenCV/FFmpeg)."""
 

@@ -32,7 +32,7 @@ from .noise import NoiseConfig, NoiseModel
 from .progress import Progress
 from .protocol import ProtocolConfig, Transmitter, TransmitterBank
 from .readout import Readout, ReadoutConfig
-from .frame_camera import FrameCamera, FrameCameraConfig, FrameVideoWriter
+from .frame_camera import FrameCamera, FrameCameraConfig, FrameVideoWriter, FrameWorker
 from .scenario import Scenario, SceneConfig, body_twist, build_scene, tripod_pose
 from .scene import StaticSceneConfig, StaticWallScene
 from .scene_events import SceneEventsConfig, SceneSampler, camera_twist
@@ -222,24 +222,33 @@ class SequenceGenerator:
         self._ann_cache: list | None = None
         self.rendered = not isinstance(self.scene, StaticWallScene)
         self.sampler: SceneSampler | None = None
-        self.frame_cam: FrameCamera | None = None
+        self.frame_cam: FrameWorker | None = None
         if self.rendered:
             self._event_renderer = self.scene.renderer(cam, "event_cam")
             self.sampler = SceneSampler(self._event_renderer, cfg.lux, self.camera_pose, self._event_twist,
-                                        cfg.scene_events, cfg.footprint_update_us, self.trajectory.is_static)
-            self._scene_lux = self.sampler.lux
-            if cfg.frame_camera.enabled:
-                fr = self.scene.renderer(self.calibration.frame, "frame_cam")
-                self.frame_cam = FrameCamera(fr, cfg.lux, self.frame_camera_pose, self._frame_twist,
-                                             cfg.frame_camera, seeds[6], self.trajectory.is_static)
+                                        cfg.scene_events, cfg.footprint_update_us, self.trajectory.is_static,
+                                        images=False)
+            self._scene_lux = self.sampler.lux if self.sampler.static else self.sampler.view0
         else:
             self._scene_lux = self.scene.scene_lux(self.camera_pose(0.0), cam.width, cam.height)
         self._noise_t = 0
         self._noise_lux = self._scene_lux
+        if self.sampler is not None and not self.sampler.static:
+            self._noise_lux = self.sampler.keyframe_lux  # (an array that is never changed in place)
         self._pending: list[tuple[np.ndarray, np.ndarray]] = []
+        self._pair_index = -1
+        self._pair_geometry: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        self._pair_floor = 1e-3
         trig_t, trig_k = self.trigger_edges()
         self.on_triggers_us = trig_t[trig_k == 1]
         self.frame_times_us = self.on_triggers_us[:: cfg.frame_every_n_triggers]
+        if self.rendered and cfg.frame_camera.enabled:
+            def make_camera() -> FrameCamera:
+                fr = self.scene.renderer(self.calibration.frame, "frame_cam")
+                return FrameCamera(fr, cfg.lux, self.frame_camera_pose, self._frame_twist, cfg.frame_camera,
+                                   seeds[6], self.trajectory.is_static)
+
+            self.frame_cam = FrameWorker(make_camera, self.frame_times_us)
         self._next_trigger = 0
         self._next_frame = 0
         self._ann: tuple[list, list, list] = ([], [], [])
@@ -299,10 +308,13 @@ class SequenceGenerator:
             scene_lux = self._scene_lux
         imgs = image_leds(self.scene.positions, self.scene.normals, T, cam, self.cfg.optics,
                           self._occluded(T, t_us))
-        # The same sample array is seen by several calls (an interval start, annotations): its floor once.
-        if self._floor_cache is None or self._floor_cache[0] is not scene_lux:
-            self._floor_cache = (scene_lux, scene_floor_lux(scene_lux))
-        e_floor = self._floor_cache[1]
+        if self.sampler is not None and not self.sampler.static:
+            e_floor = self._pair_floor  # the sample arrays are reused buffers: the floor of the interval
+        else:
+            # The same scene array is seen by several calls (an interval start, annotations): its floor once.
+            if self._floor_cache is None or self._floor_cache[0] is not scene_lux:
+                self._floor_cache = (scene_lux, scene_floor_lux(scene_lux))
+            e_floor = self._floor_cache[1]
         fps = [footprint_fast(imgs.uv[j], imgs.total_lux[j], scene_lux, cam.width, cam.height, self.cfg.optics,
                               cutoff_log, e_floor) for j in range(len(self.transmitters))]
         return fps, scene_lux, imgs
@@ -339,14 +351,22 @@ class SequenceGenerator:
         while self.t_us < t1_us:
             a = self.t_us
             lux_a = self._scene_lux
-            if self.sampler is not None and not self.sampler.static:
+            pair_geometry = None
+            in_pair = self.sampler is not None and not self.sampler.static
+            if in_pair:
                 b, lux_b = self.sampler.advance()
+                if self.sampler.pair_index != self._pair_index:
+                    self._begin_pair()
+                pair_geometry = self._pair_geometry[self.sampler._j - 1]
+                lux_a = lux_b = None  # the sensor takes the scene from the open pair
             elif self.trajectory.is_static:  # a still camera: one interval per window
                 b, lux_b = t1_us, lux_a
             else:  # the analytic wall seen by a moving camera: a constant scene, footprints every grid step
                 b, lux_b = min(a + g, t1_us), lux_a
             w0 = time.perf_counter()
-            pix, cptr, cled, cw = self._led_input_geometry(a, lux_a)
+            if pair_geometry is None:
+                pair_geometry = self._led_input_geometry(a, lux_a)
+            pix, cptr, cled, cw = pair_geometry
             w1 = time.perf_counter()
             eptr, et, elev = self._bank.edges(a, b)
             level0 = self._led_level.copy()
@@ -358,10 +378,13 @@ class SequenceGenerator:
             self.timing["led_geometry_s"] += w1 - w0
             self.timing["sensor_s"] += w2 - w1
             self._pending.append((ev, src))
-            self._annotate(a, b, lux_a)
+            if not in_pair:  # (the pair's annotations were made with its geometry)
+                self._annotate(a, b, lux_a)
             frames += self._frames(a, b)
             self.timing["frames_s"] += time.perf_counter() - w2
-            self.t_us, self._scene_lux = b, lux_b
+            self.t_us = b
+            if not in_pair:
+                self._scene_lux = lux_b
             if b % g == 0 or b >= self.t_end_us:
                 ev, src = self._flush_grid(b)
                 evs.append(ev)
@@ -373,6 +396,34 @@ class SequenceGenerator:
         ev = np.concatenate(evs) if evs else np.zeros(0, EVENT_DTYPE)
         src = np.concatenate(srcs) if srcs else np.zeros(0, np.int32)
         return WindowOutput(t0, t1_us, ev, src, frames)
+
+    def _begin_pair(self) -> None:
+        """A keyframe interval starts: LED geometry and boxes for all its sample intervals, then the scene pass.
+
+        The LED footprints of every sample interval are computed now (from the samples' images), so that
+        the pixels any LED lights in the interval are known before the sensor's pixel-major scene pass
+        over the others (:meth:`evlc_sim.sensor.SensorModel.begin_scene_pair`); the annotation boxes of the
+        interval's triggers are made from the same images.
+        """
+        sp = self.sampler
+        assert sp is not None and sp.pair is not None
+        pair = sp.pair
+        w0 = time.perf_counter()
+        # The darkest scene over the interval bounds the reach of every LED's rays in it.
+        floor = float(pair.lux.min()) if pair.lux.size else np.inf
+        self._pair_floor = max(min(float(sp.view0.min()), floor), 1e-3)
+        self._pair_geometry = []
+        t = pair.t_us
+        for j, (tj, view) in enumerate(sp.pair_views()):
+            self._pair_geometry.append(self._led_input_geometry(tj, view))
+            self._annotate(int(t[j]), int(t[j + 1]), view)
+        led_pix = (np.unique(np.concatenate([g[0] for g in self._pair_geometry]))
+                   if self._pair_geometry else np.zeros(0, np.int64))
+        w1 = time.perf_counter()
+        self.sensor.begin_scene_pair(pair.t_us, pair.pix, pair.lux, led_pix, sp.view0)
+        self.timing["led_geometry_s"] += w1 - w0
+        self.timing["sensor_s"] += time.perf_counter() - w1
+        self._pair_index = sp.pair_index
 
     def _flush_grid(self, b: int) -> tuple[np.ndarray, np.ndarray]:
         """Pixel events since the last grid point, merged with that grid step's noise, through the readout."""
@@ -421,8 +472,19 @@ class SequenceGenerator:
             k = self._next_frame
             self._next_frame += 1
             if self.frame_cam is not None and ft[k] >= a:
-                out.append((k, int(ft[k]), self.frame_cam.frame(k, float(ft[k]))))
+                out.append((k, int(ft[k]), self.frame_cam.frame(k)))
         return out
+
+    def close(self) -> None:
+        """Stop the frame camera's worker thread (frames made ahead are dropped)."""
+        if self.frame_cam is not None:
+            self.frame_cam.close()
+
+    def __enter__(self) -> "SequenceGenerator":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     @property
     def done(self) -> bool:
@@ -485,8 +547,12 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
     Returns:
         Summary statistics (also stored in ``sequence.yaml``).
     """
-    out = Path(out)
-    gen = SequenceGenerator(cfg)
+    with SequenceGenerator(cfg) as gen:
+        return _write(gen, cfg, Path(out), overwrite, progress, raw)
+
+
+def _write(gen: SequenceGenerator, cfg: SequenceConfig, out: Path, overwrite: bool, progress: bool,
+           raw: bool) -> dict[str, Any]:
     cam = gen.calibration.event
     wall0 = time.perf_counter()
     stats = {"events": 0, "events_on": 0, "events_by_source": {}}

@@ -219,19 +219,29 @@ class _Keyframe:
     depth: np.ndarray  # (H*W,) float64 depth (metres)
     flow_px_s: float
     twist: np.ndarray  # (6,) camera-frame [w (rad/s), v (m/s)] at t_us
-    _log: np.ndarray | None = None
     _jumps: tuple[np.ndarray, np.ndarray] | None = None
 
-    @property
-    def log_lux(self) -> np.ndarray:
-        """(H*W,) ``ln(lux + 1e-3)``, computed once."""
-        if self._log is None:
-            self._log = np.log(self.lux + _LOG_EPS)
-        return self._log
+
+@dataclass(frozen=True)
+class ScenePair:
+    """The scene samples of one keyframe interval, for the pixels that change in it.
+
+    Attributes:
+        t_us: (n + 1,) int64 sample times: the interval start (the previous keyframe), then every sample up
+            to and including the next keyframe.
+        pix: (K,) int64 flat pixel indices (increasing) whose illuminance may change in the interval;
+            every other pixel keeps the value it had at ``t_us[0]`` over the whole interval.
+        lux: (K, n + 1) float64 scene illuminance of those pixels at the sample times (column 0: their value
+            at ``t_us[0]``; the last column: the keyframe's render).
+    """
+
+    t_us: np.ndarray
+    pix: np.ndarray
+    lux: np.ndarray
 
 
 class SceneSampler:
-    """Walks the scene-sample schedule of one sequence, one sample at a time.
+    """Walks the scene-sample schedule of one sequence, one keyframe interval (:class:`ScenePair`) at a time.
 
     Args:
         renderer: event-camera renderer.
@@ -241,15 +251,27 @@ class SceneSampler:
         cfg: sampling config.
         grid_us: every multiple of it is a sample time.
         static: the camera never moves (one render, constant scene).
+        images: make the full image of every sample (``lux``, returned by :meth:`advance`); without, only
+            ``pair``, ``view0`` and :meth:`pair_views` describe the scene (what the generator uses: it
+            needs full images only around the LEDs, once per sample interval).
 
-    After construction ``t_us`` is 0 and ``lux`` the first sample; :meth:`advance` moves to the next
-    sample. ``lux`` arrays are never modified in place, and an unchanged scene keeps the same object (the
-    sensor then skips its full-frame comparison).
+    After construction ``t_us`` is 0 and ``lux`` the first sample; :meth:`advance` moves to the next sample
+    and returns the full image there (None without ``images``). A moving camera's samples come one keyframe interval at a time:
+    ``pair`` holds the current interval's changing pixels and their values at all its samples (for a
+    pixel-major pass over them, :meth:`evlc_sim.sensor.SensorModel.begin_scene_pair`), and ``pair_index``
+    counts the intervals. Pixels outside ``pair.pix`` keep their value: the sampled image differs from a
+    keyframe's render by less than ``change_eps_log`` there, and never drifts further (a pixel is changed
+    when the render differs from its current value, not from the previous render).
+
+    The image arrays returned by :meth:`advance` are two buffers used in turn: the previous sample's array
+    stays valid until the next call, older ones are overwritten. A still camera returns the same array
+    object every time (the sensor then skips its full-frame comparison).
     """
 
     def __init__(self, renderer: CameraRenderer, lux: float, cam_pose: Callable[[float], np.ndarray],
                  cam_twist: Callable[[float], np.ndarray], cfg: SceneEventsConfig, grid_us: int,
-                 static: bool) -> None:
+                 static: bool, images: bool = True) -> None:
+        self.images = images
         self.r = renderer
         self.scale = float(lux)
         self.cam_pose = cam_pose
@@ -262,14 +284,26 @@ class SceneSampler:
         self.W, self.H = calib.width, calib.height
         self._rays = None
         self.stats = {"keyframes": 0, "samples": 0, "warped_pixels": 0, "warped_at_depth_edges": 0,
-                      "fallback_pixels": 0,
+                      "fallback_pixels": 0, "changed_pixels": 0,
                       "render_s": 0.0, "warp_s": 0.0}
         self._ka = self._keyframe(0)
         self._kb: _Keyframe | None = None
-        self._times: list[int] = []  # remaining sample times up to and including the next keyframe
-        self._active: np.ndarray | None = None
+        self.pair: ScenePair | None = None
+        self.pair_index = -1
+        self._j = 0
         self.t_us = 0
-        self.lux = self._ka.lux
+        if self.static:
+            self.lux = self._ka.lux
+        else:
+            #: (H*W,) float64 the scene at the current pair's start (every pixel outside ``pair.pix`` keeps
+            #: this value over the pair).
+            self.view0 = self._ka.lux.copy()
+            self._scratch = self.view0.copy()  # pair_views' buffer
+            self.lux = None
+            if images:
+                self._view = self.view0.copy()  # the current sample
+                self._prev = self.view0.copy()  # the previous sample (then the next one)
+                self.lux = self._view
 
     # -- public -------------------------------------------------------------------------------------------
     def advance(self) -> tuple[int, np.ndarray]:
@@ -277,23 +311,46 @@ class SceneSampler:
         if self.static:
             self.t_us += self.grid_us
             return self.t_us, self.lux
-        if not self._times:
-            self._next_keyframe()
-        t = self._times.pop(0)
-        kb = self._kb
-        assert kb is not None
-        if t == kb.t_us:
-            img = kb.lux
-            self._ka, self._kb, self._active = kb, None, None
-        else:
-            img = self._sample(t)
-        self.t_us, self.lux = t, img
+        if self.pair is None or self._j == len(self.pair.t_us) - 1:
+            old = self.pair
+            if old is not None:  # the views (and both image buffers) move to the keyframe
+                end = old.lux[:, -1]
+                for a in (self.view0, self._scratch) + ((self._prev, self._view) if self.images else ()):
+                    a[old.pix] = end
+            self._next_pair()
+        pair = self.pair
+        assert pair is not None
+        j = self._j + 1
+        self._j = j
+        self.t_us = int(pair.t_us[j])
         self.stats["samples"] += 1
-        return t, img
+        if not self.images:
+            return self.t_us, None
+        dst = self._prev
+        dst[pair.pix] = pair.lux[:, j]
+        self._prev, self._view = self._view, dst
+        self.lux = dst
+        return self.t_us, dst
+
+    def pair_views(self):
+        """Yield ``(t_us, image)`` at the start of every sample interval of the current pair, in order.
+
+        The image is one scratch buffer, rewritten at each step (valid until the next one); it is the scene
+        the interval starts from, as :meth:`advance` returns it.
+        """
+        pair = self.pair
+        assert pair is not None
+        for j in range(len(pair.t_us) - 1):
+            if j > 0:
+                self._scratch[pair.pix] = pair.lux[:, j]
+            yield int(pair.t_us[j]), self._scratch
+        self._scratch[pair.pix] = pair.lux[:, 0]
 
     @property
     def keyframe_lux(self) -> np.ndarray:
         """(H*W,) float64 scene illuminance of the latest rendered keyframe at or before ``t_us``."""
+        if self._kb is not None and self.t_us >= self._kb.t_us:
+            return self._kb.lux
         return self._ka.lux
 
     def depth_view(self, t_us: float) -> tuple[np.ndarray, np.ndarray]:
@@ -318,65 +375,82 @@ class SceneSampler:
                                                        self.cfg.grid_px) * self.cfg.flow_safety
         return _Keyframe(int(t_us), T, view, lux, view.depth_m.astype(np.float64).ravel(), flow, twist)
 
-    def _next_keyframe(self) -> None:
+    def _next_pair(self) -> None:
+        """Render the next keyframe and make the samples of the interval that it ends."""
+        import time
+
         cfg = self.cfg
+        if self._kb is not None:
+            self._ka = self._kb
         ka = self._ka
         step_px = cfg.max_px_per_sample if cfg.intermediate == "render" else cfg.keyframe_px
         dt = step_px / max(ka.flow_px_s, 1e-9) * 1e6
         dt = int(round(min(max(dt, cfg.min_keyframe_interval_us), cfg.max_keyframe_interval_us)))
-        tb = ka.t_us + max(dt, 1)
-        self._times = segment_times(ka.t_us, tb, self.grid_us, ka.flow_px_s, cfg.max_px_per_sample)
-        self._kb = self._keyframe(tb)
-        self._active = None
-
-    def _sample(self, t: int) -> np.ndarray:
-        import time
-
-        ka, kb = self._ka, self._kb
-        assert kb is not None
-        alpha = (t - ka.t_us) / (kb.t_us - ka.t_us)
-        mode = self.cfg.intermediate
-        if mode == "render":
-            k = self._keyframe(t)
-            return k.lux
-        if mode == "interpolate":
-            return np.exp((1 - alpha) * ka.log_lux + alpha * kb.log_lux) - _LOG_EPS
+        times = segment_times(ka.t_us, ka.t_us + max(dt, 1), self.grid_us, ka.flow_px_s, cfg.max_px_per_sample)
+        if cfg.intermediate == "render":  # the reference: every sample is a rendered keyframe
+            times = times[:1]
+        kb = self._kb = self._keyframe(times[-1])
         w0 = time.perf_counter()
-        if self._active is None:
-            self._active = self._prepare_pair(ka, kb)
-        smooth, qa, oka, qb, okb, edge = self._active
-        out = ka.lux.copy()
-        c = self.calib
-        if len(smooth):
-            nf = kw.interpolate_samples(smooth, self.W, self.H, qa, oka, ka.lux, qb, okb, kb.lux, float(alpha), out)
-            self.stats["fallback_pixels"] += int(nf)
-        if len(edge):
-            T_t = self.cam_pose(t)
-            T_tw = invert(T_t)
-            nf = kw.warp_pixels(
-                edge, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array,
-                ka.lux, ka.depth, invert(ka.T_world_cam) @ T_t, T_tw @ ka.T_world_cam,
-                kb.lux, kb.depth, invert(kb.T_world_cam) @ T_t, T_tw @ kb.T_world_cam,
-                float(alpha), self.cfg.warp_iterations, self.cfg.warp_max_err_px, self.cfg.depth_tol_frac, out)
-            self.stats["fallback_pixels"] += int(nf)
-        self.stats["warped_pixels"] += len(smooth) + len(edge)
-        self.stats["warped_at_depth_edges"] += len(edge)
+        pix = self._changed_pixels(kb)
+        t_us = np.array([ka.t_us, *times], dtype=np.int64)
+        n = len(times)
+        lux = np.empty((len(pix), n + 1), dtype=np.float64)
+        lux[:, 0] = self.view0[pix]
+        lux[:, n] = kb.lux[pix]
+        if n > 1 and len(pix):
+            alphas = (t_us[1:n] - ka.t_us) / (kb.t_us - ka.t_us)
+            if cfg.intermediate == "interpolate":
+                la, lb = np.log(ka.lux[pix, None] + _LOG_EPS), np.log(kb.lux[pix, None] + _LOG_EPS)
+                lux[:, 1:n] = np.exp((1 - alphas) * la + alphas * lb) - _LOG_EPS
+            else:
+                self._warp_samples(ka, kb, pix, t_us[1:n], alphas, lux[:, 1:n])
+        self.pair = ScenePair(t_us, pix, lux)
+        self.pair_index += 1
+        self._j = 0
+        self.stats["changed_pixels"] += len(pix)
         self.stats["warp_s"] += time.perf_counter() - w0
-        return out
 
-    def _prepare_pair(self, ka: _Keyframe, kb: _Keyframe):
-        """Split the active pixels of a keyframe pair into smooth-depth and depth-edge pixels.
-
-        Smooth pixels get their keyframe-to-keyframe correspondences once (the flow is locally uniform, so
-        a sample moves along them linearly); pixels within the relative motion of a depth discontinuity
-        (where the surface seen, and so its flow, changes) are backward-warped at every sample.
-        """
-        pix = self._active_pixels(ka, kb)
+    def _warp_samples(self, ka: _Keyframe, kb: _Keyframe, pix: np.ndarray, times: np.ndarray,
+                      alphas: np.ndarray, out: np.ndarray) -> None:
+        """Intermediate samples of the changed pixels (``out``: (K, n - 1), written in place)."""
         if self._rays is None:
             self._rays = np.ascontiguousarray(undistorted_rays(self.calib).reshape(-1, 2))
-        edge_mask = self._depth_edge_band(ka, kb).ravel()
-        at_edge = edge_mask[pix]
-        smooth, edge = pix[~at_edge], pix[at_edge]
+        at_edge = self._depth_edge_band(ka, kb).ravel()[pix]
+        rows_s, rows_e = np.flatnonzero(~at_edge), np.flatnonzero(at_edge)
+        smooth, edge = pix[rows_s], pix[rows_e]
+        c = self.calib
+        n = len(alphas)
+        if len(smooth):
+            qa, oka, qb, okb = self._correspondences(ka, kb, smooth)
+            vals = np.empty((len(smooth), n))
+            nf = kw.interpolate_samples(smooth, self.W, self.H, qa, oka, ka.lux, qb, okb, kb.lux, alphas, vals)
+            out[rows_s] = vals
+            self.stats["fallback_pixels"] += int(nf)
+        if len(edge):
+            T_t = [self.cam_pose(int(t)) for t in times]
+            T_tw = [invert(T) for T in T_t]
+            inv_a, inv_b = invert(ka.T_world_cam), invert(kb.T_world_cam)
+            T_at = np.array([inv_a @ T for T in T_t])
+            T_ta = np.array([Ti @ ka.T_world_cam for Ti in T_tw])
+            T_bt = np.array([inv_b @ T for T in T_t])
+            T_tb = np.array([Ti @ kb.T_world_cam for Ti in T_tw])
+            vals = np.empty((len(edge), n))
+            nf = kw.warp_pixels(
+                edge, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array,
+                ka.lux, ka.depth, T_at, T_ta, kb.lux, kb.depth, T_bt, T_tb,
+                alphas, self.cfg.warp_iterations, self.cfg.warp_max_err_px, self.cfg.depth_tol_frac, vals)
+            out[rows_e] = vals
+            self.stats["fallback_pixels"] += int(nf)
+        self.stats["warped_pixels"] += (len(smooth) + len(edge)) * n
+        self.stats["warped_at_depth_edges"] += len(edge) * n
+
+    def _correspondences(self, ka: _Keyframe, kb: _Keyframe, smooth: np.ndarray):
+        """Depth-based correspondences of smooth-depth pixels between the two keyframes (both ways).
+
+        Smooth pixels get them once per keyframe pair (the flow is locally uniform, so a sample moves along
+        them linearly); pixels within the relative motion of a depth discontinuity (where the surface seen,
+        and so its flow, changes) are backward-warped at every sample instead.
+        """
         c = self.calib
         n = len(smooth)
         qa, qb = np.empty((n, 2)), np.empty((n, 2))
@@ -386,7 +460,7 @@ class SceneSampler:
                            invert(ka.T_world_cam) @ kb.T_world_cam, ka.depth, 0.0, tol, qa, oka)
         kw.correspondences(smooth, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array, ka.depth,
                            invert(kb.T_world_cam) @ ka.T_world_cam, kb.depth, 0.0, tol, qb, okb)
-        return smooth, qa, oka, qb, okb, edge
+        return qa, oka, qb, okb
 
     def _depth_edge_band(self, ka: _Keyframe, kb: _Keyframe) -> np.ndarray:
         """(H, W) bool: pixels near a depth discontinuity of either keyframe, within its relative motion.
@@ -433,13 +507,17 @@ class SceneSampler:
             k._jumps = (pix.astype(np.int64), rate)
         return k._jumps
 
-    def _active_pixels(self, ka: _Keyframe, kb: _Keyframe) -> np.ndarray:
-        """Pixels whose value can change between two keyframes (changed, dilated by ``dilate_px``)."""
+    def _changed_pixels(self, kb: _Keyframe) -> np.ndarray:
+        """Pixels whose current value differs from the keyframe ``kb`` (dilated by ``dilate_px``).
+
+        Changed means ``|ln(kb + eps) - ln(view + eps)| > change_eps_log``, tested as a ratio (no logs).
+        """
         import cv2
 
-        d = np.abs(kb.log_lux - ka.log_lux) > self.cfg.change_eps_log
+        d = np.empty(self.W * self.H, np.uint8)
+        kw.changed_mask(kb.lux, self.view0, _LOG_EPS, math.exp(self.cfg.change_eps_log), d)
         # The changed set already holds the pixels an edge sweeps over; the dilation adds the
         # neighbours the bilinear samples and the flow bound's slack reach.
         r = self.cfg.dilate_px
-        mask = cv2.dilate(d.reshape(self.H, self.W).astype(np.uint8), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
+        mask = cv2.dilate(d.reshape(self.H, self.W), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
         return np.flatnonzero(mask.ravel()).astype(np.int64)

@@ -236,17 +236,27 @@ class SensorModel:
         self._pending = empty  # (t, pix, p, src) stamped at or after the last window end
         self._cap = 1 << 16
         self._false = np.zeros(0, np.bool_)
+        # Keyframe-interval (pair) mode: events of the scene pass not yet released, the pass's pixels with
+        # a crossing pending at its end (joining the live set then), and the changing LED pixels.
+        self._queue = empty
+        self._pass_live: tuple[float, np.ndarray] | None = None
+        self._pair_cand = np.zeros(0, np.int64)
+        self._pair: tuple | None = None  # (t_us, rows_of, lux, scene_lux0) of the open keyframe interval
+        self._rows_of = np.full(n, -1, dtype=np.int64)  # row in the pair's lux of its LED pixels
+        self._mark2 = np.zeros(n, dtype=np.bool_)
         self._buf: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def process(
-        self, inp: LedInput, scene_lux: np.ndarray, t0_us: float, t1_us: float,
+        self, inp: LedInput, scene_lux: np.ndarray | None, t0_us: float, t1_us: float,
         scene_lux_end: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Synthesise the interval ``[t0_us, t1_us)``.
 
         Args:
             inp: the LEDs' contributions and edges in the interval.
-            scene_lux: (H*W,) float64 scene-referred illuminance of every pixel (row-major) at ``t0_us``.
+            scene_lux: (H*W,) float64 scene-referred illuminance of every pixel (row-major) at ``t0_us``; None
+                inside a keyframe interval opened by :meth:`begin_scene_pair` whose sample interval this
+                is (the scene then comes from the pair).
             t0_us, t1_us: the interval in microseconds; intervals must follow each other without gaps.
             scene_lux_end: (H*W,) float64 scene illuminance at ``t1_us``, or None for a scene constant over
                 the interval. Between the two, ``ln(lux + E_dark)`` is linear in time (ESIM's rule between
@@ -264,11 +274,14 @@ class SensorModel:
         (``cfg.scene_band_frac``, ``cfg.scene_change_min_rel``); passing the same unchanged array object
         again skips that full-frame comparison.
         """
-        scene_end = scene_lux if scene_lux_end is None else scene_lux_end
-        pix, cptr, cled, cw = self._listed(inp, scene_lux, scene_end, float(t0_us))
-        knot_e = np.empty((len(pix), 2), dtype=np.float64)
-        knot_e[:, 0] = scene_lux[pix]
-        knot_e[:, 1] = knot_e[:, 0] if scene_lux_end is None else scene_end[pix]
+        if scene_lux is None:
+            pix, cptr, cled, cw, knot_e = self._listed_in_pair(inp, float(t0_us), float(t1_us))
+        else:
+            scene_end = scene_lux if scene_lux_end is None else scene_lux_end
+            pix, cptr, cled, cw = self._listed(inp, scene_lux, scene_end, float(t0_us))
+            knot_e = np.empty((len(pix), 2), dtype=np.float64)
+            knot_e[:, 0] = scene_lux[pix]
+            knot_e[:, 1] = knot_e[:, 0] if scene_lux_end is None else scene_end[pix]
         knot_t = np.array([t0_us, t1_us], dtype=np.float64)
         settled = np.zeros(len(pix), dtype=np.bool_)
         out_t, out_pix, out_p, out_src = self._buffers()
@@ -290,6 +303,11 @@ class SensorModel:
                 self._cap *= 4
                 out_t, out_pix, out_p, out_src = self._buffers()
         self._live = pix[~settled]
+        if len(self._queue[0]):
+            q = self._queue
+            due = q[0] < int(math.ceil(t1_us))
+            parts.append(tuple(a[due] for a in q))
+            self._queue = tuple(a[~due] for a in q)
         t, pxl, pol, src = (np.concatenate([q[f] for q in parts]) for f in range(4))
         n = len(t)
         ev = np.empty(n, dtype=EVENT_DTYPE)
@@ -316,6 +334,8 @@ class SensorModel:
         if self._seen is None:
             self._seen = np.array(scene_lux, dtype=np.float64)
             self._scene_ref = scene_end
+        if self._pass_live is not None and t0_us >= self._pass_live[0]:
+            self._fold_pass_live()
         mark = self._mark
         mark[inp.pix] = True
         extra = [self._live[~mark[self._live]]]
@@ -374,6 +394,138 @@ class SensorModel:
         out.append(self.flush()[0])
         return np.concatenate(out)
 
+    def _listed_in_pair(self, inp: LedInput, t0_us: float, t1_us: float):
+        """Pixels to visit in a sample interval of the open pair and their scene at its ends.
+
+        The LEDs' pixels, the pending ones (all LED pixels of the pair: the scene pass took the others), and
+        the LED pixels of the pair whose scene leaves their visit band.
+        """
+        pr = self._pair
+        if pr is None:
+            raise EvlcError("process() without scene images needs an open keyframe interval (begin_scene_pair)")
+        t_us, _, _, _ = pr
+        j = int(np.searchsorted(t_us, t0_us))
+        if j >= len(t_us) - 1 or t_us[j] != t0_us or t_us[j + 1] != t1_us:
+            raise EvlcError(f"[{t0_us:g}, {t1_us:g}) us is not a sample interval of the open keyframe interval "
+                            f"{int(t_us[0])}..{int(t_us[-1])} us")
+        if self._pass_live is not None and t0_us >= self._pass_live[0]:
+            self._fold_pass_live()
+        mark = self._mark
+        mark[inp.pix] = True
+        extra = self._live[~mark[self._live]]
+        mark[extra] = True
+        c = self._pair_cand[~mark[self._pair_cand]]
+        e0, e1 = self._pair_scene(c, j), self._pair_scene(c, j + 1)
+        lo, hi = self.st_blo[c], self.st_bhi[c]
+        changing = c[(e0 < lo) | (e0 > hi) | (e1 < lo) | (e1 > hi)]
+        mark[inp.pix] = False
+        mark[extra] = False
+        extra_pix = np.concatenate([extra, changing])
+        pix = np.concatenate([inp.pix, extra_pix])
+        cptr = np.concatenate([inp.cptr, np.full(len(extra_pix), inp.cptr[-1], dtype=inp.cptr.dtype)])
+        knot_e = np.empty((len(pix), 2), dtype=np.float64)
+        knot_e[:, 0] = self._pair_scene(pix, j)
+        knot_e[:, 1] = self._pair_scene(pix, j + 1)
+        return pix, cptr, inp.cled, inp.cw, knot_e
+
+    def _pair_scene(self, pix: np.ndarray, j: int) -> np.ndarray:
+        """Scene illuminance of LED pixels of the open pair at its sample ``j``."""
+        _, rows_of, lux, scene0 = self._pair
+        out = scene0[pix].astype(np.float64)
+        r = rows_of[pix]
+        has = r >= 0
+        out[has] = lux[r[has], j]
+        return out
+
+    def begin_scene_pair(self, t_us: np.ndarray, pix: np.ndarray, lux: np.ndarray, led_pix: np.ndarray,
+                         scene_lux0: np.ndarray) -> None:
+        """Compute the scene-only pixels of one keyframe interval at once, pixel by pixel over its samples.
+
+        Call it at the interval's start, before the :meth:`process` calls of its sample intervals, which
+        pass ``None`` for the scene (it comes from the pair; ``scene_lux0`` must stay unchanged until the
+        next pair). The pass covers the changing pixels that no LED
+        lights during the interval and the pixels with a crossing pending and no LED; its events are
+        released, merged in time order, by the :meth:`process` calls whose windows they fall in. The LED
+        pixels (``led_pix``) stay with :meth:`process`, which visits only those of them that change. The
+        events are those of calling :meth:`process` on every sample interval with the full images (the
+        same crossings, in the same per-pixel state), without visiting the other pixels at every sample.
+
+        Args:
+            t_us: (n + 1,) sample times of the interval (the start, ..., the keyframe).
+            pix: (K,) int64 pixels that may change in it (:class:`evlc_sim.scene_events.ScenePair`).
+            lux: (K, n + 1) float64 their scene illuminance at the sample times.
+            led_pix: (L,) int64 every pixel an LED lights in any of the interval's sample intervals.
+            scene_lux0: (H*W,) float64 the scene at ``t_us[0]``.
+        """
+        n = self.cfg.width * self.cfg.height
+        if scene_lux0.shape != (n,):
+            raise EvlcError(f"scene illuminance must have shape ({n},) (row-major H*W), got {scene_lux0.shape}")
+        self._fold_pass_live()
+        mark, m2 = self._mark, self._mark2
+        mark[led_pix] = True
+        if not self._scene_started:
+            # Untouched pixels start in steady state at the scene they saw first.
+            if self._seen is None:
+                self._seen = np.array(scene_lux0, dtype=np.float64)
+            mark[self._live] = True
+            kp.init_steady_state(self._seen, mark, self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1,
+                                 self.st_thon, self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px,
+                                 self.th_off_px, self.params, self.key, float(t_us[0]))
+            mark[self._live] = False
+            mark[led_pix] = True
+            self._scene_started = True
+        in_led = mark[pix]
+        if self._pair is not None:
+            self._rows_of[self._pair_cand] = -1
+        self._pair_cand = pix[in_led]
+        self._rows_of[self._pair_cand] = np.flatnonzero(in_led)
+        self._pair = (np.asarray(t_us, np.float64), self._rows_of, lux, scene_lux0)
+        rows = np.flatnonzero(~in_led)
+        live = self._live
+        live_led = mark[live]
+        free = live[~live_led]  # pending pixels without LEDs: the pass takes them
+        self._live = live[live_led]
+        mark[led_pix] = False
+        m2[pix] = True
+        extra = free[~m2[free]]  # ... and those of them whose scene is constant here
+        m2[pix] = False
+        m2[free] = True
+        act = pix[rows]
+        pending0 = np.concatenate([m2[act], np.ones(len(extra), np.bool_)])
+        m2[free] = False
+        px = np.concatenate([act, extra])
+        knots = np.empty((len(px), len(t_us)), np.float64)
+        knots[: len(act)] = lux[rows]
+        knots[len(act):] = scene_lux0[extra, None]
+        settled = np.zeros(len(px), np.bool_)
+        z = np.zeros(len(px) + 1, np.int64)
+        ze = np.zeros(0, np.int64)
+        knot_t = np.asarray(t_us, np.float64)
+        parts = [self._queue]
+        start = 0
+        while start < len(px):
+            out_t, out_pix, out_p, out_src = self._buffers()
+            n_out, nxt = kp.pixel_window_kernel(
+                px, knots, knot_t, z, ze, np.zeros(0), np.zeros(1, np.int64), np.zeros(0), np.zeros(0, np.uint8),
+                np.zeros(0, np.uint8), np.zeros(0, np.int32),
+                self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1, self.st_last, self.st_n,
+                self.st_thon, self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px, self.th_off_px, self.params,
+                self.key, start, True, pending0, out_t, out_pix, out_p, out_src, 0, settled,
+            )
+            parts.append((out_t[:n_out].copy(), out_pix[:n_out].copy(), out_p[:n_out].copy(),
+                          out_src[:n_out].copy()))
+            if nxt == start and n_out == 0:  # one pixel alone needs more room than the buffer has
+                self._cap *= 4
+            start = nxt
+        self._queue = tuple(np.concatenate([q[f] for q in parts]) for f in range(4))
+        self._pass_live = (float(t_us[-1]), px[~settled])
+
+    def _fold_pass_live(self) -> None:
+        """The scene pass's pixels with a crossing pending at its end join the live set."""
+        if self._pass_live is not None:
+            self._live = np.union1d(self._live, self._pass_live[1])
+            self._pass_live = None
+
     def _no_pending(self, n: int) -> np.ndarray:
         """(n,) False: no crossing known to be pending (the kernel's ``pending0`` without band skipping)."""
         if len(self._false) < n:
@@ -388,10 +540,11 @@ class SensorModel:
         return self._buf
 
     def flush(self) -> tuple[np.ndarray, np.ndarray]:
-        """Events stamped after the last window end (call once at the end of a sequence)."""
-        t, pix, p, src = self._pending
-        self._pending = (t[:0], pix[:0], p[:0], src[:0])
-        return self._as_events(t, pix, p), src
+        """Events stamped after the last window end (call once at the end of a sequence), time-sorted."""
+        t, pix, p, src = (np.concatenate([a, b]) for a, b in zip(self._pending, self._queue))
+        self._pending = self._queue = (t[:0], pix[:0], p[:0], src[:0])
+        order = kp.sort_order(t, pix, p)
+        return self._as_events(t[order], pix[order], p[order]), src[order]
 
 
 def check_sensor_config(cfg: SensorConfig) -> None:

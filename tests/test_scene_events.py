@@ -104,3 +104,38 @@ def test_event_timing_against_brute_force_reference():
     assert w["dt_median_us"] < 2000
     assert w["dt_median_us"] < 0.5 * i["dt_median_us"]
     assert abs(w["count_ratio"] - 1) < abs(i["count_ratio"] - 1)
+
+
+def test_pixel_major_pair_pass_gives_the_events_of_sample_by_sample_processing(objects):
+    """begin_scene_pair + scene-less process() = process() with the full image of every sample.
+
+    The same samples (a sampler that also makes full images), two sensors with the same seed: one visits
+    every out-of-band pixel at every sample interval (the full-frame comparison), the other makes each
+    keyframe interval's scene pixels in one pixel-major pass and releases their events window by window.
+    An LED-free run, so every event is a scene event; the two streams must be identical, event for event.
+    """
+    from evlc_sim.sensor import SensorConfig, SensorModel, Biases
+
+    calib = small_camera(160)
+    m = _motion()
+    sens = SensorConfig(width=calib.width, height=calib.height,
+                        biases=Biases(bias_diff_on=45, bias_diff_off=45, bias_hpf=30))
+    s = SceneSampler(objects.renderer(calib), 600.0, m.pose, m.cam_twist, SceneEventsConfig(), 1000,
+                     static=False, images=True)
+    full, paired = (SensorModel(sens, np.random.default_rng(3)) for _ in range(2))
+    inp = sampling._empty_input()
+    out_full, out_pair = [], []
+    seen = -1
+    while s.t_us < 120000:
+        a, lux_a = s.t_us, s.lux
+        b, lux_b = s.advance()
+        if s.pair_index != seen:
+            p = s.pair
+            paired.begin_scene_pair(p.t_us, p.pix, p.lux, np.zeros(0, np.int64), s.view0)
+            seen = s.pair_index
+        out_full.append(full.process(inp, lux_a, a, b, lux_b)[0])
+        out_pair.append(paired.process(inp, None, a, b)[0])
+    ev_full, ev_pair = np.concatenate(out_full), np.concatenate(out_pair)
+    assert len(ev_full) > 500  # the camera moves through a textured scene: plenty of scene events
+    assert np.array_equal(ev_full, ev_pair)
+    assert s.stats["keyframes"] >= 4  # several keyframe intervals, pending pixels carried across them

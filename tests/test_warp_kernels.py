@@ -54,14 +54,13 @@ def test_correspondences_and_interpolation_follow_the_plane():
     np.testing.assert_allclose(qa[:, 0], pix % W + d_px, atol=1e-9)  # B's surface lies further right in A
     np.testing.assert_allclose(qb[:, 0], pix % W - d_px, atol=1e-9)
     assert oka.all() and okb.all()
-    out = np.full(W * H, -1.0)
-    alpha = 0.3
-    nf = interpolate_samples(pix, W, H, qa, oka, val_a, qb, okb, val_b, alpha, out)
-    expect, _ = _image(alpha * SHIFT_M)
+    alphas = np.array([0.0, 0.3, 0.75, 1.0])
+    out = np.full((len(pix), len(alphas)), -1.0)
+    nf = interpolate_samples(pix, W, H, qa, oka, val_a, qb, okb, val_b, alphas, out)
     assert nf == 0
-    np.testing.assert_allclose(out[pix], expect[pix], atol=1e-9)
-    rest = np.setdiff1d(np.arange(W * H), pix)
-    assert np.all(out[rest] == -1.0)  # only the listed pixels are written
+    for j, alpha in enumerate(alphas):
+        expect, _ = _image(alpha * SHIFT_M)
+        np.testing.assert_allclose(out[:, j], expect[pix], atol=1e-9)
 
 
 def test_backward_warp_matches_the_plane_at_the_sample_pose():
@@ -69,21 +68,26 @@ def test_backward_warp_matches_the_plane_at_the_sample_pose():
     val_a, dep_a = _image(0.0)
     val_b, dep_b = _image(SHIFT_M)
     pix = _inner()
-    alpha = 0.6
-    T_a, T_b, T_t = _pose(0.0), _pose(SHIFT_M), _pose(alpha * SHIFT_M)
+    alphas = np.array([0.2, 0.6])
+    T_a, T_b = _pose(0.0), _pose(SHIFT_M)
+    T_t = [_pose(a * SHIFT_M) for a in alphas]
     inv = np.linalg.inv
-    out = np.full(W * H, -1.0)
-    nf = warp_pixels(pix, rays, W, H, F, F, CX, CY, DIST,
-                     val_a, dep_a, inv(T_a) @ T_t, inv(T_t) @ T_a, val_b, dep_b, inv(T_b) @ T_t, inv(T_t) @ T_b,
-                     alpha, 2, 0.5, 0.02, out)
-    expect, _ = _image(alpha * SHIFT_M)
+    T_at = np.array([inv(T_a) @ T for T in T_t])
+    T_ta = np.array([inv(T) @ T_a for T in T_t])
+    T_bt = np.array([inv(T_b) @ T for T in T_t])
+    T_tb = np.array([inv(T) @ T_b for T in T_t])
+    out = np.full((len(pix), len(alphas)), -1.0)
+    nf = warp_pixels(pix, rays, W, H, F, F, CX, CY, DIST, val_a, dep_a, T_at, T_ta, val_b, dep_b, T_bt, T_tb,
+                     alphas, 2, 0.5, 0.02, out)
     assert nf == 0
-    np.testing.assert_allclose(out[pix], expect[pix], atol=1e-9)
+    for j, alpha in enumerate(alphas):
+        expect, _ = _image(alpha * SHIFT_M)
+        np.testing.assert_allclose(out[:, j], expect[pix], atol=1e-9)
     # A pixel whose surface is nowhere (infinite depth in both keyframes) falls back to the time blend.
     dep_none = np.full(W * H, np.inf)
     one = pix[:1]
-    nf = warp_pixels(one, rays, W, H, F, F, CX, CY, DIST,
-                     val_a, dep_none, inv(T_a) @ T_t, inv(T_t) @ T_a, val_b, dep_none, inv(T_b) @ T_t,
-                     inv(T_t) @ T_b, alpha, 2, 0.5, 0.02, out)
-    assert nf == 1
-    assert out[one[0]] == (1 - alpha) * val_a[one[0]] + alpha * val_b[one[0]]
+    out1 = np.full((1, len(alphas)), -1.0)
+    nf = warp_pixels(one, rays, W, H, F, F, CX, CY, DIST, val_a, dep_none, T_at, T_ta, val_b, dep_none, T_bt, T_tb,
+                     alphas, 2, 0.5, 0.02, out1)
+    assert nf == len(alphas)
+    np.testing.assert_allclose(out1[0], (1 - alphas) * val_a[one[0]] + alphas * val_b[one[0]], rtol=1e-15)

@@ -32,7 +32,10 @@ def _streaks(du, dv, cos_a, sin_a, norm, s0, fall, sig):
         along = du * cos_a[k] + dv * sin_a[k]
         if along >= 0.0:
             across = dv * cos_a[k] - du * sin_a[k]
-            out += norm * (1.0 + along / s0) ** (-fall) * math.exp(-0.5 * (across / sig) ** 2)
+            if abs(across) < 8.5 * sig:  # farther out the ray adds below 1e-15 of its own peak
+                q = 1.0 + along / s0
+                dec = 1.0 / (q * q) if fall == 2.0 else q ** (-fall)  # the default fall-off without pow
+                out += norm * dec * math.exp(-0.5 * (across / sig) ** 2)
     return out
 
 
@@ -50,6 +53,8 @@ def _weight(du, dv, gx, gy, total, op, cos_a, sin_a, norm):
 
 @njit
 def _gauss_cell(d, s):
+    if abs(d) - 0.5 > 6.0 * s:  # both erf are exactly +-1 in double precision: the difference is 0
+        return 0.0
     return 0.5 * (math.erf((d + 0.5) / s) - math.erf((d - 0.5) / s))
 
 

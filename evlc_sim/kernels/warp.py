@@ -59,6 +59,20 @@ def _bilinear(img, W, H, u, v):
 
 
 @njit
+def changed_mask(a, b, eps, ratio, out):
+    """``out[i] = 1`` where ``(a[i] + eps) / (b[i] + eps)`` lies outside ``[1 / ratio, ratio]``, else 0.
+
+    Args:
+        a, b: (N,) float64 images (lux); eps: offset (lux); ratio: ``exp`` of the log threshold.
+        out: (N,) uint8.
+    """
+    for i in range(a.shape[0]):
+        x = a[i] + eps
+        y = b[i] + eps
+        out[i] = 1 if (x > y * ratio or y > x * ratio) else 0
+
+
+@njit
 def correspondences(pix, rays, W, H, fx, fy, cx, cy, dist, dep_src, T_dst_src, dep_dst, tol_m, tol_frac,
                     out_q, out_ok):
     """Where the surfaces seen at listed pixels of a source keyframe lie in a destination keyframe.
@@ -99,53 +113,60 @@ def correspondences(pix, rays, W, H, fx, fy, cx, cy, dist, dep_src, T_dst_src, d
 
 
 @njit
-def interpolate_samples(pix, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alpha, out):
-    """Values at ``alpha`` of the listed pixels from the keyframe correspondences (module docstring).
+def interpolate_samples(pix, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alphas, out):
+    """Values at the times ``alphas`` of the listed pixels from the keyframe correspondences (module docstring).
+
+    Pixel-major: each pixel's samples are made together (its neighbourhood stays in cache).
 
     Args:
         pix: (K,) int64 flat pixel indices; q_a, ok_a: (K, 2), (K,) correspondences into A (from B);
         val_a: (H*W,) float64 keyframe A; q_b, ok_b, val_b: the same for B (from A).
-        alpha: time fraction in [0, 1]; out: (H*W,) float64 sample image, written at ``pix`` only.
+        alphas: (n,) float64 time fractions in [0, 1].
+        out: (K, n) float64 sample values.
 
     Returns:
-        Number of pixels with neither correspondence accepted.
+        Number of pixel samples with neither correspondence accepted.
     """
     n_fallback = 0
     for k in range(len(pix)):
         i = pix[k]
         px = float(i % W)
         py = float(i // W)
-        wa = (1.0 - alpha) if ok_a[k] else 0.0
-        wb = alpha if ok_b[k] else 0.0
-        if ok_a[k] and not ok_b[k]:
-            wa = 1.0
-        if ok_b[k] and not ok_a[k]:
-            wb = 1.0
-        if wa + wb == 0.0:
-            n_fallback += 1
-            out[i] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
-            continue
-        acc = 0.0
-        if wa > 0.0:
-            acc += wa * _bilinear(val_a, W, H, px + alpha * (q_a[k, 0] - px), py + alpha * (q_a[k, 1] - py))
-        if wb > 0.0:
-            acc += wb * _bilinear(val_b, W, H, px + (1.0 - alpha) * (q_b[k, 0] - px),
-                                  py + (1.0 - alpha) * (q_b[k, 1] - py))
-        out[i] = acc / (wa + wb)
+        for j in range(alphas.shape[0]):
+            alpha = alphas[j]
+            wa = (1.0 - alpha) if ok_a[k] else 0.0
+            wb = alpha if ok_b[k] else 0.0
+            if ok_a[k] and not ok_b[k]:
+                wa = 1.0
+            if ok_b[k] and not ok_a[k]:
+                wb = 1.0
+            if wa + wb == 0.0:
+                n_fallback += 1
+                out[k, j] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
+                continue
+            acc = 0.0
+            if wa > 0.0:
+                acc += wa * _bilinear(val_a, W, H, px + alpha * (q_a[k, 0] - px), py + alpha * (q_a[k, 1] - py))
+            if wb > 0.0:
+                acc += wb * _bilinear(val_b, W, H, px + (1.0 - alpha) * (q_b[k, 0] - px),
+                                      py + (1.0 - alpha) * (q_b[k, 1] - py))
+            out[k, j] = acc / (wa + wb)
     return n_fallback
 
 
 @njit
-def _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val, dep, T_kt, T_tk, n_iter, max_err_px):
+def _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val, dep, T_kt, T_tk, n_iter, max_err_px, z0):
     """Backward warp of flat target pixel ``i`` from one keyframe; ``(value, depth at t, accepted)``.
 
     Fixed point on the target-frame depth ``z`` of the surface seen at ``i``: ``X_t = z ray(i)`` goes to the
     keyframe, the keyframe depth at its projection gives the surface point there, and its target-frame z
-    is the next ``z``. Accepted when the final surface point reprojects within ``max_err_px`` of ``i``.
+    is the next ``z``. It starts from ``z0`` when finite (the pixel's solution at the previous sample), else
+    from the keyframe depth at ``i``. Accepted when the final surface point reprojects within
+    ``max_err_px`` of ``i``.
     """
     x = rays[i, 0]
     y = rays[i, 1]
-    z = dep[i]
+    z = z0 if np.isfinite(z0) else dep[i]
     if not np.isfinite(z):
         return 0.0, np.inf, False
     u = np.nan
@@ -180,44 +201,54 @@ def _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val, dep, T_kt, T_tk, n_iter,
 
 @njit
 def warp_pixels(pix, rays, W, H, fx, fy, cx, cy, dist,
-                val_a, dep_a, T_at, T_ta, val_b, dep_b, T_bt, T_tb, alpha, n_iter, max_err_px, depth_tol, out):
-    """Values at time t of the listed pixels, backward-warped from keyframes A (before) and B (after).
+                val_a, dep_a, T_at, T_ta, val_b, dep_b, T_bt, T_tb, alphas, n_iter, max_err_px, depth_tol, out):
+    """Values at the sample times of the listed pixels, backward-warped from keyframes A (before) and B (after).
+
+    Pixel-major: each pixel's samples are made together.
 
     Args:
         pix: (K,) int64 flat target pixel indices.
         rays: (H*W, 2) float64 undistorted normalised coordinates of every pixel centre.
         W, H: image size; fx, fy, cx, cy, dist: lens (OpenCV model, (5,) float64).
         val_a, dep_a: (H*W,) float64 value and depth (metres, inf = no hit) of keyframe A.
-        T_at, T_ta: (4, 4) camera-A-from-camera-t and its inverse.
+        T_at, T_ta: (n, 4, 4) camera-A-from-camera-at-sample and its inverse, per sample.
         val_b, dep_b, T_bt, T_tb: the same for keyframe B.
-        alpha: (t - t_A) / (t_B - t_A) in [0, 1].
+        alphas: (n,) float64 ``(t - t_A) / (t_B - t_A)`` of the samples, in [0, 1].
         n_iter: fixed-point iterations; max_err_px: reprojection tolerance for accepting a warp.
         depth_tol: relative depth difference above which the two warps saw different surfaces (the
             nearer one is visible at t and wins).
-        out: (H*W,) float64 sample image, written at ``pix`` only.
+        out: (K, n) float64 sample values.
 
     Returns:
-        Number of pixels that fell back to the per-pixel time blend (neither warp accepted).
+        Number of pixel samples that fell back to the per-pixel time blend (neither warp accepted).
     """
     n_fallback = 0
     for k in range(len(pix)):
         i = pix[k]
-        va, za, oka = _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val_a, dep_a, T_at, T_ta, n_iter,
-                                max_err_px)
-        vb, zb, okb = _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val_b, dep_b, T_bt, T_tb, n_iter,
-                                max_err_px)
-        if oka and okb:
-            if za < zb * (1.0 - depth_tol):  # B's surface is hidden behind A's at t
-                out[i] = va
-            elif zb < za * (1.0 - depth_tol):
-                out[i] = vb
+        za = np.inf
+        zb = np.inf
+        for j in range(alphas.shape[0]):
+            alpha = alphas[j]
+            # After the first sample the search starts from the previous sample's surface (a few tenths of a
+            # pixel away): one iteration less.
+            it_a = n_iter if not np.isfinite(za) else max(1, n_iter - 1)
+            it_b = n_iter if not np.isfinite(zb) else max(1, n_iter - 1)
+            va, za, oka = _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val_a, dep_a, T_at[j], T_ta[j], it_a,
+                                    max_err_px, za)
+            vb, zb, okb = _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val_b, dep_b, T_bt[j], T_tb[j], it_b,
+                                    max_err_px, zb)
+            if oka and okb:
+                if za < zb * (1.0 - depth_tol):  # B's surface is hidden behind A's at t
+                    out[k, j] = va
+                elif zb < za * (1.0 - depth_tol):
+                    out[k, j] = vb
+                else:
+                    out[k, j] = (1.0 - alpha) * va + alpha * vb
+            elif oka:
+                out[k, j] = va
+            elif okb:
+                out[k, j] = vb
             else:
-                out[i] = (1.0 - alpha) * va + alpha * vb
-        elif oka:
-            out[i] = va
-        elif okb:
-            out[i] = vb
-        else:
-            n_fallback += 1
-            out[i] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
+                n_fallback += 1
+                out[k, j] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
     return n_fallback
