@@ -211,8 +211,9 @@ class SensorModel:
         self.cfg = cfg
         n = cfg.width * cfg.height
         mis = cfg.threshold_mismatch_frac
-        self.th_on_px = cfg.theta_on_log * np.clip(1 + mis * rng.standard_normal(n), 0.3, None)
-        self.th_off_px = cfg.theta_off_log * np.clip(1 + mis * rng.standard_normal(n), 0.3, None)
+        # theta * clip(1 + mis * g, 0.3), computed in place (the same operations in the same order).
+        self.th_on_px, self.th_off_px = (_mismatch(rng.standard_normal(n), mis, th)
+                                         for th in (cfg.theta_on_log, cfg.theta_off_log))
         self.key = np.uint64(int(rng.integers(0, 2**63 - 1)))
         self.params = cfg.params()
         self.st_t = np.full(n, np.nan)
@@ -569,6 +570,15 @@ class SensorModel:
         kp.emit_sorted(t, pix, p, src, int(t.max()) + 1 if len(t) else 0, self.cfg.width, ev, src_out,
                        *(a[:0] for a in (t, pix, p, src)))
         return ev, src_out
+
+
+def _mismatch(g: np.ndarray, mis: float, theta: float) -> np.ndarray:
+    """``theta * clip(1 + mis * g, 0.3, None)`` in the memory of ``g``."""
+    g *= mis
+    g += 1
+    np.clip(g, 0.3, None, out=g)
+    g *= theta
+    return g
 
 
 def check_sensor_config(cfg: SensorConfig) -> None:

@@ -657,15 +657,17 @@ def emit_sorted(t, pix, p, src, t1, width, ev_out, src_out, pend_t, pend_pix, pe
         pos[b + 1] += pos[b]
     b1 = min(max(t1 - tmin, 0), nb)
     cut = pos[b1]
+    w32 = np.uint32(width)
     fill = pos[:-1].copy()
     for i in range(n):
         b = t[i] - tmin
         q = fill[b]
         fill[b] = q + 1
         if q < cut:
+            y = np.uint32(pix[i]) // w32  # a 32-bit division: pixel indices are below 2**32
             ev_out[q]["t"] = t[i]
-            ev_out[q]["x"] = pix[i] % width
-            ev_out[q]["y"] = pix[i] // width
+            ev_out[q]["x"] = np.uint32(pix[i]) - y * w32
+            ev_out[q]["y"] = y
             ev_out[q]["p"] = p[i]
             src_out[q] = src[i]
         else:
