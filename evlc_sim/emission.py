@@ -320,31 +320,70 @@ def _footprint_extent(uv: np.ndarray, total_lux: float, scene_lux: np.ndarray, w
     return (x0, x1, y0, y1), rays
 
 
+class FootprintImager:
+    """Footprints of many LEDs on one scene image in one numba call (:func:`evlc_sim.kernels.emission.footprints_kernel`).
+
+    The same pixels and weights (to rounding) as :func:`footprint`, which stays the readable reference,
+    LED by LED. Holds a per-pixel scratch (make one per image size and reuse it).
+
+    Args:
+        width, height: image size.
+        cfg: optics parameters.
+    """
+
+    def __init__(self, width: int, height: int, cfg: LedOpticsConfig) -> None:
+        self.width, self.height, self.cfg = int(width), int(height), cfg
+        self._op = optics_params(cfg)
+        ang = cfg.streak_angles_rad if cfg.streak_share > 0 else np.zeros(0)
+        self._cos, self._sin = np.cos(ang), np.sin(ang)
+        self._mark = np.full(self.width * self.height, -1, np.int64)
+        self._stamp = 0
+        self._cap = 1 << 14
+
+    def footprints(self, uv: np.ndarray, total_lux: np.ndarray, scene_lux: np.ndarray,
+                   cutoff_log: float | None = None, e_floor_lux: float | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pixels every LED lights.
+
+        Args:
+            uv: (N, 2) sub-pixel LED centres (NaN: not visible); total_lux: (N,) from :func:`image_leds`.
+            scene_lux: (H*W,) scene illuminance; cutoff_log: default ``cfg.cutoff_log``.
+            e_floor_lux: darkest scene illuminance, which bounds the rays (default: the minimum of
+                ``scene_lux``).
+
+        Returns:
+            ``(pix, led, lux)``: (M,) int64 flat pixels, (M,) int64 LED indices, (M,) float64 added
+            illuminance, sorted by LED then pixel.
+        """
+        from .kernels import emission as ke
+
+        cut = self.cfg.cutoff_log if cutoff_log is None else cutoff_log
+        if e_floor_lux is None:
+            e_floor_lux = scene_floor_lux(scene_lux)
+        uv = np.ascontiguousarray(uv, np.float64).reshape(-1, 2)
+        total = np.ascontiguousarray(total_lux, np.float64).reshape(-1)
+        scene = np.asarray(scene_lux, np.float64)
+        need = (math.exp(cut) - 1.0) * e_floor_lux
+        while True:
+            out_pix = np.empty(self._cap, np.int64)
+            out_led = np.empty(self._cap, np.int64)
+            out_w = np.empty(self._cap, np.float64)
+            n = ke.footprints_kernel(uv, total, scene, self.width, self.height, float(cut), float(need), self._op,
+                                     self._cos, self._sin, self._mark, self._stamp, out_pix, out_led, out_w)
+            self._stamp += len(uv)
+            if n >= 0:
+                return out_pix[:n].copy(), out_led[:n].copy(), out_w[:n].copy()
+            self._cap *= 4
+
+
 def footprint_fast(
     uv: np.ndarray, total_lux: float, scene_lux: np.ndarray, width: int, height: int,
     cfg: LedOpticsConfig, cutoff_log: float | None = None, e_floor_lux: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`footprint` computed by a numba kernel (the same pixels; weights equal to rounding).
-
-    Same arguments and results as :func:`footprint`, which stays the readable reference.
-    """
-    from .kernels import emission as ke
-
-    cut = cfg.cutoff_log if cutoff_log is None else cutoff_log
-    if total_lux <= 0 or not np.all(np.isfinite(uv)):
-        return np.zeros(0, np.int64), np.zeros(0)
-    (x0, x1, y0, y1), rays = _footprint_extent(uv, total_lux, scene_lux, width, height, cfg, cut, e_floor_lux)
-    u, v = float(uv[0]), float(uv[1])
-    rays = [np.zeros(0, np.int64)] + rays
-    ray_pix = np.concatenate(rays)
-    cap = max(x1 - x0 + 1, 0) * max(y1 - y0 + 1, 0) + len(ray_pix)
-    out_pix = np.empty(cap, np.int64)
-    out_w = np.empty(cap, np.float64)
-    ang = cfg.streak_angles_rad if cfg.streak_share > 0 else np.zeros(0)
-    n = ke.footprint_kernel(u, v, float(total_lux), np.asarray(scene_lux, np.float64), width, height,
-                            x0, x1, y0, y1, ray_pix, float(cut), optics_params(cfg), np.cos(ang), np.sin(ang),
-                            out_pix, out_w)
-    return out_pix[:n].copy(), out_w[:n].copy()
+    """:func:`footprint` of one LED computed by the numba kernel (:class:`FootprintImager`)."""
+    pix, _, w = FootprintImager(width, height, cfg).footprints(
+        np.asarray(uv, np.float64)[None, :], np.array([float(total_lux)]), scene_lux, cutoff_log, e_floor_lux)
+    return pix, w
 
 
 def optics_params(cfg: LedOpticsConfig) -> np.ndarray:
@@ -359,6 +398,9 @@ def optics_params(cfg: LedOpticsConfig) -> np.ndarray:
     p[ke.O_STREAK_S0] = cfg.streak_scale_px
     p[ke.O_STREAK_FALL] = cfg.streak_falloff
     p[ke.O_STREAK_SIG] = cfg.streak_width_px
+    p[ke.O_MAX_RADIUS] = cfg.max_radius_px
+    p[ke.O_STREAK_FRACTION] = cfg.streak_fraction
+    p[ke.O_STREAK_MAX_LEN] = cfg.streak_max_length_px
     return p
 
 

@@ -18,7 +18,7 @@ import numpy as np
 from . import __version__
 from .calibration import Calibration, CalibrationConfig, default_calibration
 from .config import from_dict, load_yaml, merge, parse_override, preset, to_dict, write_yaml
-from .emission import LedOpticsConfig, footprint_box, footprint_fast, image_leds, scene_floor_lux
+from .emission import FootprintImager, LedOpticsConfig, footprint_box, image_leds, scene_floor_lux
 from .errors import EvlcError
 from .events import EVENT_DTYPE, merge_time_sorted
 from .geometry import invert
@@ -237,6 +237,7 @@ class SequenceGenerator:
             self._noise_lux = self.sampler.keyframe_lux  # (an array that is never changed in place)
         self._pending: list[tuple[np.ndarray, np.ndarray]] = []
         self._pair_index = -1
+        self._imager = FootprintImager(cam.width, cam.height, cfg.optics)
         self._pair_geometry: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
         self._pair_floor = 1e-3
         trig_t, trig_k = self.trigger_edges()
@@ -315,17 +316,13 @@ class SequenceGenerator:
             if self._floor_cache is None or self._floor_cache[0] is not scene_lux:
                 self._floor_cache = (scene_lux, scene_floor_lux(scene_lux))
             e_floor = self._floor_cache[1]
-        fps = [footprint_fast(imgs.uv[j], imgs.total_lux[j], scene_lux, cam.width, cam.height, self.cfg.optics,
-                              cutoff_log, e_floor) for j in range(len(self.transmitters))]
+        fps = self._imager.footprints(imgs.uv, imgs.total_lux, scene_lux, cutoff_log, e_floor)
         return fps, scene_lux, imgs
 
     def _led_input_geometry(self, t_us: float, scene_lux: np.ndarray):
         if self.trajectory.is_static and self._fp_cache is not None:
             return self._fp_cache
-        fps, _, _ = self._footprints(t_us, scene_lux)
-        pix_all = np.concatenate([p for p, _ in fps]) if fps else np.zeros(0, np.int64)
-        led_all = np.concatenate([np.full(len(p), j, np.int64) for j, (p, _) in enumerate(fps)])
-        w_all = np.concatenate([w for _, w in fps]) if fps else np.zeros(0)
+        (pix_all, led_all, w_all), _, _ = self._footprints(t_us, scene_lux)
         order = np.lexsort((led_all, pix_all))
         pix_all, led_all, w_all = pix_all[order], led_all[order], w_all[order]
         upix, start = np.unique(pix_all, return_index=True)
@@ -451,10 +448,11 @@ class SequenceGenerator:
             if on[k] < a:
                 continue
             if self._ann_cache is None or not self.trajectory.is_static:
-                fps, _, imgs = self._footprints(float(on[k]), scene_lux, self.cfg.optics.box_cutoff_log)
+                (pix, led, _), _, imgs = self._footprints(float(on[k]), scene_lux, self.cfg.optics.box_cutoff_log)
                 found = []
-                for j, (pix, _) in enumerate(fps):
-                    box = footprint_box(pix, cam.width)
+                cuts = np.searchsorted(led, np.arange(len(self.transmitters) + 1))
+                for j in range(len(self.transmitters)):
+                    box = footprint_box(pix[cuts[j]:cuts[j + 1]], cam.width)
                     if box is not None and imgs.visible[j]:
                         found.append((self.transmitters[j].led_id, box))
                 self._ann_cache = found

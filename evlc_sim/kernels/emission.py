@@ -22,7 +22,10 @@ O_STREAK_SHARE = 3
 O_STREAK_S0 = 4
 O_STREAK_FALL = 5
 O_STREAK_SIG = 6
-N_OPTICS = 7
+O_MAX_RADIUS = 7
+O_STREAK_FRACTION = 8
+O_STREAK_MAX_LEN = 9
+N_OPTICS = 10
 
 
 @njit
@@ -59,58 +62,147 @@ def _gauss_cell(d, s):
 
 
 @njit
-def footprint_kernel(u, v, total, scene, width, height, x0, x1, y0, y1, ray_pix, cut, op, cos_a, sin_a,
-                     out_pix, out_w):
-    """Pixels of the square ``[x0, x1] x [y0, y1]`` and of ``ray_pix`` whose log change reaches ``cut``.
+def _ray_band(u, v, c, sn, s_from, s_to, half_width, width, height, mark, stamp, out_pix, n):
+    """Append the unmarked pixels within ``half_width`` of a ray (as ``emission._ray_pixels`` walks it)."""
+    x_major = abs(c) >= abs(sn)
+    cm = c if x_major else sn
+    cn = sn if x_major else c
+    p_m = u if x_major else v
+    p_n = v if x_major else u
+    a = p_m + s_from * cm
+    b = p_m + s_to * cm
+    hw = int(math.ceil(half_width / abs(cm))) + 1
+    for major in range(int(math.floor(min(a, b))), int(math.ceil(max(a, b))) + 1):
+        centre = np.rint(p_n + (major - p_m) * cn / cm)
+        for off in range(-hw, hw + 1):
+            minor = int(centre) + off
+            x = major if x_major else minor
+            y = minor if x_major else major
+            if 0 <= x < width and 0 <= y < height:
+                p = y * width + x
+                if mark[p] != stamp:
+                    mark[p] = stamp
+                    out_pix[n] = p
+                    n += 1
+    return n
+
+
+@njit
+def footprints_kernel(uv, total, scene, width, height, cut, need_rays, op, cos_a, sin_a, mark, stamp0,
+                      out_pix, out_led, out_w):
+    """Footprints of many LEDs on one scene image: the pixels each lights and the illuminance it adds.
+
+    Per LED: the search square is sized by the halo against the darkest scene within ``max_radius`` of the
+    LED, each diffraction ray is rasterised beyond it as far as its peak passes the cut-off against
+    ``need_rays``, and a pixel is kept where ``log1p(w / scene) >= cut`` (what
+    :func:`evlc_sim.emission.footprint`, the NumPy reference, computes LED by LED).
 
     Args:
-        u, v: sub-pixel LED centre (column, row); total: the LED's total illuminance (lux over all pixels).
+        uv: (N, 2) sub-pixel LED centres (NaN: not visible); total: (N,) total illuminance (lux, 0: off).
         scene: (H*W,) scene illuminance; width, height: image size.
-        x0, x1, y0, y1: the square (inclusive; empty when x1 < x0).
-        ray_pix: (R,) int64 flat pixels of the rays beyond the square (may repeat, may lie in the square).
-        cut: smallest kept ``log1p(w / scene)``.
-        op: (N_OPTICS,) optics parameters; cos_a, sin_a: (streak_count,) ray directions.
-        out_pix, out_w: outputs, at least ``(x1-x0+1)*(y1-y0+1) + R`` long.
+        cut: smallest kept log change; need_rays: ``(exp(cut) - 1) * floor`` for the rays (lux).
+        op: (N_OPTICS,) optics parameters; cos_a, sin_a: (streak_count,) ray directions (empty: none).
+        mark: (H*W,) int64 scratch, never equal to a stamp from ``stamp0`` to ``stamp0 + N`` on entry.
+        stamp0: first stamp value (the caller advances it by N after each call).
+        out_pix, out_led, out_w: outputs, grown by the caller when the return value is -1.
 
     Returns:
-        Number of pixels written, increasing flat indices without repeats.
+        Number of entries written (sorted by LED, then pixel), or -1 when the outputs are too short.
     """
     s = op[O_SIGMA] * math.sqrt(2.0)
+    a_h = op[O_HALO_A]
     n_rays = cos_a.shape[0]
+    s0 = op[O_STREAK_S0]
+    fall = op[O_STREAK_FALL]
+    sig = op[O_STREAK_SIG]
     norm = 0.0
     if n_rays > 0:
-        norm = (op[O_STREAK_FALL] - 1.0) / op[O_STREAK_S0] / (math.sqrt(2.0 * math.pi) * op[O_STREAK_SIG]) / n_rays
+        norm = (fall - 1.0) / s0 / (math.sqrt(2.0 * math.pi) * sig) / n_rays
+    R = int(op[O_MAX_RADIUS])
+    ecut = math.exp(cut) - 1.0
+    cap = out_pix.shape[0]
     n = 0
-    if x1 >= x0 and y1 >= y0:
-        gx = np.empty(x1 - x0 + 1)
-        for x in range(x0, x1 + 1):
-            gx[x - x0] = _gauss_cell(x - u, s)
-        for y in range(y0, y1 + 1):
-            gy = _gauss_cell(y - v, s)
-            for x in range(x0, x1 + 1):
-                p = y * width + x
-                w = _weight(x - u, y - v, gx[x - x0], gy, total, op, cos_a, sin_a, norm)
-                if math.log1p(w / scene[p]) >= cut:
-                    out_pix[n] = p
-                    out_w[n] = w
-                    n += 1
-    if ray_pix.shape[0] == 0:
-        return n
-    rp = np.unique(ray_pix)
-    n_sq = n
-    for q in range(rp.shape[0]):
-        p = rp[q]
-        x = p % width
-        y = p // width
-        if x0 <= x <= x1 and y0 <= y <= y1:
+    for j in range(uv.shape[0]):
+        u = uv[j, 0]
+        v = uv[j, 1]
+        tot = total[j]
+        if not (tot > 0.0 and np.isfinite(u) and np.isfinite(v)):
             continue
-        w = _weight(x - u, y - v, _gauss_cell(x - u, s), _gauss_cell(y - v, s), total, op, cos_a, sin_a, norm)
-        if math.log1p(w / scene[p]) >= cut:
-            out_pix[n] = p
-            out_w[n] = w
-            n += 1
-    if n > n_sq and n_sq > 0:
-        order = np.argsort(out_pix[:n], kind="mergesort")
-        out_pix[:n] = out_pix[:n][order]
-        out_w[:n] = out_w[:n][order]
+        cu = int(math.floor(u))
+        cv = int(math.floor(v))
+        # The darkest scene within the largest radius sizes the square.
+        need_sq = need_rays
+        xs0 = max(cu - R, 0)
+        xs1 = min(cu + R + 1, width - 1)
+        ys0 = max(cv - R, 0)
+        ys1 = min(cv + R + 1, height - 1)
+        if xs1 >= xs0 and ys1 >= ys0:
+            lo = np.inf
+            for y in range(ys0, ys1 + 1):
+                for x in range(xs0, xs1 + 1):
+                    lo = min(lo, scene[y * width + x])
+            need_sq = ecut * max(lo, need_rays / ecut)
+        peak_halo = op[O_HALO_FRAC] * tot * 0.5 / (math.pi * a_h * a_h)
+        r_halo = a_h * math.sqrt(max((peak_halo / need_sq) ** (2.0 / 3.0) - 1.0, 0.0)) if peak_halo > need_sq else 0.0
+        r = int(min(float(R), max(4.0 * op[O_SIGMA] + 2.0, r_halo + 1.0)))
+        x0 = max(cu - r, 0)
+        x1 = min(cu + r + 1, width - 1)
+        y0 = max(cv - r, 0)
+        y1 = min(cv + r + 1, height - 1)
+        length = 0.0
+        if n_rays > 0 and op[O_STREAK_FRACTION] > 0.0:
+            peak = tot * op[O_STREAK_FRACTION] * (fall - 1.0) / s0 / (math.sqrt(2.0 * math.pi) * sig) / n_rays
+            if peak > need_rays:
+                length = min(s0 * ((peak / need_rays) ** (1.0 / fall) - 1.0), op[O_STREAK_MAX_LEN])
+        # Candidates: the square, then the ray pixels outside it, each once.
+        n_sq = max(x1 - x0 + 1, 0) * max(y1 - y0 + 1, 0)
+        n_ray_max = 0
+        if length > r:
+            for q in range(n_rays):
+                cm = max(abs(cos_a[q]), abs(sin_a[q]))
+                n_ray_max += (int((length + 1.0 - (r - 1.0)) * cm) + 3) * (2 * (int(math.ceil(3.0 * sig / cm)) + 1) + 1)
+        if n + n_sq + n_ray_max > cap:
+            return -1
+        stamp = stamp0 + j
+        start = n
+        if x1 >= x0 and y1 >= y0:
+            gx = np.empty(x1 - x0 + 1)
+            for x in range(x0, x1 + 1):
+                gx[x - x0] = _gauss_cell(x - u, s)
+            for y in range(y0, y1 + 1):
+                gy = _gauss_cell(y - v, s)
+                for x in range(x0, x1 + 1):
+                    p = y * width + x
+                    mark[p] = stamp
+                    w = _weight(x - u, y - v, gx[x - x0], gy, tot, op, cos_a, sin_a, norm)
+                    if math.log1p(w / scene[p]) >= cut:
+                        out_pix[n] = p
+                        out_led[n] = j
+                        out_w[n] = w
+                        n += 1
+        if length > r:
+            m0 = n
+            m = n
+            for q in range(n_rays):
+                m = _ray_band(u, v, cos_a[q], sin_a[q], r - 1.0, length + 1.0, 3.0 * sig, width, height, mark,
+                              stamp, out_pix, m)
+            kept = n
+            for k in range(m0, m):
+                p = out_pix[k]
+                x = p % width
+                y = p // width
+                w = _weight(x - u, y - v, _gauss_cell(x - u, s), _gauss_cell(y - v, s), tot, op, cos_a, sin_a,
+                            norm)
+                if math.log1p(w / scene[p]) >= cut:
+                    out_pix[kept] = p
+                    out_led[kept] = j
+                    out_w[kept] = w
+                    kept += 1
+            n = kept
+            if n > m0 and m0 > start:
+                order = np.argsort(out_pix[start:n], kind="mergesort")
+                out_pix[start:n] = out_pix[start:n][order]
+                out_w[start:n] = out_w[start:n][order]
     return n
+
+

@@ -22,6 +22,8 @@ import math
 
 import numpy as np
 
+import numba
+
 from ._jit import njit
 
 
@@ -58,7 +60,7 @@ def _bilinear(img, W, H, u, v):
     return (1 - ay) * ((1 - ax) * a + ax * b) + ay * ((1 - ax) * c + ax * d)
 
 
-@njit
+@njit(parallel=True)
 def changed_mask(a, b, eps, ratio, out):
     """``out[i] = 1`` where ``(a[i] + eps) / (b[i] + eps)`` lies outside ``[1 / ratio, ratio]``, else 0.
 
@@ -66,13 +68,13 @@ def changed_mask(a, b, eps, ratio, out):
         a, b: (N,) float64 images (lux); eps: offset (lux); ratio: ``exp`` of the log threshold.
         out: (N,) uint8.
     """
-    for i in range(a.shape[0]):
+    for i in numba.prange(a.shape[0]):
         x = a[i] + eps
         y = b[i] + eps
         out[i] = 1 if (x > y * ratio or y > x * ratio) else 0
 
 
-@njit
+@njit(parallel=True)
 def correspondences(pix, rays, W, H, fx, fy, cx, cy, dist, dep_src, T_dst_src, dep_dst, tol_m, tol_frac,
                     out_q, out_ok):
     """Where the surfaces seen at listed pixels of a source keyframe lie in a destination keyframe.
@@ -88,7 +90,7 @@ def correspondences(pix, rays, W, H, fx, fy, cx, cy, dist, dep_src, T_dst_src, d
         out_q: (K, 2) float64 destination pixel coordinates (written for every pixel).
         out_ok: (K,) bool accepted.
     """
-    for k in range(len(pix)):
+    for k in numba.prange(len(pix)):
         i = pix[k]
         out_q[k, 0] = i % W
         out_q[k, 1] = i // W
@@ -112,7 +114,7 @@ def correspondences(pix, rays, W, H, fx, fy, cx, cy, dist, dep_src, T_dst_src, d
         out_ok[k] = np.isfinite(zd) and abs(zd - D2) <= tol_m + tol_frac * D2
 
 
-@njit
+@njit(parallel=True)
 def interpolate_samples(pix, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alphas, out):
     """Values at the times ``alphas`` of the listed pixels from the keyframe correspondences (module docstring).
 
@@ -128,7 +130,7 @@ def interpolate_samples(pix, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alphas, o
         Number of pixel samples with neither correspondence accepted.
     """
     n_fallback = 0
-    for k in range(len(pix)):
+    for k in numba.prange(len(pix)):
         i = pix[k]
         px = float(i % W)
         py = float(i // W)
@@ -199,7 +201,7 @@ def _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val, dep, T_kt, T_tk, n_iter,
     return _bilinear(val, W, H, u, v), z, True
 
 
-@njit
+@njit(parallel=True)
 def warp_pixels(pix, rays, W, H, fx, fy, cx, cy, dist,
                 val_a, dep_a, T_at, T_ta, val_b, dep_b, T_bt, T_tb, alphas, n_iter, max_err_px, depth_tol, out):
     """Values at the sample times of the listed pixels, backward-warped from keyframes A (before) and B (after).
@@ -223,7 +225,7 @@ def warp_pixels(pix, rays, W, H, fx, fy, cx, cy, dist,
         Number of pixel samples that fell back to the per-pixel time blend (neither warp accepted).
     """
     n_fallback = 0
-    for k in range(len(pix)):
+    for k in numba.prange(len(pix)):
         i = pix[k]
         za = np.inf
         zb = np.inf
