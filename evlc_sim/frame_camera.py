@@ -45,7 +45,9 @@ class FrameCameraConfig:
         gain: analogue gain (1 maps the full well to 255 DN).
         read_noise_e: read noise (1 sigma, electrons).
         black_level_dn: offset added before quantisation.
-        blur_px_per_tap: motion-blur tap spacing in pixels of motion.
+        blur_px_per_tap: motion-blur tap spacing in pixels of motion (each tap is a bilinear resample of
+            the frame, the largest cost of a frame: 2 px keeps the blur's length and shape to within a
+            pixel at half the cost of 1 px).
         max_blur_taps: most taps per frame.
         video_quality: encoder quality 0..100 (OpenCV ``VIDEOWRITER_PROP_QUALITY``, where the encoder
             supports it; the MPEG-4 encoder smooths the noise, about 4 DN mean absolute error).
@@ -58,8 +60,8 @@ class FrameCameraConfig:
     gain: float = 1.0
     read_noise_e: float = 7.0
     black_level_dn: float = 2.0
-    blur_px_per_tap: float = 1.0
-    max_blur_taps: int = 12
+    blur_px_per_tap: float = 2.0
+    max_blur_taps: int = 8
     video_quality: int = 100
 
     def __post_init__(self) -> None:

@@ -227,7 +227,7 @@ class SequenceGenerator:
             self._event_renderer = self.scene.renderer(cam, "event_cam")
             self.sampler = SceneSampler(self._event_renderer, cfg.lux, self.camera_pose, self._event_twist,
                                         cfg.scene_events, cfg.footprint_update_us, self.trajectory.is_static,
-                                        images=False)
+                                        images=False, cam_poses=self.camera_poses)
             self._scene_lux = self.sampler.lux if self.sampler.static else self.sampler.view0
         else:
             self._scene_lux = self.scene.scene_lux(self.camera_pose(0.0), cam.width, cam.height)
@@ -277,6 +277,10 @@ class SequenceGenerator:
                 self._pose_cache.pop(next(iter(self._pose_cache)))
             self._pose_cache[key] = T
         return T
+
+    def camera_poses(self, t_us: np.ndarray) -> np.ndarray:
+        """(N, 4, 4) world-from-event-camera poses at (N,) times (one trajectory evaluation)."""
+        return self.trajectory.pose(np.asarray(t_us, np.float64)) @ self.calibration.event.body_from_cam
 
     def frame_camera_pose(self, t_us: float) -> np.ndarray:
         """(4, 4) world-from-frame-camera pose at ``t_us``."""
@@ -416,7 +420,7 @@ class SequenceGenerator:
         led_pix = (np.unique(np.concatenate([g[0] for g in self._pair_geometry]))
                    if self._pair_geometry else np.zeros(0, np.int64))
         w1 = time.perf_counter()
-        self.sensor.begin_scene_pair(pair.t_us, pair.pix, pair.lux, led_pix, sp.view0)
+        self.sensor.begin_scene_pair(pair.t_us, pair.pix, pair.lux, led_pix, sp.view0, pair.use, pair.pat)
         self.timing["led_geometry_s"] += w1 - w0
         self.timing["sensor_s"] += time.perf_counter() - w1
         self._pair_index = sp.pair_index

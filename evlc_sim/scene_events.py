@@ -83,6 +83,8 @@ class SceneEventsConfig:
         max_keyframe_interval_us: longest time between keyframes (slow motion).
         min_keyframe_interval_us: shortest time between keyframes (very fast motion).
         intermediate: how samples between keyframes are made (module docstring).
+        per_pixel_samples: each pixel is sampled as often as its own image motion needs (its cell's flow
+            bound), not as often as the fastest pixel's (``"warp"`` only; :class:`ScenePair`).
         change_eps_log: log change between keyframes below which a pixel is not warped.
         dilate_px: dilation of the changed-pixel mask (thin features narrower than the keyframe motion
             that sweep over unchanged pixels need ``keyframe_px``).
@@ -100,6 +102,7 @@ class SceneEventsConfig:
     max_keyframe_interval_us: int = 50000
     min_keyframe_interval_us: int = 200
     intermediate: Literal["warp", "render", "interpolate"] = "warp"
+    per_pixel_samples: bool = True
     change_eps_log: float = 0.01
     dilate_px: int = 1
     grid_px: int = 16
@@ -219,6 +222,7 @@ class _Keyframe:
     depth: np.ndarray  # (H*W,) float64 depth (metres)
     flow_px_s: float
     twist: np.ndarray  # (6,) camera-frame [w (rad/s), v (m/s)] at t_us
+    cell_speed: np.ndarray | None = None  # (Hc, Wc) conservative image speed bound per grid cell (px/s)
     _jumps: tuple[np.ndarray, np.ndarray] | None = None
 
 
@@ -233,11 +237,18 @@ class ScenePair:
             every other pixel keeps the value it had at ``t_us[0]`` over the whole interval.
         lux: (K, n + 1) float64 scene illuminance of those pixels at the sample times (column 0: their value
             at ``t_us[0]``; the last column: the keyframe's render).
+        use: (P, n + 1) bool sample patterns: the samples a pixel's own image motion needs (no more than
+            ``max_px_per_sample`` of it between two used samples; the ends always used). A pixel's scene is
+            made at its used samples and is log-linear between them (ESIM's rule), so the other columns of
+            ``lux`` are only a linear fill for LED pixels and footprints.
+        pat: (K,) int64 each pixel's row of ``use``.
     """
 
     t_us: np.ndarray
     pix: np.ndarray
     lux: np.ndarray
+    use: np.ndarray
+    pat: np.ndarray
 
 
 class SceneSampler:
@@ -251,6 +262,7 @@ class SceneSampler:
         cfg: sampling config.
         grid_us: every multiple of it is a sample time.
         static: the camera never moves (one render, constant scene).
+        cam_poses: optional vectorised ``cam_pose``: (N,) times to (N, 4, 4).
         images: make the full image of every sample (``lux``, returned by :meth:`advance`); without, only
             ``pair``, ``view0`` and :meth:`pair_views` describe the scene (what the generator uses: it
             needs full images only around the LEDs, once per sample interval).
@@ -270,8 +282,10 @@ class SceneSampler:
 
     def __init__(self, renderer: CameraRenderer, lux: float, cam_pose: Callable[[float], np.ndarray],
                  cam_twist: Callable[[float], np.ndarray], cfg: SceneEventsConfig, grid_us: int,
-                 static: bool, images: bool = True) -> None:
+                 static: bool, images: bool = True,
+                 cam_poses: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
         self.images = images
+        self.cam_poses = cam_poses
         self.r = renderer
         self.scale = float(lux)
         self.cam_pose = cam_pose
@@ -371,9 +385,12 @@ class SceneSampler:
         self.stats["keyframes"] += 1
         self.stats["render_s"] += time.perf_counter() - w0
         twist = np.zeros(6) if self.static else np.asarray(self.cam_twist(t_us), np.float64)
-        flow = 0.0 if self.static else flow_bound_px_s(view.depth_m, twist, self.calib,
-                                                       self.cfg.grid_px) * self.cfg.flow_safety
-        return _Keyframe(int(t_us), T, view, lux, view.depth_m.astype(np.float64).ravel(), flow, twist)
+        speed = None
+        flow = 0.0
+        if not self.static:
+            speed = np.hypot(*_grid_flow(view.depth_m, twist, self.calib, self.cfg.grid_px, conservative=True))
+            flow = float(speed.max()) * self.cfg.flow_safety  # = flow_bound_px_s x flow_safety
+        return _Keyframe(int(t_us), T, view, lux, view.depth_m.astype(np.float64).ravel(), flow, twist, speed)
 
     def _next_pair(self) -> None:
         """Render the next keyframe and make the samples of the interval that it ends."""
@@ -397,52 +414,84 @@ class SceneSampler:
         lux = np.empty((len(pix), n + 1), dtype=np.float64)
         lux[:, 0] = self.view0[pix]
         lux[:, n] = kb.lux[pix]
+        use, pat = self._patterns(ka, kb, pix, t_us)
         if n > 1 and len(pix):
-            alphas = (t_us[1:n] - ka.t_us) / (kb.t_us - ka.t_us)
+            alphas = (t_us - ka.t_us) / (kb.t_us - ka.t_us)
             if cfg.intermediate == "interpolate":
                 la, lb = np.log(ka.lux[pix, None] + _LOG_EPS), np.log(kb.lux[pix, None] + _LOG_EPS)
-                lux[:, 1:n] = np.exp((1 - alphas) * la + alphas * lb) - _LOG_EPS
+                a = alphas[1:n]
+                lux[:, 1:n] = np.exp((1 - a) * la + a * lb) - _LOG_EPS
             else:
-                self._warp_samples(ka, kb, pix, t_us[1:n], alphas, lux[:, 1:n])
-        self.pair = ScenePair(t_us, pix, lux)
+                self._warp_samples(ka, kb, pix, t_us, alphas, use, pat, lux)
+        self.pair = ScenePair(t_us, pix, lux, use, pat)
         self.pair_index += 1
         self._j = 0
         self.stats["changed_pixels"] += len(pix)
         self.stats["warp_s"] += time.perf_counter() - w0
 
-    def _warp_samples(self, ka: _Keyframe, kb: _Keyframe, pix: np.ndarray, times: np.ndarray,
-                      alphas: np.ndarray, out: np.ndarray) -> None:
-        """Intermediate samples of the changed pixels (``out``: (K, n - 1), written in place)."""
+    def _patterns(self, ka: _Keyframe, kb: _Keyframe, pix: np.ndarray, t_us: np.ndarray):
+        """Each changed pixel's samples: ``(use (P, n + 1) bool, pat (K,) int64)`` (see :class:`ScenePair`).
+
+        A pixel's image speed is bounded by its 16-pixel cell's flow bound (nearest depth, farthest corner)
+        at both keyframes, times ``flow_safety``, rounded up to a quarter octave (so that few patterns
+        exist); its samples are chosen greedily along the interval's schedule so that no two consecutive
+        ones are more than ``max_px_per_sample`` of that motion apart. ``per_pixel_samples = False`` (or
+        ``intermediate`` other than ``"warp"``) uses every sample for every pixel.
+        """
+        cfg = self.cfg
+        n = len(t_us) - 1
+        full = np.ones((1, n + 1), np.bool_)
+        if not cfg.per_pixel_samples or cfg.intermediate != "warp" or n <= 1 or not len(pix):
+            return full, np.zeros(len(pix), np.int64)
+        g = cfg.grid_px
+        f = np.maximum(ka.cell_speed, kb.cell_speed) * cfg.flow_safety
+        level = np.ceil(4.0 * np.log2(np.maximum(f, 1.0))).astype(np.int64)
+        levels, cell_pat = np.unique(level, return_inverse=True)
+        use = np.zeros((len(levels), n + 1), np.bool_)
+        use[:, 0] = use[:, n] = True
+        budget_us = cfg.max_px_per_sample / (2.0 ** (levels / 4.0)) * 1e6
+        for p, b in enumerate(budget_us):
+            last = t_us[0]
+            for j in range(1, n):
+                if t_us[j + 1] - last > b:
+                    use[p, j] = True
+                    last = t_us[j]
+        Wc = -(-self.W // g)
+        cell = (pix // self.W) // g * Wc + (pix % self.W) // g
+        return use, cell_pat.reshape(-1)[cell].astype(np.int64)
+
+    def _warp_samples(self, ka: _Keyframe, kb: _Keyframe, pix: np.ndarray, t_us: np.ndarray,
+                      alphas: np.ndarray, use: np.ndarray, pat: np.ndarray, out: np.ndarray) -> None:
+        """Intermediate samples of the changed pixels (``out``: (K, n + 1), ends filled; written in place)."""
         if self._rays is None:
             self._rays = np.ascontiguousarray(undistorted_rays(self.calib).reshape(-1, 2))
         at_edge = self._depth_edge_band(ka, kb).ravel()[pix]
         rows_s, rows_e = np.flatnonzero(~at_edge), np.flatnonzero(at_edge)
         smooth, edge = pix[rows_s], pix[rows_e]
         c = self.calib
-        n = len(alphas)
+        n_made = use[:, 1:-1].sum(axis=1)[pat]
         if len(smooth):
             qa, oka, qb, okb = self._correspondences(ka, kb, smooth)
-            vals = np.empty((len(smooth), n))
-            nf = kw.interpolate_samples(smooth, self.W, self.H, qa, oka, ka.lux, qb, okb, kb.lux, alphas, vals)
-            out[rows_s] = vals
+            nf = kw.interpolate_samples(smooth, rows_s, self.W, self.H, qa, oka, ka.lux, qb, okb, kb.lux, alphas,
+                                        use, pat[rows_s], out)
             self.stats["fallback_pixels"] += int(nf)
         if len(edge):
-            T_t = [self.cam_pose(int(t)) for t in times]
+            T_t = (list(self.cam_poses(np.asarray(t_us, np.float64))) if self.cam_poses is not None
+                   else [self.cam_pose(int(t)) for t in t_us])
             T_tw = [invert(T) for T in T_t]
             inv_a, inv_b = invert(ka.T_world_cam), invert(kb.T_world_cam)
             T_at = np.array([inv_a @ T for T in T_t])
             T_ta = np.array([Ti @ ka.T_world_cam for Ti in T_tw])
             T_bt = np.array([inv_b @ T for T in T_t])
             T_tb = np.array([Ti @ kb.T_world_cam for Ti in T_tw])
-            vals = np.empty((len(edge), n))
             nf = kw.warp_pixels(
-                edge, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array,
+                edge, rows_e, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array,
                 ka.lux, ka.depth, T_at, T_ta, kb.lux, kb.depth, T_bt, T_tb,
-                alphas, self.cfg.warp_iterations, self.cfg.warp_max_err_px, self.cfg.depth_tol_frac, vals)
-            out[rows_e] = vals
+                alphas, use, pat[rows_e], self.cfg.warp_iterations, self.cfg.warp_max_err_px,
+                self.cfg.depth_tol_frac, out)
             self.stats["fallback_pixels"] += int(nf)
-        self.stats["warped_pixels"] += (len(smooth) + len(edge)) * n
-        self.stats["warped_at_depth_edges"] += len(edge) * n
+        self.stats["warped_pixels"] += int(n_made.sum())
+        self.stats["warped_at_depth_edges"] += int(n_made[rows_e].sum())
 
     def _correspondences(self, ka: _Keyframe, kb: _Keyframe, smooth: np.ndarray):
         """Depth-based correspondences of smooth-depth pixels between the two keyframes (both ways).
@@ -483,6 +532,9 @@ class SceneSampler:
             idx.append(pix)
             rad.append(np.ceil(rate * dt_s * self.cfg.flow_safety).astype(np.int64) + 1)
         pix, r_all = np.concatenate(idx), np.concatenate(rad)
+        # Radii rounded up to classes 25 % apart beyond 6 px (one dilation per class).
+        r_all = np.where(r_all <= 6, r_all, np.ceil(6 * 1.25 ** np.ceil(np.log(r_all / 6) / np.log(1.25) - 1e-9)))
+        r_all = r_all.astype(np.int64)
         band = np.zeros((self.H, self.W), np.uint8)
         for r in np.unique(r_all).tolist():
             seed = np.zeros(self.H * self.W, np.uint8)

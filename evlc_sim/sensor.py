@@ -195,6 +195,11 @@ class LedInput:
     led_ids: np.ndarray
 
 
+#: Chunks of a keyframe interval's scene pass (run in parallel; a constant, so that the events do not
+#: depend on the number of threads).
+_PASS_CHUNKS = 16
+
+
 class SensorModel:
     """Stateful per-pixel sensor: feed it intervals in time order, get time-sorted events.
 
@@ -236,6 +241,9 @@ class SensorModel:
         self._pending = empty  # (t, pix, p, src) stamped at or after the last window end
         self._cap = 1 << 16
         self._false = np.zeros(0, np.bool_)
+        self._zi = np.zeros(0, np.int64)
+        self._ar = np.zeros(0, np.int64)
+        self._use_all = np.ones((1, 2), np.bool_)
         # Keyframe-interval (pair) mode: events of the scene pass not yet released, the pass's pixels with
         # a crossing pending at its end (joining the live set then), and the changing LED pixels.
         self._queue = empty
@@ -298,7 +306,7 @@ class SensorModel:
         parts = []
         while True:
             n_out, start = kp.pixel_window_kernel(
-                pix, knot_e, knot_t, cptr, cled, cw, inp.eptr, inp.et_us, inp.elev, inp.level0, inp.led_ids,
+                pix, knot_e, self._arange(len(pix)), knot_t, self._use_all, self._zeros_i64(len(pix)), cptr, cled, cw, inp.eptr, inp.et_us, inp.elev, inp.level0, inp.led_ids,
                 self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1, self.st_last, self.st_n,
                 self.st_thon, self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px, self.th_off_px, self.params,
                 self.key, start, False, self._no_pending(len(pix)),
@@ -459,7 +467,8 @@ class SensorModel:
         return out
 
     def begin_scene_pair(self, t_us: np.ndarray, pix: np.ndarray, lux: np.ndarray, led_pix: np.ndarray,
-                         scene_lux0: np.ndarray) -> None:
+                         scene_lux0: np.ndarray, use: np.ndarray | None = None,
+                         pat: np.ndarray | None = None) -> None:
         """Compute the scene-only pixels of one keyframe interval at once, pixel by pixel over its samples.
 
         Call it at the interval's start, before the :meth:`process` calls of its sample intervals, which
@@ -477,7 +486,11 @@ class SensorModel:
             lux: (K, n + 1) float64 their scene illuminance at the sample times.
             led_pix: (L,) int64 every pixel an LED lights in any of the interval's sample intervals.
             scene_lux0: (H*W,) float64 the scene at ``t_us[0]``.
+            use, pat: the pixels' sample patterns (:class:`evlc_sim.scene_events.ScenePair`; default: every
+                pixel uses every sample). The LED pixels take every column of ``lux``.
         """
+        if use is None or pat is None:
+            use, pat = np.ones((1, len(t_us)), np.bool_), np.zeros(len(pix), np.int64)
         n = self.cfg.width * self.cfg.height
         if scene_lux0.shape != (n,):
             raise EvlcError(f"scene illuminance must have shape ({n},) (row-major H*W), got {scene_lux0.shape}")
@@ -515,29 +528,51 @@ class SensorModel:
         pending0 = np.concatenate([m2[act], np.ones(len(extra), np.bool_)])
         m2[free] = False
         px = np.concatenate([act, extra])
-        knots = np.empty((len(px), len(t_us)), np.float64)
-        knots[: len(act)] = lux[rows]
-        knots[len(act):] = scene_lux0[extra, None]
+        # The constant pending pixels take rows of their own after the pair's, and their two ends only.
+        knots = lux
+        krow = rows
+        if len(extra):
+            knots = np.concatenate([lux, np.repeat(scene_lux0[extra, None], len(t_us), axis=1)])
+            krow = np.concatenate([rows, len(lux) + np.arange(len(extra))])
+        ends = np.zeros((1, len(t_us)), np.bool_)
+        ends[0, 0] = ends[0, -1] = True
+        use = np.concatenate([use, ends])
+        pats = np.concatenate([pat[rows], np.full(len(extra), len(use) - 1, np.int64)])
         settled = np.zeros(len(px), np.bool_)
         z = np.zeros(len(px) + 1, np.int64)
         ze = np.zeros(0, np.int64)
         knot_t = np.asarray(t_us, np.float64)
+        no_led = (ze, np.zeros(0), np.zeros(1, np.int64), np.zeros(0), np.zeros(0, np.uint8),
+                  np.zeros(0, np.uint8), np.zeros(0, np.int32))
+        state = (self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1, self.st_last, self.st_n,
+                 self.st_thon, self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px, self.th_off_px,
+                 self.params, self.key)
+        # Fixed chunks (not one per thread: the events must not depend on the machine), in parallel.
+        n_chunks = _PASS_CHUNKS
+        bounds = np.linspace(0, len(px), n_chunks + 1).astype(np.int64)
+        cap_per = max(4096, 2 * int(np.diff(bounds).max(initial=0)))
+        out = (np.empty(n_chunks * cap_per, np.int64), np.empty(n_chunks * cap_per, np.int64),
+               np.empty(n_chunks * cap_per, np.uint8), np.empty(n_chunks * cap_per, np.int32))
+        n_out_c = np.zeros(n_chunks, np.int64)
+        next_c = np.zeros(n_chunks, np.int64)
+        kp.pixel_window_chunks(bounds, px, knots, krow, knot_t, use, pats, z, *no_led, *state, True, pending0,
+                               *out, cap_per, settled, n_out_c, next_c)
         parts = [self._queue]
-        start = 0
-        while start < len(px):
-            out_t, out_pix, out_p, out_src = self._buffers()
-            n_out, nxt = kp.pixel_window_kernel(
-                px, knots, knot_t, z, ze, np.zeros(0), np.zeros(1, np.int64), np.zeros(0), np.zeros(0, np.uint8),
-                np.zeros(0, np.uint8), np.zeros(0, np.int32),
-                self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1, self.st_last, self.st_n,
-                self.st_thon, self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px, self.th_off_px, self.params,
-                self.key, start, True, pending0, out_t, out_pix, out_p, out_src, 0, settled,
-            )
-            parts.append((out_t[:n_out].copy(), out_pix[:n_out].copy(), out_p[:n_out].copy(),
-                          out_src[:n_out].copy()))
-            if nxt == start and n_out == 0:  # one pixel alone needs more room than the buffer has
-                self._cap *= 4
-            start = nxt
+        for c in range(n_chunks):
+            o = c * cap_per
+            parts.append(tuple(a[o:o + n_out_c[c]] for a in out))
+            start = int(next_c[c])
+            while start < bounds[c + 1]:  # the chunk's slice filled: go on alone with the shared buffers
+                out_t, out_pix, out_p, out_src = self._buffers()
+                sl = slice(start, int(bounds[c + 1]))
+                n_out, nxt = kp.pixel_window_kernel(
+                    px[sl], knots, krow[sl], knot_t, use, pats[sl], z[start:int(bounds[c + 1]) + 1], *no_led, *state,
+                    0, True, pending0[sl], out_t, out_pix, out_p, out_src, 0, settled[sl])
+                parts.append((out_t[:n_out].copy(), out_pix[:n_out].copy(), out_p[:n_out].copy(),
+                              out_src[:n_out].copy()))
+                if nxt == 0 and n_out == 0:  # one pixel alone needs more room than the buffer has
+                    self._cap *= 4
+                start += nxt
         self._queue = tuple(np.concatenate([q[f] for q in parts]) for f in range(4))
         self._pass_live = (float(t_us[-1]), px[~settled])
 
@@ -546,6 +581,18 @@ class SensorModel:
         if self._pass_live is not None:
             self._live = np.union1d(self._live, self._pass_live[1])
             self._pass_live = None
+
+    def _arange(self, n: int) -> np.ndarray:
+        """(n,) int64 0..n-1 (each pixel's own row of the knot matrix)."""
+        if len(self._ar) < n:
+            self._ar = np.arange(max(n, 2 * len(self._ar)), dtype=np.int64)
+        return self._ar[:n]
+
+    def _zeros_i64(self, n: int) -> np.ndarray:
+        """(n,) int64 zeros (every pixel on the one knot pattern of a single interval)."""
+        if len(self._zi) < n:
+            self._zi = np.zeros(max(n, 2 * len(self._zi)), np.int64)
+        return self._zi[:n]
 
     def _no_pending(self, n: int) -> np.ndarray:
         """(n,) False: no crossing known to be pending (the kernel's ``pending0`` without band skipping)."""

@@ -120,8 +120,9 @@ def test_pixel_major_pair_pass_gives_the_events_of_sample_by_sample_processing(o
     m = _motion()
     sens = SensorConfig(width=calib.width, height=calib.height,
                         biases=Biases(bias_diff_on=45, bias_diff_off=45, bias_hpf=30))
-    s = SceneSampler(objects.renderer(calib), 600.0, m.pose, m.cam_twist, SceneEventsConfig(), 1000,
-                     static=False, images=True)
+    # Every pixel on every sample: the full images then describe exactly the scene the pass sees.
+    cfg = replace(SceneEventsConfig(), per_pixel_samples=False)
+    s = SceneSampler(objects.renderer(calib), 600.0, m.pose, m.cam_twist, cfg, 1000, static=False, images=True)
     full, paired = (SensorModel(sens, np.random.default_rng(3)) for _ in range(2))
     inp = sampling._empty_input()
     out_full, out_pair = [], []
@@ -131,7 +132,7 @@ def test_pixel_major_pair_pass_gives_the_events_of_sample_by_sample_processing(o
         b, lux_b = s.advance()
         if s.pair_index != seen:
             p = s.pair
-            paired.begin_scene_pair(p.t_us, p.pix, p.lux, np.zeros(0, np.int64), s.view0)
+            paired.begin_scene_pair(p.t_us, p.pix, p.lux, np.zeros(0, np.int64), s.view0, p.use, p.pat)
             seen = s.pair_index
         out_full.append(full.process(inp, lux_a, a, b, lux_b)[0])
         out_pair.append(paired.process(inp, None, a, b)[0])

@@ -54,13 +54,31 @@ def test_correspondences_and_interpolation_follow_the_plane():
     np.testing.assert_allclose(qa[:, 0], pix % W + d_px, atol=1e-9)  # B's surface lies further right in A
     np.testing.assert_allclose(qb[:, 0], pix % W - d_px, atol=1e-9)
     assert oka.all() and okb.all()
-    alphas = np.array([0.0, 0.3, 0.75, 1.0])
-    out = np.full((len(pix), len(alphas)), -1.0)
-    nf = interpolate_samples(pix, W, H, qa, oka, val_a, qb, okb, val_b, alphas, out)
+    alphas = np.array([0.0, 0.3, 0.55, 0.75, 1.0])
+    out = _ends(pix, alphas)
+    rows = np.arange(len(pix))
+    use = np.ones((1, len(alphas)), bool)
+    nf = interpolate_samples(pix, rows, W, H, qa, oka, val_a, qb, okb, val_b, alphas, use, rows * 0, out)
     assert nf == 0
     for j, alpha in enumerate(alphas):
         expect, _ = _image(alpha * SHIFT_M)
         np.testing.assert_allclose(out[:, j], expect[pix], atol=1e-9)
+    # A pattern that skips samples: the skipped columns are the linear fill between the made ones.
+    use2 = np.array([[True, False, True, False, True]])
+    out2 = _ends(pix, alphas)
+    interpolate_samples(pix, rows, W, H, qa, oka, val_a, qb, okb, val_b, alphas, use2, rows * 0, out2)
+    np.testing.assert_array_equal(out2[:, 2], out[:, 2])
+    for j, (lo, hi) in ((1, (0, 2)), (3, (2, 4))):
+        f = (alphas[j] - alphas[lo]) / (alphas[hi] - alphas[lo])
+        np.testing.assert_allclose(out2[:, j], out2[:, lo] + f * (out2[:, hi] - out2[:, lo]), rtol=1e-14)
+
+
+def _ends(pix, alphas):
+    """A sample matrix with its end columns filled (the plane's values at A and B), the rest unset."""
+    out = np.full((len(pix), len(alphas)), -1.0)
+    out[:, 0] = _image(alphas[0] * SHIFT_M)[0][pix]
+    out[:, -1] = _image(alphas[-1] * SHIFT_M)[0][pix]
+    return out
 
 
 def test_backward_warp_matches_the_plane_at_the_sample_pose():
@@ -68,7 +86,7 @@ def test_backward_warp_matches_the_plane_at_the_sample_pose():
     val_a, dep_a = _image(0.0)
     val_b, dep_b = _image(SHIFT_M)
     pix = _inner()
-    alphas = np.array([0.2, 0.6])
+    alphas = np.array([0.0, 0.2, 0.6, 1.0])
     T_a, T_b = _pose(0.0), _pose(SHIFT_M)
     T_t = [_pose(a * SHIFT_M) for a in alphas]
     inv = np.linalg.inv
@@ -76,9 +94,11 @@ def test_backward_warp_matches_the_plane_at_the_sample_pose():
     T_ta = np.array([inv(T) @ T_a for T in T_t])
     T_bt = np.array([inv(T_b) @ T for T in T_t])
     T_tb = np.array([inv(T) @ T_b for T in T_t])
-    out = np.full((len(pix), len(alphas)), -1.0)
-    nf = warp_pixels(pix, rays, W, H, F, F, CX, CY, DIST, val_a, dep_a, T_at, T_ta, val_b, dep_b, T_bt, T_tb,
-                     alphas, 2, 0.5, 0.02, out)
+    rows = np.arange(len(pix))
+    use = np.ones((1, len(alphas)), bool)
+    out = _ends(pix, alphas)
+    nf = warp_pixels(pix, rows, rays, W, H, F, F, CX, CY, DIST, val_a, dep_a, T_at, T_ta, val_b, dep_b, T_bt, T_tb,
+                     alphas, use, rows * 0, 2, 0.5, 0.02, out)
     assert nf == 0
     for j, alpha in enumerate(alphas):
         expect, _ = _image(alpha * SHIFT_M)
@@ -86,8 +106,9 @@ def test_backward_warp_matches_the_plane_at_the_sample_pose():
     # A pixel whose surface is nowhere (infinite depth in both keyframes) falls back to the time blend.
     dep_none = np.full(W * H, np.inf)
     one = pix[:1]
-    out1 = np.full((1, len(alphas)), -1.0)
-    nf = warp_pixels(one, rays, W, H, F, F, CX, CY, DIST, val_a, dep_none, T_at, T_ta, val_b, dep_none, T_bt, T_tb,
-                     alphas, 2, 0.5, 0.02, out1)
-    assert nf == len(alphas)
-    np.testing.assert_allclose(out1[0], (1 - alphas) * val_a[one[0]] + alphas * val_b[one[0]], rtol=1e-15)
+    out1 = _ends(one, alphas)
+    nf = warp_pixels(one, rows[:1], rays, W, H, F, F, CX, CY, DIST, val_a, dep_none, T_at, T_ta, val_b, dep_none,
+                     T_bt, T_tb, alphas, use, rows[:1], 2, 0.5, 0.02, out1)
+    assert nf == len(alphas) - 2
+    a = alphas[1:-1]
+    np.testing.assert_allclose(out1[0, 1:-1], (1 - a) * val_a[one[0]] + a * val_b[one[0]], rtol=1e-15)

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from ._jit import njit
@@ -354,7 +355,7 @@ def visit_band(v, r, L, th_on, th_off, params):
 
 @njit
 def pixel_window_kernel(
-    pix, knot_e, knot_t, cptr, cled, cw, eptr, et, elev, led_level0, led_source,
+    pix, knot_e, krow, knot_t, use, pat, cptr, cled, cw, eptr, et, elev, led_level0, led_source,
     st_t, st_v, st_r, st_L, st_k1, st_last, st_n, st_thon, st_thoff, st_blo, st_bhi,
     th_on_px, th_off_px, params, key, start, band_skip, pending0,
     out_t, out_pix, out_p, out_src, n_out, settled,
@@ -363,11 +364,14 @@ def pixel_window_kernel(
 
     Args:
         pix: (K,) int64 flat pixel indices (row * width + col) to process.
-        knot_e: (K, n + 1) float64 scene illuminance of each pixel at the knot times (lux-equivalent).
-            Between two knots where the values differ the scene's ``ln(E + E_dark)`` is linear in time (the
-            knots must then be scene samples), elsewhere the scene is constant.
+        knot_e: (R, n + 1) float64 scene illuminance at the knot times (lux-equivalent), row ``krow[k]``
+            for pixel ``k``. Between two knots where the values differ the scene's ``ln(E + E_dark)`` is
+            linear in time (the knots must then be scene samples), elsewhere the scene is constant.
+        krow: (K,) int64 each pixel's row of ``knot_e``.
         knot_t: (n + 1,) float64 increasing knot times (us): ``[t0, t1]`` for one interval, or the scene
             samples of a keyframe interval.
+        use: (P, n + 1) bool knot patterns (first and last always True); pat: (K,) int64 each pixel's
+            pattern. A pixel's scene is log-linear between its used knots (its other columns are ignored).
         cptr, cled, cw: CSR of LED contributions per listed pixel: (K+1,) int64 offsets, (nnz,) int64 LED
             indices, (nnz,) float64 illuminance added when that LED is on.
         eptr, et, elev: CSR of LED edges in ``[knot_t[0], knot_t[-1])``: (J+1,) offsets, (M,) float64
@@ -433,11 +437,17 @@ def pixel_window_kernel(
         pending = pending0[k] or not band_skip
         n_start = n_out
         visited = False
+        uk = use[pat[k]]
+        kr = krow[k]
+        j0 = 0
         for jk in range(n_int):
-            t0 = knot_t[jk]
+            if not uk[jk + 1]:
+                continue
+            t0 = knot_t[j0]
             t1 = knot_t[jk + 1]
-            es0 = knot_e[k, jk]
-            es1 = knot_e[k, jk + 1]
+            es0 = knot_e[kr, j0]
+            es1 = knot_e[kr, jk + 1]
+            j0 = jk + 1
             if band_skip and nc == 0 and not pending and blo <= es0 <= bhi and blo <= es1 <= bhi:
                 continue
             span = t1 - t0
@@ -729,3 +739,34 @@ def _sort_bucket_arrays(pix, p, src, lo, hi):
         pix[q + 1] = xp
         p[q + 1] = pp
         src[q + 1] = s
+
+
+@njit(parallel=True)
+def pixel_window_chunks(
+    bounds, pix, knot_e, krow, knot_t, use, pat, cptr, cled, cw, eptr, et, elev, led_level0, led_source,
+    st_t, st_v, st_r, st_L, st_k1, st_last, st_n, st_thon, st_thoff, st_blo, st_bhi,
+    th_on_px, th_off_px, params, key, band_skip, pending0,
+    out_t, out_pix, out_p, out_src, cap_per, settled, n_out_c, next_c,
+):
+    """:func:`pixel_window_kernel` over fixed chunks of the pixel list, the chunks in parallel.
+
+    Pixels are independent (their own state and counter-based draws), so the events do not depend on the
+    number of threads; chunk ``c`` (pixels ``bounds[c]:bounds[c + 1]``) writes its events to the buffer
+    slice ``[c * cap_per, (c + 1) * cap_per)``.
+
+    Returns nothing; ``n_out_c[c]`` holds each chunk's event count and ``next_c[c]`` the first of its
+    pixels left unprocessed (``bounds[c + 1]`` when done; less when its slice filled, as in
+    :func:`pixel_window_kernel`).
+    """
+    for c in numba.prange(bounds.shape[0] - 1):
+        a = bounds[c]
+        b = bounds[c + 1]
+        o = c * cap_per
+        n, nx = pixel_window_kernel(
+            pix[a:b], knot_e, krow[a:b], knot_t, use, pat[a:b], cptr[a:b + 1], cled, cw, eptr, et, elev,
+            led_level0, led_source, st_t, st_v, st_r, st_L, st_k1, st_last, st_n, st_thon, st_thoff, st_blo,
+            st_bhi, th_on_px, th_off_px, params, key, 0, band_skip, pending0[a:b],
+            out_t[o:o + cap_per], out_pix[o:o + cap_per], out_p[o:o + cap_per], out_src[o:o + cap_per], 0,
+            settled[a:b])
+        n_out_c[c] = n
+        next_c[c] = a + nx

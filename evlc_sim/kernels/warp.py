@@ -114,27 +114,54 @@ def correspondences(pix, rays, W, H, fx, fy, cx, cy, dist, dep_src, T_dst_src, d
         out_ok[k] = np.isfinite(zd) and abs(zd - D2) <= tol_m + tol_frac * D2
 
 
-@njit(parallel=True)
-def interpolate_samples(pix, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alphas, out):
-    """Values at the times ``alphas`` of the listed pixels from the keyframe correspondences (module docstring).
+@njit
+def fill_gaps(out, r, use_row, alphas):
+    """Fill the unused sample columns of row ``r`` linearly in time between the used ones (and the ends)."""
+    n = alphas.shape[0] - 1
+    last = 0
+    for j in range(1, n + 1):
+        if j < n and not use_row[j]:
+            continue
+        if j > last + 1:
+            a0 = alphas[last]
+            a1 = alphas[j]
+            v0 = out[r, last]
+            v1 = out[r, j]
+            for g in range(last + 1, j):
+                f = (alphas[g] - a0) / (a1 - a0)
+                out[r, g] = v0 + f * (v1 - v0)
+        last = j
 
-    Pixel-major: each pixel's samples are made together (its neighbourhood stays in cache).
+
+@njit(parallel=True)
+def interpolate_samples(pix, rows, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alphas, use, pat, out):
+    """Values at the sample times of the listed pixels from the keyframe correspondences (module docstring).
+
+    Pixel-major: each pixel's samples are made together (its neighbourhood stays in cache). A pixel's
+    samples are made at the columns its pattern uses; the others are filled linearly in time between them.
 
     Args:
-        pix: (K,) int64 flat pixel indices; q_a, ok_a: (K, 2), (K,) correspondences into A (from B);
+        pix: (K,) int64 flat pixel indices; rows: (K,) int64 their rows in ``out``.
+        q_a, ok_a: (K, 2), (K,) correspondences into A (from B);
         val_a: (H*W,) float64 keyframe A; q_b, ok_b, val_b: the same for B (from A).
-        alphas: (n,) float64 time fractions in [0, 1].
-        out: (K, n) float64 sample values.
+        alphas: (n + 1,) float64 time fractions of the samples (0 at A, 1 at B).
+        use: (P, n + 1) bool sample patterns; pat: (K,) int64 each pixel's pattern.
+        out: (R, n + 1) float64 sample values, columns 0 and n filled by the caller; the others written.
 
     Returns:
         Number of pixel samples with neither correspondence accepted.
     """
     n_fallback = 0
+    n = alphas.shape[0] - 1
     for k in numba.prange(len(pix)):
         i = pix[k]
+        r = rows[k]
+        u = use[pat[k]]
         px = float(i % W)
         py = float(i // W)
-        for j in range(alphas.shape[0]):
+        for j in range(1, n):
+            if not u[j]:
+                continue
             alpha = alphas[j]
             wa = (1.0 - alpha) if ok_a[k] else 0.0
             wb = alpha if ok_b[k] else 0.0
@@ -144,7 +171,7 @@ def interpolate_samples(pix, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alphas, o
                 wb = 1.0
             if wa + wb == 0.0:
                 n_fallback += 1
-                out[k, j] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
+                out[r, j] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
                 continue
             acc = 0.0
             if wa > 0.0:
@@ -152,7 +179,8 @@ def interpolate_samples(pix, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alphas, o
             if wb > 0.0:
                 acc += wb * _bilinear(val_b, W, H, px + (1.0 - alpha) * (q_b[k, 0] - px),
                                       py + (1.0 - alpha) * (q_b[k, 1] - py))
-            out[k, j] = acc / (wa + wb)
+            out[r, j] = acc / (wa + wb)
+        fill_gaps(out, r, u, alphas)
     return n_fallback
 
 
@@ -202,34 +230,42 @@ def _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val, dep, T_kt, T_tk, n_iter,
 
 
 @njit(parallel=True)
-def warp_pixels(pix, rays, W, H, fx, fy, cx, cy, dist,
-                val_a, dep_a, T_at, T_ta, val_b, dep_b, T_bt, T_tb, alphas, n_iter, max_err_px, depth_tol, out):
+def warp_pixels(pix, rows, rays, W, H, fx, fy, cx, cy, dist,
+                val_a, dep_a, T_at, T_ta, val_b, dep_b, T_bt, T_tb, alphas, use, pat, n_iter, max_err_px,
+                depth_tol, out):
     """Values at the sample times of the listed pixels, backward-warped from keyframes A (before) and B (after).
 
-    Pixel-major: each pixel's samples are made together.
+    Pixel-major: each pixel's samples are made together, at the columns its pattern uses; the others are
+    filled linearly in time between them.
 
     Args:
-        pix: (K,) int64 flat target pixel indices.
+        pix: (K,) int64 flat target pixel indices; rows: (K,) int64 their rows in ``out``.
         rays: (H*W, 2) float64 undistorted normalised coordinates of every pixel centre.
         W, H: image size; fx, fy, cx, cy, dist: lens (OpenCV model, (5,) float64).
         val_a, dep_a: (H*W,) float64 value and depth (metres, inf = no hit) of keyframe A.
-        T_at, T_ta: (n, 4, 4) camera-A-from-camera-at-sample and its inverse, per sample.
+        T_at, T_ta: (n + 1, 4, 4) camera-A-from-camera-at-sample and its inverse, per sample.
         val_b, dep_b, T_bt, T_tb: the same for keyframe B.
-        alphas: (n,) float64 ``(t - t_A) / (t_B - t_A)`` of the samples, in [0, 1].
+        alphas: (n + 1,) float64 ``(t - t_A) / (t_B - t_A)`` of the samples.
+        use: (P, n + 1) bool sample patterns; pat: (K,) int64 each pixel's pattern.
         n_iter: fixed-point iterations; max_err_px: reprojection tolerance for accepting a warp.
         depth_tol: relative depth difference above which the two warps saw different surfaces (the
             nearer one is visible at t and wins).
-        out: (K, n) float64 sample values.
+        out: (R, n + 1) float64 sample values, columns 0 and n filled by the caller; the others written.
 
     Returns:
         Number of pixel samples that fell back to the per-pixel time blend (neither warp accepted).
     """
     n_fallback = 0
+    n = alphas.shape[0] - 1
     for k in numba.prange(len(pix)):
         i = pix[k]
+        r = rows[k]
+        u = use[pat[k]]
         za = np.inf
         zb = np.inf
-        for j in range(alphas.shape[0]):
+        for j in range(1, n):
+            if not u[j]:
+                continue
             alpha = alphas[j]
             # After the first sample the search starts from the previous sample's surface (a few tenths of a
             # pixel away): one iteration less.
@@ -241,16 +277,17 @@ def warp_pixels(pix, rays, W, H, fx, fy, cx, cy, dist,
                                     max_err_px, zb)
             if oka and okb:
                 if za < zb * (1.0 - depth_tol):  # B's surface is hidden behind A's at t
-                    out[k, j] = va
+                    out[r, j] = va
                 elif zb < za * (1.0 - depth_tol):
-                    out[k, j] = vb
+                    out[r, j] = vb
                 else:
-                    out[k, j] = (1.0 - alpha) * va + alpha * vb
+                    out[r, j] = (1.0 - alpha) * va + alpha * vb
             elif oka:
-                out[k, j] = va
+                out[r, j] = va
             elif okb:
-                out[k, j] = vb
+                out[r, j] = vb
             else:
                 n_fallback += 1
-                out[k, j] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
+                out[r, j] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
+        fill_gaps(out, r, u, alphas)
     return n_fallback
