@@ -2,14 +2,19 @@
 
 Run ``python -m evaluate.bench_generation [--duration S] [--scenario dynamic] [--sensitivity medium]
 [--out DIR]``. It writes one sequence with the real writer (events, frames video, annotations) and reports
-simulated seconds per wall second, and the share of the wall time spent in
+simulated seconds per wall second, the CPU seconds of all threads, and the share of the wall time that
+the main thread spends in
 
-* **rendering**: MuJoCo keyframes of the event camera (value + depth) and the frame camera's renders;
-* **scene samples**: depth-warping the intermediate scene samples (``evlc_sim.scene_events``);
-* **events**: the sensor model (LED and scene-edge crossings in one per-pixel state);
-* **LED geometry**: LED projection, occlusion test and footprints at every sample;
-* **frames**: motion blur, noise and 8-bit quantisation of the Basler frames (rendering excluded);
-* **other**: noise model, readout, HDF5 and video writing, annotations.
+* **rendering**: MuJoCo keyframes of the event camera (value + depth, software OpenGL);
+* **scene samples**: the changed pixels of each keyframe interval at their samples (depth-based warping,
+  ``evlc_sim.scene_events``);
+* **events**: the sensor model (the pixel-major scene pass of each keyframe interval and the LED pixels of
+  every sample interval, one per-pixel state);
+* **LED geometry**: LED projection, occlusion test, footprints and annotation boxes of every sample
+  interval;
+* **waiting for frames**: the frame camera (render, motion blur, noise) runs in a worker thread, ahead;
+  this is the main thread's wait for it (the worker's own time is shown apart);
+* **other**: noise model, readout, HDF5 and video writing, renderer and sensor set-up.
 
 The baseline measured in the same run is the static scenario at the same sensitivity and length (one
 render; LED events only), so the ratio shows what the moving scene costs. Goal of the scenario issue:
@@ -33,23 +38,23 @@ def run(scenario: str, sensitivity: str, lux: float, duration_s: float, seed: in
 
     cfg = resolve_config(scenario, sensitivity, lux, duration_s, seed)
     with tempfile.TemporaryDirectory() as d:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         s = write_sequence(cfg, Path(d) / "seq")
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     samp = s.get("scene_sampling", {})
     tim = s.get("timing_s", {})
-    frame_render = samp.get("frame_render_s", 0.0)
     stages = {
-        "rendering": samp.get("render_s", 0.0) + frame_render,
+        "rendering": samp.get("render_s", 0.0),
         "scene samples": samp.get("warp_s", 0.0),
         "events": tim.get("sensor_s", 0.0),
         "LED geometry": tim.get("led_geometry_s", 0.0),
-        "frames": max(tim.get("frames_s", 0.0) - frame_render, 0.0),
+        "waiting for frames": tim.get("frames_s", 0.0),
     }
     stages["other"] = max(wall - sum(stages.values()), 0.0)
     return {
         "scenario": scenario, "sensitivity": sensitivity, "lux": lux, "duration_s": duration_s,
-        "wall_s": wall, "sim_s_per_wall_s": duration_s / wall, "events": s["events"],
+        "wall_s": wall, "cpu_s_all_threads": cpu, "sim_s_per_wall_s": duration_s / wall,
+        "frame_worker_s": samp.get("frame_render_s", 0.0), "events": s["events"],
         "event_rate_mev_s": s["event_rate_mev_s"], "events_by_source": s["events_by_source"],
         "keyframes": samp.get("keyframes", 0), "samples": samp.get("samples", 0),
         "warped_pixels": samp.get("warped_pixels", 0), "frames": s["frames"],
@@ -77,9 +82,11 @@ def main(argv: list[str] | None = None) -> int:
           f"{res['samples']} scene samples, {res['frames']} frames")
     print(f"  baseline static-{args.sensitivity}: {base['sim_s_per_wall_s']:.3f} sim s per wall s "
           f"(ratio {res['sim_s_per_wall_s'] / base['sim_s_per_wall_s']:.3f}); goal >= 0.2")
-    print(f"  {'stage':<14} {'wall s':>8} {'share':>7}")
+    print(f"  CPU of all threads {res['cpu_s_all_threads']:.1f} s ({res['cpu_s_all_threads'] / res['wall_s']:.2f} "
+          f"cores busy); frame-camera worker (render, blur, noise; in parallel) {res['frame_worker_s']:.2f} s")
+    print(f"  {'main thread':<19} {'wall s':>8} {'share':>7}")
     for k, v in res["stages_s"].items():
-        print(f"  {k:<14} {v:>8.2f} {100 * res['stage_share'][k]:>6.1f}%")
+        print(f"  {k:<19} {v:>8.2f} {100 * res['stage_share'][k]:>6.1f}%")
     write_json(args.out, "bench_generation.json", {"run": res, "baseline_static": base})
     return 0
 

@@ -1,8 +1,8 @@
 """Scene samples for ESIM-style scene-edge events: adaptive keyframe rendering plus depth-based warping.
 
-The sensor model (:meth:`evlc_sim.sensor.SensorModel.process`) takes the scene illuminance at the two ends
-of each interval and makes ``ln(lux + E_dark)`` linear in time between them (ESIM's rule). This module
-chooses the sample times and makes the sample images:
+The sensor model makes ``ln(lux + E_dark)`` of a pixel linear in time between two scene samples (ESIM's
+rule). This module chooses the sample times and makes the samples, one keyframe interval at a time
+(:class:`ScenePair`): the pixels that change in the interval, with their values at the samples they need.
 
 **Keyframes** are rendered by MuJoCo (value and depth, :class:`evlc_sim.mjscene.CameraRenderer`). After a
 keyframe at ``t_K`` the next one comes at ``t_K + keyframe_px / F`` where ``F`` (pixels per second) bounds
@@ -19,41 +19,49 @@ min-pooled over each grid cell (the nearest surface of the cell moves fastest), 
 interval, and each stretch between two of these (or a keyframe) is split evenly into the fewest parts in
 which no pixel moves more than ``max_px_per_sample`` (:func:`segment_times`). The schedule depends only
 on the config, the seed (through the trajectory) and the rendered depth, never on the synthesis window.
+**Per pixel** (``per_pixel_samples``), a pixel is made only at the samples its own image motion needs
+(its grid cell's bound at both keyframes): no more than ``max_px_per_sample`` of that motion between two
+of them; between them its scene is log-linear, as between any two samples. Far surfaces and the centre
+of a rotation need a fraction of the samples of the fastest edge.
+
+**Changed pixels**: only pixels whose current value and the next keyframe's render differ by more than
+``change_eps_log`` in log (dilated by ``dilate_px``) are made; the others keep their value over the
+interval (they step to the render later, once their difference reaches ``change_eps_log``: no drift).
 
 **Intermediate samples** (``intermediate``):
 
-* ``"warp"`` (default): only the pixels that can change between the two keyframes (where their log
-  values differ by more than ``change_eps_log``, dilated by ``dilate_px``) are recomputed; the others keep
-  the earlier keyframe's value and step to the later one at the keyframe (a step below
-  ``change_eps_log``). Of the changed pixels, those on smooth depth get exact depth-based correspondences
-  between the two keyframes once per keyframe pair and move along them linearly in time at each sample,
+* ``"warp"`` (default): of the changed pixels, those on smooth depth get exact depth-based
+  correspondences between the two keyframes once per interval and move along them linearly in time,
   blending the two keyframes (:func:`evlc_sim.kernels.warp.interpolate_samples`: two bilinear lookups per
-  pixel); those near a depth discontinuity, within the relative motion of its two sides over the keyframe
+  sample); those near a depth discontinuity, within the relative motion of its two sides over the keyframe
   interval (``SceneSampler._depth_edge_band``: one pixel where both sides move alike), where the visible
-  surface and its flow change, are backward-warped with depth from both keyframes to the sample's camera pose at every
-  sample (:func:`evlc_sim.kernels.warp.warp_pixels`: a fixed-point search for the visible surface, the
-  nearer surface winning where the two keyframes disagree).
+  surface and its flow change, are backward-warped with depth from both keyframes to the sample's camera
+  pose at each of their samples (:func:`evlc_sim.kernels.warp.warp_pixels`: a fixed-point search for the
+  visible surface, warm-started from the previous sample, the nearer surface winning where the two
+  keyframes disagree). Both kernels run pixel by pixel over all the pixel's samples, in parallel.
 * ``"render"``: every sample is rendered (exact, slow: the brute-force reference).
 * ``"interpolate"``: samples are the log-linear blend of the two keyframes (what the sensor would do with
   keyframes alone; cheapest, its timing error grows with ``keyframe_px``).
 
+The sensor then computes the changed pixels that no LED lights in one pixel-major pass per interval
+(:meth:`evlc_sim.sensor.SensorModel.begin_scene_pair`: the same events as visiting every pixel at every
+sample, tested) and the LED pixels sample interval by sample interval.
+
 ``evaluate.scene_sampling`` and ``tests/test_scene_events.py`` measure the event-timing error of
 ``"warp"`` against ``"render"`` at 0.05 px per sample on a small image. Stated error (320x180, objects
-scene, 1 m/s and 0.3 rad/s, Medium biases, 8x MSAA): the warp keeps 0.84 of the reference's events, the
-paired events are off by 1.35 ms median and 4.8 ms at the 90th percentile (about half a pixel of image
-motion: bilinear resampling softens high-contrast edges), against 0.72, 6.0 ms and 14 ms for
+scene, 1 m/s and 0.3 rad/s, Medium biases, 8x MSAA, 30 ms): the warp keeps 0.86 of the reference's
+events, the paired events are off by 1.3 ms median and 5.1 ms at the 90th percentile (about half a pixel
+of image motion: bilinear resampling softens high-contrast edges), against 0.72, 6.0 ms and 14 ms for
 ``"interpolate"``; the test bounds are >= 0.8 of the events and a median under 2 ms. At 1280x720 (20 ms,
-``python -m evaluate.scene_sampling --width 1280 --duration-ms 20``) the warp keeps 1.02 of the events,
-0.33 ms median and 1.1 ms p90 (interpolation: 0.99, 1.4 ms, 3.4 ms); ``max_px_per_sample`` at 0.5 px (42
-samples instead of 22) gives 1.01, 0.32 ms and 1.1 ms: the resampling of edges, not the sample spacing,
-sets the error, hence the default of 0.9 px.
+``python -m evaluate.scene_sampling --width 1280 --duration-ms 20``) the warp keeps 1.03 of the events,
+0.34 ms median and 1.2 ms p90 (every pixel at every sample: 1.02, 0.34 ms, 1.2 ms, with 1.3x the warped
+pixel samples; at 320x180 over 60 ms 6x); a larger ``keyframe_px`` (9, 12) costs a few percent of the
+events at 320x180, hence 6 px.
 
 Limits: the flow bound uses the twist at the keyframe (not its maximum over the interval; the hand-held
 twists change little in a few milliseconds); renders are aliased unless ``msaa_samples`` is set on the
 renderer (edges then move in whole pixels between keyframes); LED occlusion is tested against the nearest
-keyframe's depth, so an LED disappears behind an edge up to ``keyframe_px / 2`` pixels of motion late. In that
-motion the image moves less than 0.9 px per ``grid_us``, so the default samples are the grid points (the
-0.5 px run at 1280x720 splits every grid step in two).
+keyframe's depth, so an LED disappears behind an edge up to ``keyframe_px / 2`` pixels of motion late.
 """
 
 from __future__ import annotations
@@ -381,7 +389,7 @@ class SceneSampler:
         w0 = time.perf_counter()
         T = self.cam_pose(t_us)
         view = self.r.render(T)
-        lux = (self.scale * view.value.astype(np.float64)).ravel()
+        lux = np.multiply(view.value.ravel(), self.scale, dtype=np.float64)
         self.stats["keyframes"] += 1
         self.stats["render_s"] += time.perf_counter() - w0
         twist = np.zeros(6) if self.static else np.asarray(self.cam_twist(t_us), np.float64)

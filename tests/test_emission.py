@@ -119,3 +119,26 @@ def test_footprint_kernel_equals_numpy_reference(u, v, log_total, lux, streaks, 
     b = footprint_fast(uv, 10.0 ** log_total, scene, 1280, 720, cfg)
     assert np.array_equal(a[0], b[0])
     assert np.allclose(a[1], b[1], rtol=1e-10, atol=0.0)
+
+
+@settings(max_examples=25, deadline=None)
+@given(n=st.integers(1, 6), seed=st.integers(0, 2**31 - 1), streaks=st.sampled_from([0, 6]))
+def test_footprint_imager_many_leds_equals_the_reference_led_by_led(n, seed, streaks):
+    """One call for N LEDs (shared scratch, overlapping footprints, invisible ones) = footprint() per LED."""
+    from evlc_sim.emission import FootprintImager
+
+    cfg = dataclasses.replace(LedOpticsConfig(), streak_count=streaks)
+    rng = np.random.default_rng(seed)
+    scene = 600.0 * rng.uniform(0.05, 1.0, W * H)
+    uv = np.c_[rng.uniform(-3, W + 3, n), rng.uniform(-3, H + 3, n)]
+    uv[rng.uniform(size=n) < 0.2] = np.nan  # not visible
+    uv[1:2] = uv[:1] + rng.uniform(-5, 5, 2) if n > 1 else uv[1:2]  # two footprints overlapping
+    total = 10.0 ** rng.uniform(2.0, 8.0, n)
+    imager = FootprintImager(W, H, cfg)
+    for _ in range(2):  # the scratch is reused across calls
+        pix, led, w = imager.footprints(uv, total, scene, None, 30.0)
+        for j in range(n):
+            ref_pix, ref_w = footprint(uv[j], total[j], scene, W, H, cfg, None, 30.0)
+            assert np.array_equal(pix[led == j], ref_pix)
+            assert np.allclose(w[led == j], ref_w, rtol=1e-10, atol=0.0)
+        assert np.all(np.diff(led) >= 0)

@@ -64,3 +64,21 @@ def test_aruco_fails_in_dim_moving_frames(wall):
     assert _aruco_count(frame) == 0
     # Bright but moving: blurred, far fewer markers than still.
     assert _aruco_count(_camera(wall, 1200.0, moving=True).frame(0, 1000.0)) < 15
+
+
+def test_frame_worker_makes_the_frames_of_the_camera_in_the_callers_thread():
+    """Frames made ahead in the worker thread are the bytes the same camera makes in the caller's thread."""
+    from evlc_sim.generate import SequenceGenerator, resolve_config
+
+    with SequenceGenerator(resolve_config("dynamic", "medium", 600.0, 0.08, 3)) as g:
+        assert g.frame_cam is not None
+        times = g.frame_times_us
+        ahead = [g.frame_cam.frame(k) for k in range(len(times))]
+        fr = g.scene.renderer(g.calibration.frame, "frame_cam")
+        here = FrameCamera(fr, g.cfg.lux, g.frame_camera_pose, g._frame_twist, g.cfg.frame_camera,
+                           np.random.SeedSequence(g.cfg.seed).spawn(7)[6], False)
+        for k, t in enumerate(times):
+            assert np.array_equal(ahead[k], here.frame(k, float(t)))
+        fr.close()
+        with pytest.raises(ValueError, match="already taken"):
+            g.frame_cam.frame(0)

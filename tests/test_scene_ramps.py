@@ -181,3 +181,54 @@ def test_visit_bands_change_little_against_exact_visits():
             errs.extend(np.abs(a[:k] - b[:k]).tolist())
     errs = np.asarray(errs)
     assert np.median(errs) <= 5 and np.percentile(errs, 95) <= 30
+
+
+def _pair_events(cfg, t_us, pix, lux, use=None, pat=None, windows=1, seed=5):
+    """Events of one keyframe interval through begin_scene_pair + scene-less process() calls."""
+    model = SensorModel(cfg, np.random.default_rng(seed))
+    n = cfg.width * cfg.height
+    view0 = np.full(n, 100.0)
+    view0[pix] = lux[:, 0]
+    model.begin_scene_pair(t_us, pix, lux, np.zeros(0, np.int64), view0, use, pat)
+    out = [model.process(no_leds(), None, float(a), float(b))[0] for a, b in zip(t_us[:-1], t_us[1:])]
+    out.append(model.flush()[0])
+    return np.concatenate(out)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), k2_hz=st.sampled_from([0.0, 50.0]))
+def test_pair_patterns_ramp_between_a_pixels_own_knots(seed, k2_hz):
+    """A pixel's pattern: its scene is log-linear between its used knots, the other columns are ignored.
+
+    The same pixels with the skipped columns holding NaN give the events of a pair whose schedule has only
+    the used knots; a pattern using every knot gives the events of the full schedule.
+    """
+    rng = np.random.default_rng(seed)
+    cfg = ramp_cfg(k2_hz, width=16, height=4, threshold_noise_frac=0.05, threshold_mismatch_frac=0.05)
+    t_us = np.cumsum(np.r_[0, rng.integers(200, 1500, 6)]).astype(np.int64)
+    pix = np.sort(rng.choice(64, 20, replace=False)).astype(np.int64)
+    lux = 100.0 * np.exp(np.cumsum(rng.normal(0, 0.4, (20, 7)), axis=1))
+    keep = np.array([True, False, True, True, False, False, True])
+    use = np.array([np.ones(7, bool), keep])
+    pat = np.ones(20, np.int64)
+    holey = lux.copy()
+    holey[:, ~keep] = np.nan
+    got = _pair_events(cfg, t_us, pix, holey, use, pat)
+    want = _pair_events(cfg, t_us[keep], pix, lux[:, keep])
+    assert len(want) > 0
+    assert np.array_equal(got, want)
+    assert np.array_equal(_pair_events(cfg, t_us, pix, lux, use, 0 * pat), _pair_events(cfg, t_us, pix, lux))
+
+
+def test_scene_less_process_needs_an_open_pair_and_its_sample_intervals():
+    from evlc_sim.errors import EvlcError
+
+    cfg = ramp_cfg(width=8, height=2)
+    model = SensorModel(cfg, np.random.default_rng(0))
+    with pytest.raises(EvlcError, match="begin_scene_pair"):
+        model.process(no_leds(), None, 0.0, 100.0)
+    t_us = np.array([0, 400, 900], np.int64)
+    pix = np.array([3], np.int64)
+    model.begin_scene_pair(t_us, pix, np.array([[100.0, 150.0, 90.0]]), np.zeros(0, np.int64), np.full(16, 100.0))
+    with pytest.raises(EvlcError, match="not a sample interval"):
+        model.process(no_leds(), None, 0.0, 900.0)
