@@ -1,8 +1,8 @@
 """Scene samples for ESIM-style scene-edge events: adaptive keyframe rendering plus depth-based warping.
 
-The sensor model (:meth:`evlc_sim.sensor.SensorModel.process`) takes the scene illuminance at the two ends
-of each interval and makes ``ln(lux + E_dark)`` linear in time between them (ESIM's rule). This module
-chooses the sample times and makes the sample images:
+The sensor model makes ``ln(lux + E_dark)`` of a pixel linear in time between two scene samples (ESIM's
+rule). This module chooses the sample times and makes the samples, one keyframe interval at a time
+(:class:`ScenePair`): the pixels that change in the interval, with their values at the samples they need.
 
 **Keyframes** are rendered by MuJoCo (value and depth, :class:`evlc_sim.mjscene.CameraRenderer`). After a
 keyframe at ``t_K`` the next one comes at ``t_K + keyframe_px / F`` where ``F`` (pixels per second) bounds
@@ -19,41 +19,49 @@ min-pooled over each grid cell (the nearest surface of the cell moves fastest), 
 interval, and each stretch between two of these (or a keyframe) is split evenly into the fewest parts in
 which no pixel moves more than ``max_px_per_sample`` (:func:`segment_times`). The schedule depends only
 on the config, the seed (through the trajectory) and the rendered depth, never on the synthesis window.
+**Per pixel** (``per_pixel_samples``), a pixel is made only at the samples its own image motion needs
+(its grid cell's bound at both keyframes): no more than ``max_px_per_sample`` of that motion between two
+of them; between them its scene is log-linear, as between any two samples. Far surfaces and the centre
+of a rotation need a fraction of the samples of the fastest edge.
+
+**Changed pixels**: only pixels whose current value and the next keyframe's render differ by more than
+``change_eps_log`` in log (dilated by ``dilate_px``) are made; the others keep their value over the
+interval (they step to the render later, once their difference reaches ``change_eps_log``: no drift).
 
 **Intermediate samples** (``intermediate``):
 
-* ``"warp"`` (default): only the pixels that can change between the two keyframes (where their log
-  values differ by more than ``change_eps_log``, dilated by ``dilate_px``) are recomputed; the others keep
-  the earlier keyframe's value and step to the later one at the keyframe (a step below
-  ``change_eps_log``). Of the changed pixels, those on smooth depth get exact depth-based correspondences
-  between the two keyframes once per keyframe pair and move along them linearly in time at each sample,
+* ``"warp"`` (default): of the changed pixels, those on smooth depth get exact depth-based
+  correspondences between the two keyframes once per interval and move along them linearly in time,
   blending the two keyframes (:func:`evlc_sim.kernels.warp.interpolate_samples`: two bilinear lookups per
-  pixel); those near a depth discontinuity, within the relative motion of its two sides over the keyframe
+  sample); those near a depth discontinuity, within the relative motion of its two sides over the keyframe
   interval (``SceneSampler._depth_edge_band``: one pixel where both sides move alike), where the visible
-  surface and its flow change, are backward-warped with depth from both keyframes to the sample's camera pose at every
-  sample (:func:`evlc_sim.kernels.warp.warp_pixels`: a fixed-point search for the visible surface, the
-  nearer surface winning where the two keyframes disagree).
+  surface and its flow change, are backward-warped with depth from both keyframes to the sample's camera
+  pose at each of their samples (:func:`evlc_sim.kernels.warp.warp_pixels`: a fixed-point search for the
+  visible surface, warm-started from the previous sample, the nearer surface winning where the two
+  keyframes disagree). Both kernels run pixel by pixel over all the pixel's samples, in parallel.
 * ``"render"``: every sample is rendered (exact, slow: the brute-force reference).
 * ``"interpolate"``: samples are the log-linear blend of the two keyframes (what the sensor would do with
   keyframes alone; cheapest, its timing error grows with ``keyframe_px``).
 
+The sensor then computes the changed pixels that no LED lights in one pixel-major pass per interval
+(:meth:`evlc_sim.sensor.SensorModel.begin_scene_pair`: the same events as visiting every pixel at every
+sample, tested) and the LED pixels sample interval by sample interval.
+
 ``evaluate.scene_sampling`` and ``tests/test_scene_events.py`` measure the event-timing error of
 ``"warp"`` against ``"render"`` at 0.05 px per sample on a small image. Stated error (320x180, objects
-scene, 1 m/s and 0.3 rad/s, Medium biases, 8x MSAA): the warp keeps 0.84 of the reference's events, the
-paired events are off by 1.35 ms median and 4.8 ms at the 90th percentile (about half a pixel of image
-motion: bilinear resampling softens high-contrast edges), against 0.72, 6.0 ms and 14 ms for
+scene, 1 m/s and 0.3 rad/s, Medium biases, 8x MSAA, 30 ms): the warp keeps 0.86 of the reference's
+events, the paired events are off by 1.3 ms median and 5.1 ms at the 90th percentile (about half a pixel
+of image motion: bilinear resampling softens high-contrast edges), against 0.72, 6.0 ms and 14 ms for
 ``"interpolate"``; the test bounds are >= 0.8 of the events and a median under 2 ms. At 1280x720 (20 ms,
-``python -m evaluate.scene_sampling --width 1280 --duration-ms 20``) the warp keeps 1.02 of the events,
-0.33 ms median and 1.1 ms p90 (interpolation: 0.99, 1.4 ms, 3.4 ms); ``max_px_per_sample`` at 0.5 px (42
-samples instead of 22) gives 1.01, 0.32 ms and 1.1 ms: the resampling of edges, not the sample spacing,
-sets the error, hence the default of 0.9 px.
+``python -m evaluate.scene_sampling --width 1280 --duration-ms 20``) the warp keeps 1.03 of the events,
+0.34 ms median and 1.2 ms p90 (every pixel at every sample: 1.02, 0.34 ms, 1.2 ms, with 1.3x the warped
+pixel samples; at 320x180 over 60 ms 6x); a larger ``keyframe_px`` (9, 12) costs a few percent of the
+events at 320x180, hence 6 px.
 
 Limits: the flow bound uses the twist at the keyframe (not its maximum over the interval; the hand-held
 twists change little in a few milliseconds); renders are aliased unless ``msaa_samples`` is set on the
 renderer (edges then move in whole pixels between keyframes); LED occlusion is tested against the nearest
-keyframe's depth, so an LED disappears behind an edge up to ``keyframe_px / 2`` pixels of motion late. In that
-motion the image moves less than 0.9 px per ``grid_us``, so the default samples are the grid points (the
-0.5 px run at 1280x720 splits every grid step in two).
+keyframe's depth, so an LED disappears behind an edge up to ``keyframe_px / 2`` pixels of motion late.
 """
 
 from __future__ import annotations
@@ -83,6 +91,8 @@ class SceneEventsConfig:
         max_keyframe_interval_us: longest time between keyframes (slow motion).
         min_keyframe_interval_us: shortest time between keyframes (very fast motion).
         intermediate: how samples between keyframes are made (module docstring).
+        per_pixel_samples: each pixel is sampled as often as its own image motion needs (its cell's flow
+            bound), not as often as the fastest pixel's (``"warp"`` only; :class:`ScenePair`).
         change_eps_log: log change between keyframes below which a pixel is not warped.
         dilate_px: dilation of the changed-pixel mask (thin features narrower than the keyframe motion
             that sweep over unchanged pixels need ``keyframe_px``).
@@ -100,6 +110,7 @@ class SceneEventsConfig:
     max_keyframe_interval_us: int = 50000
     min_keyframe_interval_us: int = 200
     intermediate: Literal["warp", "render", "interpolate"] = "warp"
+    per_pixel_samples: bool = True
     change_eps_log: float = 0.01
     dilate_px: int = 1
     grid_px: int = 16
@@ -219,6 +230,7 @@ class _Keyframe:
     depth: np.ndarray  # (H*W,) float64 depth (metres)
     flow_px_s: float
     twist: np.ndarray  # (6,) camera-frame [w (rad/s), v (m/s)] at t_us
+    cell_speed: np.ndarray | None = None  # (Hc, Wc) conservative image speed bound per grid cell (px/s)
     _jumps: tuple[np.ndarray, np.ndarray] | None = None
 
 
@@ -233,11 +245,18 @@ class ScenePair:
             every other pixel keeps the value it had at ``t_us[0]`` over the whole interval.
         lux: (K, n + 1) float64 scene illuminance of those pixels at the sample times (column 0: their value
             at ``t_us[0]``; the last column: the keyframe's render).
+        use: (P, n + 1) bool sample patterns: the samples a pixel's own image motion needs (no more than
+            ``max_px_per_sample`` of it between two used samples; the ends always used). A pixel's scene is
+            made at its used samples and is log-linear between them (ESIM's rule), so the other columns of
+            ``lux`` are only a linear fill for LED pixels and footprints.
+        pat: (K,) int64 each pixel's row of ``use``.
     """
 
     t_us: np.ndarray
     pix: np.ndarray
     lux: np.ndarray
+    use: np.ndarray
+    pat: np.ndarray
 
 
 class SceneSampler:
@@ -251,6 +270,7 @@ class SceneSampler:
         cfg: sampling config.
         grid_us: every multiple of it is a sample time.
         static: the camera never moves (one render, constant scene).
+        cam_poses: optional vectorised ``cam_pose``: (N,) times to (N, 4, 4).
         images: make the full image of every sample (``lux``, returned by :meth:`advance`); without, only
             ``pair``, ``view0`` and :meth:`pair_views` describe the scene (what the generator uses: it
             needs full images only around the LEDs, once per sample interval).
@@ -270,8 +290,10 @@ class SceneSampler:
 
     def __init__(self, renderer: CameraRenderer, lux: float, cam_pose: Callable[[float], np.ndarray],
                  cam_twist: Callable[[float], np.ndarray], cfg: SceneEventsConfig, grid_us: int,
-                 static: bool, images: bool = True) -> None:
+                 static: bool, images: bool = True,
+                 cam_poses: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
         self.images = images
+        self.cam_poses = cam_poses
         self.r = renderer
         self.scale = float(lux)
         self.cam_pose = cam_pose
@@ -367,13 +389,16 @@ class SceneSampler:
         w0 = time.perf_counter()
         T = self.cam_pose(t_us)
         view = self.r.render(T)
-        lux = (self.scale * view.value.astype(np.float64)).ravel()
+        lux = np.multiply(view.value.ravel(), self.scale, dtype=np.float64)
         self.stats["keyframes"] += 1
         self.stats["render_s"] += time.perf_counter() - w0
         twist = np.zeros(6) if self.static else np.asarray(self.cam_twist(t_us), np.float64)
-        flow = 0.0 if self.static else flow_bound_px_s(view.depth_m, twist, self.calib,
-                                                       self.cfg.grid_px) * self.cfg.flow_safety
-        return _Keyframe(int(t_us), T, view, lux, view.depth_m.astype(np.float64).ravel(), flow, twist)
+        speed = None
+        flow = 0.0
+        if not self.static:
+            speed = np.hypot(*_grid_flow(view.depth_m, twist, self.calib, self.cfg.grid_px, conservative=True))
+            flow = float(speed.max()) * self.cfg.flow_safety  # = flow_bound_px_s x flow_safety
+        return _Keyframe(int(t_us), T, view, lux, view.depth_m.astype(np.float64).ravel(), flow, twist, speed)
 
     def _next_pair(self) -> None:
         """Render the next keyframe and make the samples of the interval that it ends."""
@@ -397,52 +422,84 @@ class SceneSampler:
         lux = np.empty((len(pix), n + 1), dtype=np.float64)
         lux[:, 0] = self.view0[pix]
         lux[:, n] = kb.lux[pix]
+        use, pat = self._patterns(ka, kb, pix, t_us)
         if n > 1 and len(pix):
-            alphas = (t_us[1:n] - ka.t_us) / (kb.t_us - ka.t_us)
+            alphas = (t_us - ka.t_us) / (kb.t_us - ka.t_us)
             if cfg.intermediate == "interpolate":
                 la, lb = np.log(ka.lux[pix, None] + _LOG_EPS), np.log(kb.lux[pix, None] + _LOG_EPS)
-                lux[:, 1:n] = np.exp((1 - alphas) * la + alphas * lb) - _LOG_EPS
+                a = alphas[1:n]
+                lux[:, 1:n] = np.exp((1 - a) * la + a * lb) - _LOG_EPS
             else:
-                self._warp_samples(ka, kb, pix, t_us[1:n], alphas, lux[:, 1:n])
-        self.pair = ScenePair(t_us, pix, lux)
+                self._warp_samples(ka, kb, pix, t_us, alphas, use, pat, lux)
+        self.pair = ScenePair(t_us, pix, lux, use, pat)
         self.pair_index += 1
         self._j = 0
         self.stats["changed_pixels"] += len(pix)
         self.stats["warp_s"] += time.perf_counter() - w0
 
-    def _warp_samples(self, ka: _Keyframe, kb: _Keyframe, pix: np.ndarray, times: np.ndarray,
-                      alphas: np.ndarray, out: np.ndarray) -> None:
-        """Intermediate samples of the changed pixels (``out``: (K, n - 1), written in place)."""
+    def _patterns(self, ka: _Keyframe, kb: _Keyframe, pix: np.ndarray, t_us: np.ndarray):
+        """Each changed pixel's samples: ``(use (P, n + 1) bool, pat (K,) int64)`` (see :class:`ScenePair`).
+
+        A pixel's image speed is bounded by its 16-pixel cell's flow bound (nearest depth, farthest corner)
+        at both keyframes, times ``flow_safety``, rounded up to a quarter octave (so that few patterns
+        exist); its samples are chosen greedily along the interval's schedule so that no two consecutive
+        ones are more than ``max_px_per_sample`` of that motion apart. ``per_pixel_samples = False`` (or
+        ``intermediate`` other than ``"warp"``) uses every sample for every pixel.
+        """
+        cfg = self.cfg
+        n = len(t_us) - 1
+        full = np.ones((1, n + 1), np.bool_)
+        if not cfg.per_pixel_samples or cfg.intermediate != "warp" or n <= 1 or not len(pix):
+            return full, np.zeros(len(pix), np.int64)
+        g = cfg.grid_px
+        f = np.maximum(ka.cell_speed, kb.cell_speed) * cfg.flow_safety
+        level = np.ceil(4.0 * np.log2(np.maximum(f, 1.0))).astype(np.int64)
+        levels, cell_pat = np.unique(level, return_inverse=True)
+        use = np.zeros((len(levels), n + 1), np.bool_)
+        use[:, 0] = use[:, n] = True
+        budget_us = cfg.max_px_per_sample / (2.0 ** (levels / 4.0)) * 1e6
+        for p, b in enumerate(budget_us):
+            last = t_us[0]
+            for j in range(1, n):
+                if t_us[j + 1] - last > b:
+                    use[p, j] = True
+                    last = t_us[j]
+        Wc = -(-self.W // g)
+        cell = (pix // self.W) // g * Wc + (pix % self.W) // g
+        return use, cell_pat.reshape(-1)[cell].astype(np.int64)
+
+    def _warp_samples(self, ka: _Keyframe, kb: _Keyframe, pix: np.ndarray, t_us: np.ndarray,
+                      alphas: np.ndarray, use: np.ndarray, pat: np.ndarray, out: np.ndarray) -> None:
+        """Intermediate samples of the changed pixels (``out``: (K, n + 1), ends filled; written in place)."""
         if self._rays is None:
             self._rays = np.ascontiguousarray(undistorted_rays(self.calib).reshape(-1, 2))
         at_edge = self._depth_edge_band(ka, kb).ravel()[pix]
         rows_s, rows_e = np.flatnonzero(~at_edge), np.flatnonzero(at_edge)
         smooth, edge = pix[rows_s], pix[rows_e]
         c = self.calib
-        n = len(alphas)
+        n_made = use[:, 1:-1].sum(axis=1)[pat]
         if len(smooth):
             qa, oka, qb, okb = self._correspondences(ka, kb, smooth)
-            vals = np.empty((len(smooth), n))
-            nf = kw.interpolate_samples(smooth, self.W, self.H, qa, oka, ka.lux, qb, okb, kb.lux, alphas, vals)
-            out[rows_s] = vals
+            nf = kw.interpolate_samples(smooth, rows_s, self.W, self.H, qa, oka, ka.lux, qb, okb, kb.lux, alphas,
+                                        use, pat[rows_s], out)
             self.stats["fallback_pixels"] += int(nf)
         if len(edge):
-            T_t = [self.cam_pose(int(t)) for t in times]
+            T_t = (list(self.cam_poses(np.asarray(t_us, np.float64))) if self.cam_poses is not None
+                   else [self.cam_pose(int(t)) for t in t_us])
             T_tw = [invert(T) for T in T_t]
             inv_a, inv_b = invert(ka.T_world_cam), invert(kb.T_world_cam)
             T_at = np.array([inv_a @ T for T in T_t])
             T_ta = np.array([Ti @ ka.T_world_cam for Ti in T_tw])
             T_bt = np.array([inv_b @ T for T in T_t])
             T_tb = np.array([Ti @ kb.T_world_cam for Ti in T_tw])
-            vals = np.empty((len(edge), n))
             nf = kw.warp_pixels(
-                edge, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array,
+                edge, rows_e, self._rays, self.W, self.H, c.fx, c.fy, c.cx, c.cy, c.dist_array,
                 ka.lux, ka.depth, T_at, T_ta, kb.lux, kb.depth, T_bt, T_tb,
-                alphas, self.cfg.warp_iterations, self.cfg.warp_max_err_px, self.cfg.depth_tol_frac, vals)
-            out[rows_e] = vals
+                alphas, use, pat[rows_e], self.cfg.warp_iterations, self.cfg.warp_max_err_px,
+                self.cfg.depth_tol_frac, out)
             self.stats["fallback_pixels"] += int(nf)
-        self.stats["warped_pixels"] += (len(smooth) + len(edge)) * n
-        self.stats["warped_at_depth_edges"] += len(edge) * n
+        self.stats["warped_pixels"] += int(n_made.sum())
+        self.stats["warped_at_depth_edges"] += int(n_made[rows_e].sum())
 
     def _correspondences(self, ka: _Keyframe, kb: _Keyframe, smooth: np.ndarray):
         """Depth-based correspondences of smooth-depth pixels between the two keyframes (both ways).
@@ -483,6 +540,9 @@ class SceneSampler:
             idx.append(pix)
             rad.append(np.ceil(rate * dt_s * self.cfg.flow_safety).astype(np.int64) + 1)
         pix, r_all = np.concatenate(idx), np.concatenate(rad)
+        # Radii rounded up to classes 25 % apart beyond 6 px (one dilation per class).
+        r_all = np.where(r_all <= 6, r_all, np.ceil(6 * 1.25 ** np.ceil(np.log(r_all / 6) / np.log(1.25) - 1e-9)))
+        r_all = r_all.astype(np.int64)
         band = np.zeros((self.H, self.W), np.uint8)
         for r in np.unique(r_all).tolist():
             seed = np.zeros(self.H * self.W, np.uint8)
