@@ -636,8 +636,8 @@ def emit_sorted(t, pix, p, src, t1, width, ev_out, src_out, pend_t, pend_pix, pe
     """Sort events by (t, pix, p), stably, and split them at ``t1``: earlier ones as records, later ones pending.
 
     A counting sort on t (int64 us) scatters every event straight to its place (records before ``t1``,
-    the pending arrays after); within one microsecond an insertion sort orders by (pix, p), which costs one
-    comparison per event when the input is already in pixel order (the pixel kernel's output is).
+    the pending arrays after); then one insertion-sort pass orders each stamp's events by (pix, p), which
+    costs one comparison per event when the input is already in pixel order (the pixel kernel's output is).
 
     Args:
         t, pix, p, src: (N,) int64 stamps, int64 flat pixels, uint8 polarities, int32 sources.
@@ -686,31 +686,25 @@ def emit_sorted(t, pix, p, src, t1, width, ev_out, src_out, pend_t, pend_pix, pe
             pend_pix[q] = pix[i]
             pend_p[q] = p[i]
             pend_src[q] = src[i]
-    for b in range(nb):
-        lo = pos[b]
-        hi = pos[b + 1]
-        if hi - lo < 2:
-            continue
-        if b < b1:
-            _sort_bucket_records(ev_out, src_out, lo, hi, width)
-        else:
-            _sort_bucket_arrays(pend_pix, pend_p, pend_src, lo - cut, hi - cut)
+    _sort_runs_records(ev_out, src_out, cut, width)
+    _sort_runs_arrays(pend_t, pend_pix, pend_p, pend_src, t.shape[0] - cut)
     return cut
 
 
 @njit
-def _sort_bucket_records(ev, src, lo, hi, width):
-    """Stable insertion sort of the records ``ev[lo:hi]`` (one stamp) by (pixel, polarity)."""
-    for a in range(lo + 1, hi):
+def _sort_runs_records(ev, src, n, width):
+    """Stable insertion sort of the time-sorted records ``ev[:n]`` by (pixel, polarity) within each stamp."""
+    for a in range(1, n):
+        ta = ev[a]["t"]
         kc = (np.int64(ev[a]["y"]) * width + ev[a]["x"]) * 2 + ev[a]["p"]
         q = a - 1
-        if (np.int64(ev[q]["y"]) * width + ev[q]["x"]) * 2 + ev[q]["p"] <= kc:
+        if ev[q]["t"] != ta or (np.int64(ev[q]["y"]) * width + ev[q]["x"]) * 2 + ev[q]["p"] <= kc:
             continue
         x = ev[a]["x"]
         y = ev[a]["y"]
         pp = ev[a]["p"]
         s = src[a]
-        while q >= lo and (np.int64(ev[q]["y"]) * width + ev[q]["x"]) * 2 + ev[q]["p"] > kc:
+        while q >= 0 and ev[q]["t"] == ta and (np.int64(ev[q]["y"]) * width + ev[q]["x"]) * 2 + ev[q]["p"] > kc:
             ev[q + 1]["x"] = ev[q]["x"]
             ev[q + 1]["y"] = ev[q]["y"]
             ev[q + 1]["p"] = ev[q]["p"]
@@ -723,17 +717,19 @@ def _sort_bucket_records(ev, src, lo, hi, width):
 
 
 @njit
-def _sort_bucket_arrays(pix, p, src, lo, hi):
-    """Stable insertion sort of ``[lo, hi)`` of the pending arrays (one stamp) by (pixel, polarity)."""
-    for a in range(lo + 1, hi):
+def _sort_runs_arrays(t, pix, p, src, n):
+    """Stable insertion sort of the time-sorted ``[:n]`` of the pending arrays by (pixel, polarity) within
+    each stamp."""
+    for a in range(1, n):
+        ta = t[a]
         kc = pix[a] * 2 + p[a]
         q = a - 1
-        if pix[q] * 2 + p[q] <= kc:
+        if t[q] != ta or pix[q] * 2 + p[q] <= kc:
             continue
         xp = pix[a]
         pp = p[a]
         s = src[a]
-        while q >= lo and pix[q] * 2 + p[q] > kc:
+        while q >= 0 and t[q] == ta and pix[q] * 2 + p[q] > kc:
             pix[q + 1] = pix[q]
             p[q + 1] = p[q]
             src[q + 1] = src[q]
