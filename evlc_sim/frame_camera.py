@@ -210,15 +210,21 @@ class FrameWorker:
             self._futures[k] = self._ex.submit(self.cam.frame, k, float(self.times_us[k]))
             self._submitted += 1
 
-    def close(self) -> None:
+    def close(self, block: bool = True) -> None:
         """Drop the frames made ahead, free the camera's GL context in its thread, stop the thread."""
-        for f in self._futures.values():
+        from .mjscene import close_in_thread
+
+        for f in getattr(self, "_futures", {}).values():
             f.cancel()
-        self._futures.clear()
-        if self._ex is not None:
-            self._ex.submit(self.cam.r.close).result()
-            self._ex.shutdown(wait=True)
-            self._ex = None
+        ex, self._ex = getattr(self, "_ex", None), None
+        if ex is not None:
+            close_in_thread(ex, self.cam.r, block)
+
+    def __del__(self) -> None:
+        try:
+            self.close(block=False)
+        except Exception:  # pragma: no cover - interpreter shutdown
+            pass
 
 
 class FrameVideoWriter:

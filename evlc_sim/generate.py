@@ -224,7 +224,9 @@ class SequenceGenerator:
         self.sampler: SceneSampler | None = None
         self.frame_cam: FrameWorker | None = None
         if self.rendered:
-            self._event_renderer = self.scene.renderer(cam, "event_cam")
+            from .mjscene import RenderThread
+
+            self._event_renderer = RenderThread(self.scene, cam, "event_cam")
             self.sampler = SceneSampler(self._event_renderer, cfg.lux, self.camera_pose, self._event_twist,
                                         cfg.scene_events, cfg.footprint_update_us, self.trajectory.is_static,
                                         images=False, cam_poses=self.camera_poses)
@@ -476,9 +478,11 @@ class SequenceGenerator:
         return out
 
     def close(self) -> None:
-        """Stop the frame camera's worker thread (frames made ahead are dropped)."""
+        """Stop the frame camera's and the renderer's worker threads (frames made ahead are dropped)."""
         if self.frame_cam is not None:
             self.frame_cam.close()
+        if self.rendered:
+            self._event_renderer.close()
 
     def __enter__(self) -> "SequenceGenerator":
         return self

@@ -20,8 +20,11 @@ resampled onto the distorted pixel grid with a fixed map built by undistorting e
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import gc
 import math
+import threading
 import os
 import re
 from dataclasses import dataclass
@@ -234,6 +237,7 @@ class CameraRenderer:
                  msaa_samples: int | None = None) -> None:
         self._gl = None
         self._ctx = None
+        self._owner = threading.get_ident()  # the thread whose GL context this is
         mujoco = _mujoco()
         model = scene.model
         self.scene = scene
@@ -254,17 +258,18 @@ class CameraRenderer:
         self.f_render, self.map_x, self.map_y = _distortion_map(calib)
         # MuJoCo cameras have square pixels and a centred principal point: fovy from the render focal.
         model.cam_fovy[self.cam_id] = math.degrees(2 * math.atan(H / 2 / self.f_render))
-        self._gl = mujoco.GLContext(W, H)
-        self._gl.make_current()
-        offsamples = int(model.vis.quality.offsamples)
-        if msaa_samples is not None:
-            model.vis.quality.offsamples = int(msaa_samples)
-        try:
-            self._ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
-        finally:
-            model.vis.quality.offsamples = offsamples
-        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._ctx)
-        self._ctx.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+        with _no_gc():  # (see render)
+            self._gl = mujoco.GLContext(W, H)
+            self._gl.make_current()
+            offsamples = int(model.vis.quality.offsamples)
+            if msaa_samples is not None:
+                model.vis.quality.offsamples = int(msaa_samples)
+            try:
+                self._ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+            finally:
+                model.vis.quality.offsamples = offsamples
+            mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._ctx)
+            self._ctx.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
         self._scn = mujoco.MjvScene(model, maxgeom=max(1000, 2 * model.ngeom))
         self._opt = mujoco.MjvOption()
         self._cam = mujoco.MjvCamera()
@@ -294,10 +299,13 @@ class CameraRenderer:
         R = np.asarray(T_world_cam[:3, :3], np.float64) @ np.diag([1.0, -1.0, -1.0])  # OpenCV -> MuJoCo
         d.cam_xpos[self.cam_id] = T_world_cam[:3, 3]
         d.cam_xmat[self.cam_id] = R.ravel()
-        self._gl.make_current()
-        mujoco.mjv_updateScene(model, d, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL, self._scn)
-        mujoco.mjr_render(self._rect, self._scn, self._ctx)
-        mujoco.mjr_readPixels(self._rgb, self._zbuf, self._rect, self._ctx)
+        # No garbage collection between making the context current and reading it back: a renderer
+        # collected meanwhile would change this thread's current context (see close).
+        with _no_gc():
+            self._gl.make_current()
+            mujoco.mjv_updateScene(model, d, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL, self._scn)
+            mujoco.mjr_render(self._rect, self._scn, self._ctx)
+            mujoco.mjr_readPixels(self._rgb, self._zbuf, self._rect, self._ctx)
         self.n_renders += 1
         # OpenGL rows run bottom-up. Reversed-Z depth buffer b in [0, 1] (1 at the near plane, 0 at the far
         # plane) of a perspective projection: b = n (f - z) / ((f - n) z)  =>  z = n f / (b (f - n) + n).
@@ -345,7 +353,18 @@ class CameraRenderer:
         return out
 
     def close(self) -> None:
-        """Free the GL context (also done when the object is collected)."""
+        """Free the GL context (also done when the object is collected, in the thread that made it).
+
+        From another thread (a worker's renderer collected here: a :class:`RenderThread` closes its renderer
+        in its own thread when it can) the GL objects cannot be freed in their context: this thread's
+        current context is released first, so that MuJoCo's context destructor, which frees the objects of
+        the *current* context, cannot take another renderer's.
+        """
+        if getattr(self, "_owner", None) != threading.get_ident():
+            _release_current_context()
+            self._ctx = None
+            self._gl = None
+            return
         if getattr(self, "_ctx", None) is not None:
             # mjr_freeContext deletes GL objects of the *current* context: make ours current first, or
             # another renderer's textures and buffers would go.
@@ -362,6 +381,111 @@ class CameraRenderer:
             self.close()
         except Exception:  # pragma: no cover - interpreter shutdown
             pass
+
+
+_GC_LOCK = threading.Lock()
+_GC_STATE = {"depth": 0, "was_enabled": True}
+
+
+@contextlib.contextmanager
+def _no_gc():
+    """Suspend the garbage collector (a collected renderer must not run its clean-up in between).
+
+    Counted across threads (the collector is one per process): it comes back when the last one leaves.
+    """
+    with _GC_LOCK:
+        if _GC_STATE["depth"] == 0:
+            _GC_STATE["was_enabled"] = gc.isenabled()
+            gc.disable()
+        _GC_STATE["depth"] += 1
+    try:
+        yield
+    finally:
+        with _GC_LOCK:
+            _GC_STATE["depth"] -= 1
+            if _GC_STATE["depth"] == 0 and _GC_STATE["was_enabled"]:
+                gc.enable()
+
+
+def _release_current_context() -> None:
+    """Make no GL context current in this thread (EGL only; a no-op for other back-ends)."""
+    if os.environ.get("MUJOCO_GL", "egl") != "egl":
+        return
+    try:
+        from mujoco import egl
+
+        if egl.EGL_DISPLAY is not None:
+            egl.EGL.eglMakeCurrent(egl.EGL_DISPLAY, egl.EGL.EGL_NO_SURFACE, egl.EGL.EGL_NO_SURFACE,
+                                   egl.EGL.EGL_NO_CONTEXT)
+    except Exception:  # pragma: no cover - no EGL
+        pass
+
+
+class RenderThread:
+    """A :class:`CameraRenderer` owned by one worker thread: renders are submitted now, collected later.
+
+    The renderer (and its GL context) is made in the worker thread, so rendering runs beside the caller's
+    work (MuJoCo's software rendering and the numba kernels release the GIL). The views are those of the
+    renderer called directly.
+
+    Args:
+        scene: the loaded scene; calib, camera, msaa_samples: as for :class:`CameraRenderer`.
+    """
+
+    def __init__(self, scene: "MujocoScene", calib: CameraCalibration, camera: str = "event_cam",
+                 msaa_samples: int | None = None) -> None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        self._ex = ThreadPoolExecutor(1, thread_name_prefix="evlc-render")
+        self.renderer: CameraRenderer = self._ex.submit(scene.renderer, calib, camera, msaa_samples).result()
+        self.calib = calib
+        #: Seconds the worker spent rendering.
+        self.render_s = 0.0
+
+    def _timed(self, T_world_cam: np.ndarray) -> RenderedView:
+        import time
+
+        w0 = time.perf_counter()
+        view = self.renderer.render(T_world_cam)
+        self.render_s += time.perf_counter() - w0
+        return view
+
+    def submit(self, T_world_cam: np.ndarray):
+        """Start rendering the view from ``T_world_cam``; returns a future of the :class:`RenderedView`."""
+        return self._ex.submit(self._timed, np.array(T_world_cam, dtype=np.float64))
+
+    def render(self, T_world_cam: np.ndarray) -> RenderedView:
+        """Render now (in the worker) and wait for it."""
+        return self.submit(T_world_cam).result()
+
+    def occluded(self, *args, **kwargs) -> np.ndarray:
+        """:meth:`CameraRenderer.occluded` (a depth test, no rendering)."""
+        return self.renderer.occluded(*args, **kwargs)
+
+    def close(self, block: bool = True) -> None:
+        """Free the GL context in its thread and stop the thread."""
+        ex, self._ex = getattr(self, "_ex", None), None
+        if ex is not None:
+            close_in_thread(ex, self.renderer, block)
+
+    def __del__(self) -> None:
+        try:
+            self.close(block=False)
+        except Exception:  # pragma: no cover - interpreter shutdown
+            pass
+
+
+def close_in_thread(ex, renderer: CameraRenderer, block: bool = True) -> None:
+    """Close ``renderer`` in the one thread of executor ``ex``, then stop the thread.
+
+    ``block=False`` (garbage collection, where the worker may already be gone) never waits: the renderer is
+    closed only when this is its thread, else its context is left to the end of the process.
+    """
+    if renderer._owner == threading.get_ident():
+        renderer.close()
+    elif block:
+        ex.submit(renderer.close).result()
+    ex.shutdown(wait=block and renderer._owner != threading.get_ident())
 
 
 @functools.lru_cache(maxsize=4)

@@ -75,7 +75,7 @@ import numpy as np
 from .calibration import CameraCalibration
 from .geometry import invert
 from .kernels import warp as kw
-from .mjscene import CameraRenderer, RenderedView, undistorted_rays
+from .mjscene import CameraRenderer, RenderedView, RenderThread, undistorted_rays
 
 
 @dataclass(frozen=True)
@@ -263,7 +263,8 @@ class SceneSampler:
     """Walks the scene-sample schedule of one sequence, one keyframe interval (:class:`ScenePair`) at a time.
 
     Args:
-        renderer: event-camera renderer.
+        renderer: event-camera renderer; with a :class:`evlc_sim.mjscene.RenderThread` the next keyframe
+            is rendered in its thread while the current interval's samples are made.
         lux: scene illuminance scale (lux for a white surface facing the light).
         cam_pose: ``t_us -> (4, 4)`` world-from-camera.
         cam_twist: ``t_us -> (6,)`` camera-frame twist ``[w, v]``.
@@ -288,7 +289,8 @@ class SceneSampler:
     object every time (the sensor then skips its full-frame comparison).
     """
 
-    def __init__(self, renderer: CameraRenderer, lux: float, cam_pose: Callable[[float], np.ndarray],
+    def __init__(self, renderer: CameraRenderer | RenderThread, lux: float,
+                 cam_pose: Callable[[float], np.ndarray],
                  cam_twist: Callable[[float], np.ndarray], cfg: SceneEventsConfig, grid_us: int,
                  static: bool, images: bool = True,
                  cam_poses: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
@@ -305,6 +307,7 @@ class SceneSampler:
         self.calib = calib
         self.W, self.H = calib.width, calib.height
         self._rays = None
+        self._ahead = None  # (t_us, future) of the next keyframe, rendering in the renderer's thread
         self.stats = {"keyframes": 0, "samples": 0, "warped_pixels": 0, "warped_at_depth_edges": 0,
                       "fallback_pixels": 0, "changed_pixels": 0,
                       "render_s": 0.0, "warp_s": 0.0}
@@ -388,7 +391,8 @@ class SceneSampler:
 
         w0 = time.perf_counter()
         T = self.cam_pose(t_us)
-        view = self.r.render(T)
+        ahead, self._ahead = self._ahead, None
+        view = ahead[1].result() if ahead is not None and ahead[0] == t_us else self.r.render(T)
         lux = np.multiply(view.value.ravel(), self.scale, dtype=np.float64)
         self.stats["keyframes"] += 1
         self.stats["render_s"] += time.perf_counter() - w0
@@ -404,17 +408,15 @@ class SceneSampler:
         """Render the next keyframe and make the samples of the interval that it ends."""
         import time
 
-        cfg = self.cfg
         if self._kb is not None:
             self._ka = self._kb
         ka = self._ka
-        step_px = cfg.max_px_per_sample if cfg.intermediate == "render" else cfg.keyframe_px
-        dt = step_px / max(ka.flow_px_s, 1e-9) * 1e6
-        dt = int(round(min(max(dt, cfg.min_keyframe_interval_us), cfg.max_keyframe_interval_us)))
-        times = segment_times(ka.t_us, ka.t_us + max(dt, 1), self.grid_us, ka.flow_px_s, cfg.max_px_per_sample)
-        if cfg.intermediate == "render":  # the reference: every sample is a rendered keyframe
-            times = times[:1]
+        times = self._schedule(ka)
         kb = self._kb = self._keyframe(times[-1])
+        if hasattr(self.r, "submit"):  # render the keyframe after kb while this interval is computed
+            t_next = self._schedule(kb)[-1]
+            self._ahead = (t_next, self.r.submit(self.cam_pose(t_next)))
+        cfg = self.cfg
         w0 = time.perf_counter()
         pix = self._changed_pixels(kb)
         t_us = np.array([ka.t_us, *times], dtype=np.int64)
@@ -436,6 +438,17 @@ class SceneSampler:
         self._j = 0
         self.stats["changed_pixels"] += len(pix)
         self.stats["warp_s"] += time.perf_counter() - w0
+
+    def _schedule(self, ka: _Keyframe) -> list[int]:
+        """Sample times of the keyframe interval that starts at ``ka`` (its keyframe last)."""
+        cfg = self.cfg
+        step_px = cfg.max_px_per_sample if cfg.intermediate == "render" else cfg.keyframe_px
+        dt = step_px / max(ka.flow_px_s, 1e-9) * 1e6
+        dt = int(round(min(max(dt, cfg.min_keyframe_interval_us), cfg.max_keyframe_interval_us)))
+        times = segment_times(ka.t_us, ka.t_us + max(dt, 1), self.grid_us, ka.flow_px_s, cfg.max_px_per_sample)
+        if cfg.intermediate == "render":  # the reference: every sample is a rendered keyframe
+            times = times[:1]
+        return times
 
     def _patterns(self, ka: _Keyframe, kb: _Keyframe, pix: np.ndarray, t_us: np.ndarray):
         """Each changed pixel's samples: ``(use (P, n + 1) bool, pat (K,) int64)`` (see :class:`ScenePair`).

@@ -6,12 +6,10 @@ import math
 
 import numpy as np
 
-import numba
-
 from ._jit import njit
 
 
-@njit(parallel=True)
+@njit
 def decode_readout(rgb, zbuf, luma, near_m, far_m, value, depth):
     """One pass from the OpenGL read-out to the linear value and the metric depth (rows flipped).
 
@@ -29,7 +27,7 @@ def decode_readout(rgb, zbuf, luma, near_m, far_m, value, depth):
     l0, l1, l2 = luma[0], luma[1], luma[2]
     span = far_m - near_m
     nf = near_m * far_m
-    for r in numba.prange(H):
+    for r in range(H):
         src = H - 1 - r
         for c in range(W):
             value[r, c] = l0 * rgb[src, c, 0] + l1 * rgb[src, c, 1] + l2 * rgb[src, c, 2]
