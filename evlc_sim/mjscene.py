@@ -342,7 +342,7 @@ class CameraRenderer:
         uv = self.calib.project(p)
         H, W = depth_m.shape
         out = np.zeros(len(p), bool)
-        ok = np.isfinite(uv).all(axis=1) & (p[:, 2] > 0)
+        ok = (np.abs(uv) < 1e9).all(axis=1) & (p[:, 2] > 0)  # (finite, and castable to pixel indices)
         u = np.rint(uv[ok, 0]).astype(np.int64)
         v = np.rint(uv[ok, 1]).astype(np.int64)
         inside = (u >= 0) & (u < W) & (v >= 0) & (v < H)

@@ -201,14 +201,25 @@ def test_moving_scenario_generates_every_file_with_scene_events(moving_sequences
     assert n > 0 and inside == n
 
 
-def test_moving_generation_is_window_independent():
-    cfg = resolve_config("dynamic", "medium", 600.0, 0.006, 1, overrides=["frame_camera.enabled=false"])
-    a = SequenceGenerator(cfg)
-    b = SequenceGenerator(resolve_config("dynamic", "medium", 600.0, 0.006, 1,
-                                         overrides=["frame_camera.enabled=false", "window_us=2000"]))
-    ev_a = a.step(a.t_end_us).events
-    ev_b = np.concatenate([b.step().events for _ in range(3)])
-    assert a.done and b.done and len(ev_a) > 0 and np.array_equal(ev_a, ev_b)
+def test_moving_generation_is_window_and_thread_independent():
+    """Several keyframe intervals cut into other windows, with one numba thread instead of all: same bytes."""
+    import numba
+
+    over = ["frame_camera.enabled=false"]
+    with SequenceGenerator(resolve_config("dynamic", "medium", 600.0, 0.03, 1, overrides=over)) as a:
+        out_a = [a.step() for _ in range(3)]
+    n = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        with SequenceGenerator(resolve_config("dynamic", "medium", 600.0, 0.03, 1,
+                                              overrides=over + ["window_us=7000"])) as b:
+            out_b = [b.step() for _ in range(5)]
+    finally:
+        numba.set_num_threads(n)
+    assert a.done and b.done and a.sampler.pair_index >= 2
+    ev_a, ev_b = (np.concatenate([w.events for w in o]) for o in (out_a, out_b))
+    src_a, src_b = (np.concatenate([w.source for w in o]) for o in (out_a, out_b))
+    assert len(ev_a) > 1000 and np.array_equal(ev_a, ev_b) and np.array_equal(src_a, src_b)
     assert np.array_equal(a.gt_poses()[1], b.gt_poses()[1])
 
 
