@@ -120,6 +120,10 @@ class SequenceConfig:
             )
 
 
+#: Longest time (us) between two updates of the scene illuminance that the noise rates follow.
+NOISE_MAP_US = 10_000
+
+
 def resolve_config(
     scenario: str | None = None, sensitivity: str | None = None, lux: float | None = None,
     duration_s: float | None = None, seed: int | None = None, config_file: str | Path | None = None,
@@ -231,10 +235,12 @@ class SequenceGenerator:
                                         cfg.scene_events, cfg.footprint_update_us, self.trajectory.is_static,
                                         images=False, cam_poses=self.camera_poses)
             self._scene_lux = self.sampler.lux if self.sampler.static else self.sampler.view0
+            self.sampler.quiet = self.sensor.quiet_pixels
         else:
             self._scene_lux = self.scene.scene_lux(self.camera_pose(0.0), cam.width, cam.height)
         self._noise_t = 0
         self._noise_lux = self._scene_lux
+        self._noise_map_t = 0
         if self.sampler is not None and not self.sampler.static:
             self._noise_lux = self.sampler.keyframe_lux  # (an array that is never changed in place)
         self._pending: list[tuple[np.ndarray, np.ndarray]] = []
@@ -434,12 +440,14 @@ class SequenceGenerator:
         ev, src = _joined([p[0] for p in parts], [p[1] for p in parts])
         # Background activity and hot pixels join the pixels' stream before the readout.
         ev, src = merge_time_sorted(ev, src, *self.noise.process(self._noise_lux, self._noise_t, b))
-        # Noise rates follow the illuminance of the latest rendered keyframe (a few pixels of motion old at
-        # most; the rates change slowly with lux), so the noise model's per-map tile bounds are reused
-        # until the next keyframe.
+        # Noise rates follow the illuminance of a recent rendered keyframe (the rates change slowly with
+        # lux): the latest one at most every NOISE_MAP_US, so the noise model's per-map tile bounds are
+        # reused in between.
         lux = self._scene_lux
         if self.sampler is not None and not self.sampler.static:
-            lux = self.sampler.keyframe_lux
+            lux = self._noise_lux
+            if b >= self._noise_map_t + NOISE_MAP_US:
+                lux, self._noise_map_t = self.sampler.keyframe_lux, b
         self._noise_t, self._noise_lux = b, lux
         return self.readout.process(ev, src, b)
 

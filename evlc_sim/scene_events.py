@@ -67,7 +67,7 @@ keyframe's depth, so an LED disappears behind an edge up to ``keyframe_px / 2`` 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable, Literal
 
 import numpy as np
@@ -231,6 +231,7 @@ class _Keyframe:
     flow_px_s: float
     twist: np.ndarray  # (6,) camera-frame [w (rad/s), v (m/s)] at t_us
     cell_speed: np.ndarray | None = None  # (Hc, Wc) conservative image speed bound per grid cell (px/s)
+    cache: dict = field(default_factory=dict)  # per-keyframe filtered images
     _jumps: tuple[np.ndarray, np.ndarray] | None = None
 
 
@@ -308,8 +309,12 @@ class SceneSampler:
         self.W, self.H = calib.width, calib.height
         self._rays = None
         self._ahead = None  # (t_us, future) of the next keyframe, rendering in the renderer's thread
+        #: Optional ``(pix, lo_lux, hi_lux) -> (K,) bool``: the changed pixels that cannot fire while their
+        #: scene stays within ``[lo, hi]`` (:meth:`evlc_sim.sensor.SensorModel.quiet_pixels`); they get no
+        #: intermediate samples (the events are the same: the sensor skips them either way).
+        self.quiet: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
         self.stats = {"keyframes": 0, "samples": 0, "warped_pixels": 0, "warped_at_depth_edges": 0,
-                      "fallback_pixels": 0, "changed_pixels": 0,
+                      "fallback_pixels": 0, "changed_pixels": 0, "quiet_pixels": 0,
                       "render_s": 0.0, "warp_s": 0.0}
         self._ka = self._keyframe(0)
         self._kb: _Keyframe | None = None
@@ -365,11 +370,12 @@ class SceneSampler:
         """
         pair = self.pair
         assert pair is not None
+        cols = np.ascontiguousarray(pair.lux.T)  # one transpose: each column then reads contiguously
         for j in range(len(pair.t_us) - 1):
             if j > 0:
-                self._scratch[pair.pix] = pair.lux[:, j]
+                self._scratch[pair.pix] = cols[j]
             yield int(pair.t_us[j]), self._scratch
-        self._scratch[pair.pix] = pair.lux[:, 0]
+        self._scratch[pair.pix] = cols[0]
 
     @property
     def keyframe_lux(self) -> np.ndarray:
@@ -425,6 +431,16 @@ class SceneSampler:
         lux[:, 0] = self.view0[pix]
         lux[:, n] = kb.lux[pix]
         use, pat = self._patterns(ka, kb, pix, t_us)
+        if self.quiet is not None and cfg.intermediate == "warp" and n > 1 and len(pix):
+            # Pixels that provably cannot fire over the interval need no samples: their ends only.
+            lo, hi = self._value_range(ka, kb, pix)
+            q = self.quiet(pix, lo, hi)
+            if q.any():
+                ends = np.zeros((1, n + 1), np.bool_)
+                ends[0, 0] = ends[0, n] = True
+                use = np.concatenate([use, ends])
+                pat = np.where(q, len(use) - 1, pat)
+                self.stats["quiet_pixels"] += int(q.sum())
         if n > 1 and len(pix):
             alphas = (t_us - ka.t_us) / (kb.t_us - ka.t_us)
             if cfg.intermediate == "interpolate":
@@ -481,13 +497,42 @@ class SceneSampler:
         cell = (pix // self.W) // g * Wc + (pix % self.W) // g
         return use, cell_pat.reshape(-1)[cell].astype(np.int64)
 
+    def _value_range(self, ka: _Keyframe, kb: _Keyframe, pix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds (lux) of every value the listed pixels can take between the two keyframes.
+
+        A sample is a blend of bilinear lookups of the two keyframes within the interval's image motion of
+        the pixel (correspondences, backward warps, or the per-pixel blend): the minimum and maximum of
+        both renders over a square of that radius (plus 10 % for the lens and 2 px for the lookups) bound it.
+        """
+        import cv2
+
+        motion = ka.flow_px_s * (kb.t_us - ka.t_us) * 1e-6
+        r = int(math.ceil(1.1 * motion)) + 2
+        lo = hi = None
+        for k in (ka, kb):
+            key = ("range", r)
+            if key not in k.cache:
+                img = k.view.value
+                kern = np.ones((2 * r + 1, 2 * r + 1), np.uint8)
+                k.cache[key] = (cv2.erode(img, kern).ravel(), cv2.dilate(img, kern).ravel())
+            mn, mx = k.cache[key]
+            lo = mn[pix] if lo is None else np.minimum(lo, mn[pix])
+            hi = mx[pix] if hi is None else np.maximum(hi, mx[pix])
+        return lo.astype(np.float64) * self.scale, hi.astype(np.float64) * self.scale
+
     def _warp_samples(self, ka: _Keyframe, kb: _Keyframe, pix: np.ndarray, t_us: np.ndarray,
                       alphas: np.ndarray, use: np.ndarray, pat: np.ndarray, out: np.ndarray) -> None:
         """Intermediate samples of the changed pixels (``out``: (K, n + 1), ends filled; written in place)."""
         if self._rays is None:
             self._rays = np.ascontiguousarray(undistorted_rays(self.calib).reshape(-1, 2))
+        # Pixels that need no intermediate sample: the linear fill between their ends.
+        needs = use[:, 1:-1].any(axis=1)[pat]
+        idle = np.flatnonzero(~needs)
+        if len(idle):
+            a = alphas[1:-1]
+            out[idle, 1:-1] = out[idle, :1] + (out[idle, -1:] - out[idle, :1]) * ((a - alphas[0]) / (alphas[-1] - alphas[0]))
         at_edge = self._depth_edge_band(ka, kb).ravel()[pix]
-        rows_s, rows_e = np.flatnonzero(~at_edge), np.flatnonzero(at_edge)
+        rows_s, rows_e = np.flatnonzero(~at_edge & needs), np.flatnonzero(at_edge & needs)
         smooth, edge = pix[rows_s], pix[rows_e]
         c = self.calib
         n_made = use[:, 1:-1].sum(axis=1)[pat]

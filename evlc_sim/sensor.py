@@ -577,6 +577,22 @@ class SensorModel:
         self._queue = tuple(np.concatenate([q[f] for q in parts]) for f in range(4))
         self._pass_live = (float(t_us[-1]), px[~settled])
 
+    def quiet_pixels(self, pix: np.ndarray, lo_lux: np.ndarray, hi_lux: np.ndarray) -> np.ndarray:
+        """(K,) bool: pixels that cannot fire while their scene stays within ``[lo_lux, hi_lux]``.
+
+        Those settled inside their visit band (no crossing pending, the range within the band): a scene
+        pass skips them at every sample, so their samples need not be made.
+        """
+        ok = (self.st_blo[pix] <= lo_lux) & (hi_lux <= self.st_bhi[pix])
+        mark = self._mark2
+        pending = [self._live] + ([self._pass_live[1]] if self._pass_live is not None else [])
+        for p in pending:
+            mark[p] = True
+        ok &= ~mark[pix]
+        for p in pending:
+            mark[p] = False
+        return ok
+
     def _fold_pass_live(self) -> None:
         """The scene pass's pixels with a crossing pending at its end join the live set."""
         if self._pass_live is not None:
