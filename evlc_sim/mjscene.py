@@ -458,6 +458,10 @@ class RenderThread:
         """Render now (in the worker) and wait for it."""
         return self.submit(T_world_cam).result()
 
+    def run(self, fn, *args):
+        """Run ``fn(*args)`` in the worker thread (where ``self.renderer.render`` may be called); a future."""
+        return self._ex.submit(fn, *args)
+
     def occluded(self, *args, **kwargs) -> np.ndarray:
         """:meth:`CameraRenderer.occluded` (a depth test, no rendering)."""
         return self.renderer.occluded(*args, **kwargs)

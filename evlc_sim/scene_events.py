@@ -67,6 +67,7 @@ keyframe's depth, so an LED disappears behind an edge up to ``keyframe_px / 2`` 
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field
 from typing import Callable, Literal
 
@@ -315,7 +316,9 @@ class SceneSampler:
         self.quiet: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
         self.stats = {"keyframes": 0, "samples": 0, "warped_pixels": 0, "warped_at_depth_edges": 0,
                       "fallback_pixels": 0, "changed_pixels": 0, "quiet_pixels": 0,
-                      "render_s": 0.0, "warp_s": 0.0}
+                      "render_s": 0.0, "render_ahead_s": 0.0, "warp_s": 0.0}
+        if not self.static:
+            self._rays = np.ascontiguousarray(undistorted_rays(self.calib).reshape(-1, 2))
         self._ka = self._keyframe(0)
         self._kb: _Keyframe | None = None
         self.pair: ScenePair | None = None
@@ -393,22 +396,58 @@ class SceneSampler:
 
     # -- internals ----------------------------------------------------------------------------------------
     def _keyframe(self, t_us: int) -> _Keyframe:
+        """The keyframe at ``t_us``: the one made ahead in the renderer's thread, or rendered now."""
+        import time
+
+        ahead, self._ahead = self._ahead, None
+        if ahead is not None and ahead[0] == t_us:
+            w0 = time.perf_counter()
+            k = ahead[1].result()
+            self.stats["render_s"] += time.perf_counter() - w0
+            return k
+        return self._make_keyframe(t_us)
+
+    def _make_keyframe(self, t_us: int, r_prev: int | None = None) -> _Keyframe:
+        """Render the keyframe at ``t_us`` and derive what its intervals need (also in the renderer's thread).
+
+        With ``r_prev`` (the value-range radius of the interval it ends) the depth jumps and the value-range
+        filters of both its intervals are made too (so that a keyframe made ahead costs the caller nothing).
+        """
         import time
 
         w0 = time.perf_counter()
-        T = self.cam_pose(t_us)
-        ahead, self._ahead = self._ahead, None
-        view = ahead[1].result() if ahead is not None and ahead[0] == t_us else self.r.render(T)
+        T = (self.cam_poses(np.array([float(t_us)]))[0] if self.cam_poses is not None else self.cam_pose(t_us))
+        inner = getattr(self.r, "renderer", None)  # a RenderThread's renderer, when in its thread
+        view = inner.render(T) if inner is not None and inner._owner == threading.get_ident() else self.r.render(T)
         lux = np.multiply(view.value.ravel(), self.scale, dtype=np.float64)
         self.stats["keyframes"] += 1
-        self.stats["render_s"] += time.perf_counter() - w0
         twist = np.zeros(6) if self.static else np.asarray(self.cam_twist(t_us), np.float64)
         speed = None
         flow = 0.0
         if not self.static:
             speed = np.hypot(*_grid_flow(view.depth_m, twist, self.calib, self.cfg.grid_px, conservative=True))
             flow = float(speed.max()) * self.cfg.flow_safety  # = flow_bound_px_s x flow_safety
-        return _Keyframe(int(t_us), T, view, lux, view.depth_m.astype(np.float64).ravel(), flow, twist, speed)
+        k = _Keyframe(int(t_us), T, view, lux, view.depth_m.astype(np.float64).ravel(), flow, twist, speed)
+        if r_prev is not None and self.cfg.intermediate == "warp":
+            self._jump_rates(k)
+            self._range_filters(k, r_prev)
+            self._range_filters(k, self._range_radius(k, self._schedule(k)[-1] - k.t_us))
+        self.stats["render_s" if r_prev is None else "render_ahead_s"] += time.perf_counter() - w0
+        return k
+
+    def _range_radius(self, ka: _Keyframe, dt_us: float) -> int:
+        """Radius (px) of the squares that bound the values of an interval of ``dt_us`` from ``ka``."""
+        return int(math.ceil(1.1 * ka.flow_px_s * dt_us * 1e-6)) + 2
+
+    def _range_filters(self, k: _Keyframe, r: int) -> tuple[np.ndarray, np.ndarray]:
+        """Minimum and maximum of the keyframe's render over squares of radius ``r``, flat (cached)."""
+        import cv2
+
+        key = ("range", r)
+        if key not in k.cache:
+            kern = np.ones((2 * r + 1, 2 * r + 1), np.uint8)
+            k.cache[key] = (cv2.erode(k.view.value, kern).ravel(), cv2.dilate(k.view.value, kern).ravel())
+        return k.cache[key]
 
     def _next_pair(self) -> None:
         """Render the next keyframe and make the samples of the interval that it ends."""
@@ -419,9 +458,10 @@ class SceneSampler:
         ka = self._ka
         times = self._schedule(ka)
         kb = self._kb = self._keyframe(times[-1])
-        if hasattr(self.r, "submit"):  # render the keyframe after kb while this interval is computed
+        if hasattr(self.r, "run"):  # make the keyframe after kb while this interval is computed
             t_next = self._schedule(kb)[-1]
-            self._ahead = (t_next, self.r.submit(self.cam_pose(t_next)))
+            self._ahead = (t_next, self.r.run(self._make_keyframe, t_next,
+                                              self._range_radius(kb, t_next - kb.t_us)))
         cfg = self.cfg
         w0 = time.perf_counter()
         pix = self._changed_pixels(kb)
@@ -504,18 +544,10 @@ class SceneSampler:
         the pixel (correspondences, backward warps, or the per-pixel blend): the minimum and maximum of
         both renders over a square of that radius (plus 10 % for the lens and 2 px for the lookups) bound it.
         """
-        import cv2
-
-        motion = ka.flow_px_s * (kb.t_us - ka.t_us) * 1e-6
-        r = int(math.ceil(1.1 * motion)) + 2
+        r = self._range_radius(ka, kb.t_us - ka.t_us)
         lo = hi = None
         for k in (ka, kb):
-            key = ("range", r)
-            if key not in k.cache:
-                img = k.view.value
-                kern = np.ones((2 * r + 1, 2 * r + 1), np.uint8)
-                k.cache[key] = (cv2.erode(img, kern).ravel(), cv2.dilate(img, kern).ravel())
-            mn, mx = k.cache[key]
+            mn, mx = self._range_filters(k, r)
             lo = mn[pix] if lo is None else np.minimum(lo, mn[pix])
             hi = mx[pix] if hi is None else np.maximum(hi, mx[pix])
         return lo.astype(np.float64) * self.scale, hi.astype(np.float64) * self.scale
