@@ -279,12 +279,17 @@ class SequenceGenerator:
         key = float(t_us)
         T = self._pose_cache.get(key)
         if T is None:
-            T = self.trajectory.pose(np.array([key], dtype=np.float64))[0] @ self.calibration.event.body_from_cam
+            self._cache_poses(np.array([key], dtype=np.float64))
+            T = self._pose_cache[key]
+        return T
+
+    def _cache_poses(self, t_us: np.ndarray) -> None:
+        """Evaluate the poses at (N,) times at once into the cache of :meth:`camera_pose` (the last 64 kept)."""
+        for key, T in zip(np.asarray(t_us, np.float64).tolist(), self.camera_poses(t_us)):
             T.flags.writeable = False
-            if len(self._pose_cache) >= 8:
+            if len(self._pose_cache) >= 64:
                 self._pose_cache.pop(next(iter(self._pose_cache)))
             self._pose_cache[key] = T
-        return T
 
     def camera_poses(self, t_us: np.ndarray) -> np.ndarray:
         """(N, 4, 4) world-from-event-camera poses at (N,) times (one trajectory evaluation)."""
@@ -422,6 +427,7 @@ class SequenceGenerator:
         self._pair_floor = max(min(float(sp.view0.min()), floor), 1e-3)
         self._pair_geometry = []
         t = pair.t_us
+        self._cache_poses(t[:-1].astype(np.float64))  # one trajectory evaluation for the interval's poses
         for j, (tj, view) in enumerate(sp.pair_views()):
             self._pair_geometry.append(self._led_input_geometry(tj, view))
             self._annotate(int(t[j]), int(t[j + 1]), view)
