@@ -321,7 +321,7 @@ def _footprint_extent(uv: np.ndarray, total_lux: float, scene_lux: np.ndarray, w
 
 
 class FootprintImager:
-    """Footprints of many LEDs on one scene image in one numba call (:func:`evlc_sim.kernels.emission.footprints_kernel`).
+    """Footprints of many LEDs on one scene image in one numba call (``kernels.emission.footprints_kernel``).
 
     The same pixels and weights (to rounding) as :func:`footprint`, which stays the readable reference,
     LED by LED. Holds a per-pixel scratch (make one per image size and reuse it).

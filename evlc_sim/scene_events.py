@@ -279,7 +279,8 @@ class SceneSampler:
             needs full images only around the LEDs, once per sample interval).
 
     After construction ``t_us`` is 0 and ``lux`` the first sample; :meth:`advance` moves to the next sample
-    and returns the full image there (None without ``images``). A moving camera's samples come one keyframe interval at a time:
+    and returns the full image there (None without ``images``). A moving camera's samples come one keyframe
+    interval at a time:
     ``pair`` holds the current interval's changing pixels and their values at all its samples (for a
     pixel-major pass over them, :meth:`evlc_sim.sensor.SensorModel.begin_scene_pair`), and ``pair_index``
     counts the intervals. Pixels outside ``pair.pix`` keep their value: the sampled image differs from a
@@ -562,7 +563,8 @@ class SceneSampler:
         idle = np.flatnonzero(~needs)
         if len(idle):
             a = alphas[1:-1]
-            out[idle, 1:-1] = out[idle, :1] + (out[idle, -1:] - out[idle, :1]) * ((a - alphas[0]) / (alphas[-1] - alphas[0]))
+            f = (a - alphas[0]) / (alphas[-1] - alphas[0])
+            out[idle, 1:-1] = out[idle, :1] + (out[idle, -1:] - out[idle, :1]) * f
         at_edge = self._depth_edge_band(ka, kb).ravel()[pix]
         rows_s, rows_e = np.flatnonzero(~at_edge & needs), np.flatnonzero(at_edge & needs)
         smooth, edge = pix[rows_s], pix[rows_e]

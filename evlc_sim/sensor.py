@@ -207,6 +207,11 @@ class SensorModel:
     sequence in windows gives the same events as one call over the whole sequence. LED events and scene
     events (rendered samples, ESIM-style) share this one per-pixel state and come out as one stream.
 
+    Two ways to feed a rendered scene: full images at both ends of every :meth:`process` interval, or one
+    keyframe interval at a time (:meth:`begin_scene_pair` with the changing pixels at their samples, then
+    :meth:`process` without images for each of its sample intervals): the pixels no LED lights are then
+    computed pixel by pixel over the whole interval, in parallel chunks, with the same events.
+
     Args:
         cfg: sensor configuration.
         rng: generator for the fixed-pattern threshold mismatch and the key of per-event draws.
@@ -307,7 +312,8 @@ class SensorModel:
         parts = []
         while True:
             n_out, start = kp.pixel_window_kernel(
-                pix, knot_e, self._arange(len(pix)), knot_t, self._use_all, self._zeros_i64(len(pix)), cptr, cled, cw, inp.eptr, inp.et_us, inp.elev, inp.level0, inp.led_ids,
+                pix, knot_e, self._arange(len(pix)), knot_t, self._use_all, self._zeros_i64(len(pix)), cptr, cled,
+                cw, inp.eptr, inp.et_us, inp.elev, inp.level0, inp.led_ids,
                 self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1, self.st_last, self.st_n,
                 self.st_thon, self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px, self.th_off_px, self.params,
                 self.key, start, False, self._no_pending(len(pix)),
@@ -567,7 +573,8 @@ class SensorModel:
                 out_t, out_pix, out_p, out_src = self._buffers()
                 sl = slice(start, int(bounds[c + 1]))
                 n_out, nxt = kp.pixel_window_kernel(
-                    px[sl], knots, krow[sl], knot_t, use, pats[sl], z[start:int(bounds[c + 1]) + 1], *no_led, *state,
+                    px[sl], knots, krow[sl], knot_t, use, pats[sl], z[start:int(bounds[c + 1]) + 1], *no_led,
+                    *state,
                     0, True, pending0[sl], out_t, out_pix, out_p, out_src, 0, settled[sl])
                 parts.append((out_t[:n_out].copy(), out_pix[:n_out].copy(), out_p[:n_out].copy(),
                               out_src[:n_out].copy()))

@@ -143,7 +143,9 @@ def footprints_kernel(uv, total, scene, width, height, cut, need_rays, op, cos_a
                     lo = min(lo, scene[y * width + x])
             need_sq = ecut * max(lo, need_rays / ecut)
         peak_halo = op[O_HALO_FRAC] * tot * 0.5 / (math.pi * a_h * a_h)
-        r_halo = a_h * math.sqrt(max((peak_halo / need_sq) ** (2.0 / 3.0) - 1.0, 0.0)) if peak_halo > need_sq else 0.0
+        r_halo = 0.0
+        if peak_halo > need_sq:
+            r_halo = a_h * math.sqrt(max((peak_halo / need_sq) ** (2.0 / 3.0) - 1.0, 0.0))
         r = int(min(float(R), max(4.0 * op[O_SIGMA] + 2.0, r_halo + 1.0)))
         x0 = max(cu - r, 0)
         x1 = min(cu + r + 1, width - 1)
