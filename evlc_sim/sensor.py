@@ -333,10 +333,12 @@ class SensorModel:
         self._live = pix[~settled]
         tail = []
         if len(self._queue[0]):
+            # The scene pass's events are kept sorted by stamp: those due are a prefix (views, no copy).
             q = self._queue
-            due = q[0] < int(math.ceil(t1_us))
-            tail.append(tuple(a[due] for a in q))
-            self._queue = tuple(a[~due] for a in q)
+            n_due = int(np.searchsorted(q[0], int(math.ceil(t1_us)), side="left"))
+            if n_due:
+                tail.append(tuple(a[:n_due] for a in q))
+                self._queue = tuple(a[n_due:] for a in q)
         if parts or tail:
             parts.append(tuple(b[:n_out] for b in bufs))
             t, pxl, pol, src = (np.concatenate([q[f] for q in parts + tail]) for f in range(4))
@@ -581,7 +583,9 @@ class SensorModel:
                 if nxt == 0 and n_out == 0:  # one pixel alone needs more room than the buffer has
                     self._cap *= 4
                 start += nxt
-        self._queue = tuple(np.concatenate([q[f] for q in parts]) for f in range(4))
+        q = tuple(np.concatenate([q[f] for q in parts]) for f in range(4))
+        order = np.argsort(q[0], kind="stable")  # by stamp (process() releases prefixes)
+        self._queue = tuple(a[order] for a in q)
         self._pass_live = (float(t_us[-1]), px[~settled])
 
     def quiet_pixels(self, pix: np.ndarray, lo_lux: np.ndarray, hi_lux: np.ndarray) -> np.ndarray:
