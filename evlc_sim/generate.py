@@ -176,8 +176,13 @@ class SequenceGenerator:
     the LED footprints are re-projected at the interval start (occlusion by the depth test against the
     nearest rendered keyframe), the sensor gets the LED edges and the scene illuminance at both ends, and
     on every ``footprint_update_us`` grid point the background noise of the elapsed grid step (its rates
-    from the latest rendered keyframe's illuminance) joins the stream before the readout. Annotations (per ON trigger) and frames (per third ON trigger) are made as
-    the synthesis passes their times.
+    from a recent rendered keyframe's illuminance) joins the stream before the readout. A moving rendered
+    camera goes one keyframe interval at a time: when one starts, the footprints and annotation boxes of
+    all its sample intervals are made from its samples and the sensor computes the scene pixels no LED
+    lights in one pass (:meth:`evlc_sim.sensor.SensorModel.begin_scene_pair`); its events are released
+    window by window. Annotations (per ON trigger) and frames (per third ON trigger, made ahead in a worker
+    thread) are made as the synthesis passes their times. Use it as a context manager (or call
+    :meth:`close`) to stop the renderer's and the frame camera's threads.
 
     Args:
         cfg: the resolved config.
