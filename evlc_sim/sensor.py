@@ -314,9 +314,7 @@ class SensorModel:
             n_out, start = kp.pixel_window_kernel(
                 pix, knot_e, self._arange(len(pix)), knot_t, self._use_all, self._zeros_i64(len(pix)), cptr, cled,
                 cw, inp.eptr, inp.et_us, inp.elev, inp.level0, inp.led_ids,
-                self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1, self.st_last, self.st_n,
-                self.st_thon, self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px, self.th_off_px, self.params,
-                self.key, start, False, self._no_pending(len(pix)),
+                *self._kernel_state(), start, False, self._no_pending(len(pix)),
                 *bufs, n0, settled,
             )
             if start >= len(pix):
@@ -372,31 +370,20 @@ class SensorModel:
         if self._seen is None:
             self._seen = np.array(scene_lux, dtype=np.float64)
             self._scene_ref = scene_end
-        if self._pass_live is not None and t0_us >= self._pass_live[0]:
-            self._fold_pass_live()
+        self._fold_pass_live(t0_us)
         mark = self._mark
         mark[inp.pix] = True
         extra = [self._live[~mark[self._live]]]
         mark[extra[0]] = True
         if scene_end is not scene_lux or scene_lux is not self._scene_ref:
-            if not self._scene_started:
-                # Untouched pixels start in steady state at the scene they saw first.
-                kp.init_steady_state(self._seen, mark, self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1,
-                                     self.st_thon, self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px,
-                                     self.th_off_px, self.params, self.key, t0_us)
-                self._scene_started = True
+            self._start_scene(mark, t0_us)
             m = kp.select_scene_pixels(np.asarray(scene_lux, np.float64), np.asarray(scene_end, np.float64),
                                        self.st_blo, self.st_bhi, mark, self._sel)
             extra.append(self._sel[:m].copy())
         self._scene_ref = scene_end
         mark[inp.pix] = False
         mark[extra[0]] = False
-        extra_pix = np.concatenate(extra)
-        if len(extra_pix) == 0:
-            return inp.pix, inp.cptr, inp.cled, inp.cw
-        pix = np.concatenate([inp.pix, extra_pix])
-        cptr = np.concatenate([inp.cptr, np.full(len(extra_pix), inp.cptr[-1], dtype=inp.cptr.dtype)])
-        return pix, cptr, inp.cled, inp.cw
+        return self._with_extra(inp, np.concatenate(extra))
 
     def run_single_led(self, pix: np.ndarray, lux_on: np.ndarray, edge_t_us: np.ndarray,
                        edge_level: np.ndarray, scene_lux: np.ndarray, bounds_us: np.ndarray,
@@ -446,8 +433,7 @@ class SensorModel:
         if j >= len(t_us) - 1 or t_us[j] != t0_us or t_us[j + 1] != t1_us:
             raise EvlcError(f"[{t0_us:g}, {t1_us:g}) us is not a sample interval of the open keyframe interval "
                             f"{int(t_us[0])}..{int(t_us[-1])} us")
-        if self._pass_live is not None and t0_us >= self._pass_live[0]:
-            self._fold_pass_live()
+        self._fold_pass_live(t0_us)
         mark = self._mark
         mark[inp.pix] = True
         extra = self._live[~mark[self._live]]
@@ -458,13 +444,33 @@ class SensorModel:
         changing = c[(e0 < lo) | (e0 > hi) | (e1 < lo) | (e1 > hi)]
         mark[inp.pix] = False
         mark[extra] = False
-        extra_pix = np.concatenate([extra, changing])
-        pix = np.concatenate([inp.pix, extra_pix])
-        cptr = np.concatenate([inp.cptr, np.full(len(extra_pix), inp.cptr[-1], dtype=inp.cptr.dtype)])
+        pix, cptr, cled, cw = self._with_extra(inp, np.concatenate([extra, changing]))
         knot_e = np.empty((len(pix), 2), dtype=np.float64)
         knot_e[:, 0] = self._pair_scene(pix, j)
         knot_e[:, 1] = self._pair_scene(pix, j + 1)
-        return pix, cptr, inp.cled, inp.cw, knot_e
+        return pix, cptr, cled, cw, knot_e
+
+    @staticmethod
+    def _with_extra(inp: LedInput, extra_pix: np.ndarray):
+        """The LEDs' pixels and CSR followed by ``extra_pix`` (pixels without LEDs)."""
+        if len(extra_pix) == 0:
+            return inp.pix, inp.cptr, inp.cled, inp.cw
+        pix = np.concatenate([inp.pix, extra_pix])
+        cptr = np.concatenate([inp.cptr, np.full(len(extra_pix), inp.cptr[-1], dtype=inp.cptr.dtype)])
+        return pix, cptr, inp.cled, inp.cw
+
+    def _start_scene(self, skip: np.ndarray, t0_us: float) -> None:
+        """Untouched pixels (not ``skip``) start in steady state at the scene they saw first (once)."""
+        if not self._scene_started:
+            kp.init_steady_state(self._seen, skip, self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1,
+                                 self.st_thon, self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px,
+                                 self.th_off_px, self.params, self.key, t0_us)
+            self._scene_started = True
+
+    def _kernel_state(self) -> tuple:
+        """The per-pixel state, thresholds, parameters and key, in the pixel kernel's argument order."""
+        return (self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1, self.st_last, self.st_n, self.st_thon,
+                self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px, self.th_off_px, self.params, self.key)
 
     def _pair_scene(self, pix: np.ndarray, j: int) -> np.ndarray:
         """Scene illuminance of LED pixels of the open pair at its sample ``j``."""
@@ -507,16 +513,12 @@ class SensorModel:
         mark, m2 = self._mark, self._mark2
         mark[led_pix] = True
         if not self._scene_started:
-            # Untouched pixels start in steady state at the scene they saw first.
             if self._seen is None:
                 self._seen = np.array(scene_lux0, dtype=np.float64)
             mark[self._live] = True
-            kp.init_steady_state(self._seen, mark, self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1,
-                                 self.st_thon, self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px,
-                                 self.th_off_px, self.params, self.key, float(t_us[0]))
+            self._start_scene(mark, float(t_us[0]))
             mark[self._live] = False
             mark[led_pix] = True
-            self._scene_started = True
         in_led = mark[pix]
         if self._pair is not None:
             self._rows_of[self._pair_cand] = -1
@@ -553,9 +555,7 @@ class SensorModel:
         knot_t = np.asarray(t_us, np.float64)
         no_led = (ze, np.zeros(0), np.zeros(1, np.int64), np.zeros(0), np.zeros(0, np.uint8),
                   np.zeros(0, np.uint8), np.zeros(0, np.int32))
-        state = (self.st_t, self.st_v, self.st_r, self.st_L, self.st_k1, self.st_last, self.st_n,
-                 self.st_thon, self.st_thoff, self.st_blo, self.st_bhi, self.th_on_px, self.th_off_px,
-                 self.params, self.key)
+        state = self._kernel_state()
         # Fixed chunks (not one per thread: the events must not depend on the machine), in parallel.
         n_chunks = _PASS_CHUNKS
         bounds = np.linspace(0, len(px), n_chunks + 1).astype(np.int64)
@@ -604,9 +604,9 @@ class SensorModel:
             mark[p] = False
         return ok
 
-    def _fold_pass_live(self) -> None:
-        """The scene pass's pixels with a crossing pending at its end join the live set."""
-        if self._pass_live is not None:
+    def _fold_pass_live(self, t_us: float = math.inf) -> None:
+        """The scene pass's pixels with a crossing pending at its end join the live set (once ``t_us`` is there)."""
+        if self._pass_live is not None and t_us >= self._pass_live[0]:
             self._live = np.union1d(self._live, self._pass_live[1])
             self._pass_live = None
 
