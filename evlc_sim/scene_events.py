@@ -172,9 +172,9 @@ def _grid_flow(depth_m: np.ndarray, twist_cam: np.ndarray, calib: CameraCalibrat
     return du, dv
 
 
-def flow_bound_px_s(depth_m: np.ndarray, twist_cam: np.ndarray, calib: CameraCalibration,
-                    grid_px: int = 16) -> float:
-    """Largest image speed (pixels/s) over the image: a bound over grid cells (nearest depth per cell).
+def cell_speed_px_s(depth_m: np.ndarray, twist_cam: np.ndarray, calib: CameraCalibration,
+                    grid_px: int = 16) -> np.ndarray:
+    """Bound of the image speed (pixels/s) in every grid cell (nearest depth, farthest corner): (Hc, Wc).
 
     Args:
         depth_m: (H, W) rendered depth (metres, inf = nothing).
@@ -183,7 +183,13 @@ def flow_bound_px_s(depth_m: np.ndarray, twist_cam: np.ndarray, calib: CameraCal
         grid_px: grid spacing.
     """
     du, dv = _grid_flow(depth_m, twist_cam, calib, grid_px, conservative=True)
-    return float(np.sqrt(du * du + dv * dv).max())
+    return np.sqrt(du * du + dv * dv)
+
+
+def flow_bound_px_s(depth_m: np.ndarray, twist_cam: np.ndarray, calib: CameraCalibration,
+                    grid_px: int = 16) -> float:
+    """Largest image speed (pixels/s) over the image: the largest :func:`cell_speed_px_s`."""
+    return float(cell_speed_px_s(depth_m, twist_cam, calib, grid_px).max())
 
 
 def flow_field_px_s(depth_m: np.ndarray, twist_cam: np.ndarray, calib: CameraCalibration,
@@ -426,8 +432,8 @@ class SceneSampler:
         speed = None
         flow = 0.0
         if not self.static:
-            speed = np.hypot(*_grid_flow(view.depth_m, twist, self.calib, self.cfg.grid_px, conservative=True))
-            flow = float(speed.max()) * self.cfg.flow_safety  # = flow_bound_px_s x flow_safety
+            speed = cell_speed_px_s(view.depth_m, twist, self.calib, self.cfg.grid_px)
+            flow = float(speed.max()) * self.cfg.flow_safety
         k = _Keyframe(int(t_us), T, view, lux, view.depth_m.astype(np.float64).ravel(), flow, twist, speed)
         if r_prev is not None and self.cfg.intermediate == "warp":
             self._jump_rates(k)
