@@ -166,24 +166,22 @@ class FrameCamera:
 
 
 class FrameWorker:
-    """Makes the frames of a :class:`FrameCamera` ahead of time in one background thread.
+    """Makes the frames of a :class:`FrameCamera` ahead of time in its renderer's thread.
 
-    The thread builds the camera (``make_camera``: its GL context belongs to that thread), renders, blurs
-    and exposes the next ``lookahead`` frames while the caller synthesises events; rendering and the
+    The camera renders with the renderer of a :class:`evlc_sim.mjscene.RenderThread`, whose thread makes the
+    next ``lookahead`` frames (render, blur, noise) while the caller synthesises events; rendering and the
     numba kernels release the GIL, so the two run on two cores. Frames depend only on their index and
     time, so they are the same bytes as when made in the caller's thread.
 
     Args:
-        make_camera: builds the frame camera (called in the worker thread).
+        thread: the render thread; camera: a frame camera built on ``thread.renderer``.
         times_us: (F,) exposure start of every frame of the sequence.
         lookahead: frames made ahead of the one asked for.
     """
 
-    def __init__(self, make_camera, times_us: np.ndarray, lookahead: int = 3) -> None:
-        from concurrent.futures import ThreadPoolExecutor
-
-        self._ex = ThreadPoolExecutor(1, thread_name_prefix="evlc-frames")
-        self.cam: FrameCamera = self._ex.submit(make_camera).result()
+    def __init__(self, thread, camera: FrameCamera, times_us: np.ndarray, lookahead: int = 3) -> None:
+        self.thread = thread
+        self.cam = camera
         self.times_us = np.asarray(times_us)
         self.lookahead = int(lookahead)
         self._futures: dict = {}
@@ -207,24 +205,15 @@ class FrameWorker:
         end = min(end, len(self.times_us))
         while self._submitted < end:
             k = self._submitted
-            self._futures[k] = self._ex.submit(self.cam.frame, k, float(self.times_us[k]))
+            self._futures[k] = self.thread.run(self.cam.frame, k, float(self.times_us[k]))
             self._submitted += 1
 
-    def close(self, block: bool = True) -> None:
-        """Drop the frames made ahead, free the camera's GL context in its thread, stop the thread."""
-        from .mjscene import close_in_thread
-
-        for f in getattr(self, "_futures", {}).values():
+    def close(self) -> None:
+        """Drop the frames made ahead and stop the render thread (its GL context freed in it)."""
+        for f in self._futures.values():
             f.cancel()
-        ex, self._ex = getattr(self, "_ex", None), None
-        if ex is not None:
-            close_in_thread(ex, self.cam.r, block)
-
-    def __del__(self) -> None:
-        try:
-            self.close(block=False)
-        except Exception:  # pragma: no cover - interpreter shutdown
-            pass
+        self._futures.clear()
+        self.thread.close()
 
 
 class FrameVideoWriter:

@@ -257,12 +257,10 @@ class SequenceGenerator:
         self.on_triggers_us = trig_t[trig_k == 1]
         self.frame_times_us = self.on_triggers_us[:: cfg.frame_every_n_triggers]
         if self.rendered and cfg.frame_camera.enabled:
-            def make_camera() -> FrameCamera:
-                fr = self.scene.renderer(self.calibration.frame, "frame_cam")
-                return FrameCamera(fr, cfg.lux, self.frame_camera_pose, self._frame_twist, cfg.frame_camera,
-                                   seeds[6], self.trajectory.is_static)
-
-            self.frame_cam = FrameWorker(make_camera, self.frame_times_us)
+            rt = RenderThread(self.scene, self.calibration.frame, "frame_cam")
+            cam = FrameCamera(rt.renderer, cfg.lux, self.frame_camera_pose, self._frame_twist, cfg.frame_camera,
+                              seeds[6], self.trajectory.is_static)
+            self.frame_cam = FrameWorker(rt, cam, self.frame_times_us)
         self._next_trigger = 0
         self._next_frame = 0
         self._ann: tuple[list, list, list] = ([], [], [])

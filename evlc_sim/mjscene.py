@@ -436,27 +436,13 @@ class RenderThread:
                  msaa_samples: int | None = None) -> None:
         from concurrent.futures import ThreadPoolExecutor
 
-        self._ex = ThreadPoolExecutor(1, thread_name_prefix="evlc-render")
+        self._ex = ThreadPoolExecutor(1, thread_name_prefix=f"evlc-{camera}")
         self.renderer: CameraRenderer = self._ex.submit(scene.renderer, calib, camera, msaa_samples).result()
         self.calib = calib
-        #: Seconds the worker spent rendering.
-        self.render_s = 0.0
-
-    def _timed(self, T_world_cam: np.ndarray) -> RenderedView:
-        import time
-
-        w0 = time.perf_counter()
-        view = self.renderer.render(T_world_cam)
-        self.render_s += time.perf_counter() - w0
-        return view
-
-    def submit(self, T_world_cam: np.ndarray):
-        """Start rendering the view from ``T_world_cam``; returns a future of the :class:`RenderedView`."""
-        return self._ex.submit(self._timed, np.array(T_world_cam, dtype=np.float64))
 
     def render(self, T_world_cam: np.ndarray) -> RenderedView:
         """Render now (in the worker) and wait for it."""
-        return self.submit(T_world_cam).result()
+        return self.run(self.renderer.render, np.array(T_world_cam, dtype=np.float64)).result()
 
     def run(self, fn, *args):
         """Run ``fn(*args)`` in the worker thread (where ``self.renderer.render`` may be called); a future."""
@@ -467,29 +453,26 @@ class RenderThread:
         return self.renderer.occluded(*args, **kwargs)
 
     def close(self, block: bool = True) -> None:
-        """Free the GL context in its thread and stop the thread."""
+        """Free the GL context in its thread and stop the thread.
+
+        ``block=False`` (garbage collection, where the worker may already be gone) never waits: the renderer
+        is closed only when this is its thread, else its context is left to the end of the process.
+        """
         ex, self._ex = getattr(self, "_ex", None), None
-        if ex is not None:
-            close_in_thread(ex, self.renderer, block)
+        if ex is None:
+            return
+        here = self.renderer._owner == threading.get_ident()
+        if here:
+            self.renderer.close()
+        elif block:
+            ex.submit(self.renderer.close).result()
+        ex.shutdown(wait=block and not here)
 
     def __del__(self) -> None:
         try:
             self.close(block=False)
         except Exception:  # pragma: no cover - interpreter shutdown
             pass
-
-
-def close_in_thread(ex, renderer: CameraRenderer, block: bool = True) -> None:
-    """Close ``renderer`` in the one thread of executor ``ex``, then stop the thread.
-
-    ``block=False`` (garbage collection, where the worker may already be gone) never waits: the renderer is
-    closed only when this is its thread, else its context is left to the end of the process.
-    """
-    if renderer._owner == threading.get_ident():
-        renderer.close()
-    elif block:
-        ex.submit(renderer.close).result()
-    ex.shutdown(wait=block and renderer._owner != threading.get_ident())
 
 
 @functools.lru_cache(maxsize=4)
