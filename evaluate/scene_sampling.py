@@ -67,13 +67,18 @@ def _empty_input() -> LedInput:
 
 def run_sampler(scene, calib: CameraCalibration, motion: ScrewMotion, cfg: SceneEventsConfig,
                 duration_us: int, lux: float = 600.0, seed: int = 0, msaa: int = 8,
-                biases: Biases = Biases(bias_diff_on=60, bias_diff_off=70, bias_hpf=60)):
-    """Events of one sampler (Medium biases by default); returns (events, sampler stats, wall seconds)."""
+                biases: Biases = Biases(bias_diff_on=60, bias_diff_off=70, bias_hpf=60), quiet: bool = False):
+    """Events of one sampler (Medium biases by default); returns (events, sampler stats, wall seconds).
+
+    ``quiet`` lets the sampler skip the samples of pixels that cannot fire (``SceneSampler.quiet``).
+    """
     sens = SensorConfig(width=calib.width, height=calib.height, biases=biases,
                         threshold_noise_frac=0.0, latency_jitter_us=0.0)
     sensor = SensorModel(sens, np.random.default_rng(seed))
     r = scene.renderer(calib, msaa_samples=msaa)
     sampler = SceneSampler(r, lux, motion.pose, motion.cam_twist, cfg, 1000, static=False, images=False)
+    if quiet:
+        sampler.quiet = sensor.quiet_pixels
     inp = _empty_input()
     out = []
     w0 = time.perf_counter()

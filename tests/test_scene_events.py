@@ -144,31 +144,9 @@ def test_pixel_major_pair_pass_gives_the_events_of_sample_by_sample_processing(o
 
 def test_quiet_pixels_need_no_samples_and_change_no_event(objects):
     """Changed pixels whose whole value range lies inside their visit band get no samples, same events."""
-    from evlc_sim.sensor import SensorConfig, SensorModel, Biases
-
-    calib = small_camera(160)
-    m = _motion()
-    sens = SensorConfig(width=calib.width, height=calib.height,
-                        biases=Biases(bias_diff_on=70, bias_diff_off=70, bias_hpf=60))
-    runs = []
-    for quiet in (False, True):
-        s = SceneSampler(objects.renderer(calib), 600.0, m.pose, m.cam_twist, SceneEventsConfig(), 1000,
-                         static=False, images=False)
-        sensor = SensorModel(sens, np.random.default_rng(4))
-        if quiet:
-            s.quiet = sensor.quiet_pixels
-        inp = sampling._empty_input()
-        out, seen = [], -1
-        while s.t_us < 120000:
-            a = s.t_us
-            b, _ = s.advance()
-            if s.pair_index != seen:
-                p = s.pair
-                sensor.begin_scene_pair(p.t_us, p.pix, p.lux, np.zeros(0, np.int64), s.view0, p.use, p.pat)
-                seen = s.pair_index
-            out.append(sensor.process(inp, None, a, b)[0])
-        runs.append((np.concatenate(out), dict(s.stats)))
-    (ev_all, st_all), (ev_quiet, st_quiet) = runs
+    calib, m = small_camera(160), _motion()
+    ev_all, st_all, _ = sampling.run_sampler(objects, calib, m, SceneEventsConfig(), 120000, seed=4)
+    ev_quiet, st_quiet, _ = sampling.run_sampler(objects, calib, m, SceneEventsConfig(), 120000, seed=4, quiet=True)
     assert st_quiet["quiet_pixels"] > 0.02 * st_quiet["changed_pixels"]
     assert st_quiet["warped_pixels"] < st_all["warped_pixels"]
     assert len(ev_all) > 500 and np.array_equal(ev_all, ev_quiet)
