@@ -6,7 +6,8 @@ Run ``python -m evaluate.bench [--quick] [--out DIR]``. It prints a table and wr
   four arrays once (the memory-bandwidth floor), and as a multiple of real time for the paper's event-rate
   profiles;
 * LED synthesis: events/s of the generator's steps on the static scenario's analytic wall (LEDs, noise,
-  readout; no rendering or frames), as a multiple of real time, and with the generator's set-up included;
+  readout; no rendering or frames) on one core, as a multiple of real time, with the generator's set-up
+  included, and on all of numba's threads;
 * HDF5: write and windowed-read throughput of the sequence writer/reader against a plain h5py read of the
   same datasets (``--only io`` adds a real-layout file and Prophesee RAW EVT 3.0: write, decode, windowed
   read, against the ``evt3`` package's decoder when installed).
@@ -87,29 +88,45 @@ def print_decoder_rows(d: dict, width: int) -> None:
 def bench_synthesis(duration_s: float, repeat: int) -> dict:
     """LED synthesis on the analytic wall (no rendering, no frame camera): LEDs + noise + readout.
 
-    ``mev_s`` is the throughput of the synthesis steps; the generator's one-off set-up (mostly drawing the
+    ``mev_s`` is the throughput of the synthesis steps on one core (numba limited to one thread: the
+    sensor issue's figure); ``mev_s_all_threads`` the same with all of numba's threads (a window's LED
+    pixels run in parallel chunks, same bytes). The generator's one-off set-up (mostly drawing the
     fixed-pattern thresholds of all 0.92 M pixels, about 20-30 ms) is timed apart, ``mev_s_with_setup``
     includes it (what this benchmark reported before 2026-12-13).
     """
+    import numba
+
     from evlc_sim.generate import SequenceGenerator, resolve_config
 
     led_only = ["scene.backend=analytic"]
     SequenceGenerator(resolve_config("static", "high", 1200, 0.02, 1, overrides=led_only)).step()  # compile
+
+    def run(sens: str, threads: int) -> tuple[float, float, int]:
+        setup, steps, n = np.inf, np.inf, 0
+        numba.set_num_threads(threads)
+        try:
+            for _ in range(repeat):
+                t0 = time.perf_counter()
+                g = SequenceGenerator(resolve_config("static", sens, 1200, duration_s, 1, overrides=led_only))
+                t1 = time.perf_counter()
+                n = 0
+                while not g.done:
+                    n += len(g.step().events)
+                t2 = time.perf_counter()
+                setup, steps = min(setup, t1 - t0), min(steps, t2 - t1)
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        return setup, steps, n
+
     res = {}
     for sens in ("low", "high"):
-        setup, steps, n = np.inf, np.inf, 0
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            g = SequenceGenerator(resolve_config("static", sens, 1200, duration_s, 1, overrides=led_only))
-            t1 = time.perf_counter()
-            n = 0
-            while not g.done:
-                n += len(g.step().events)
-            t2 = time.perf_counter()
-            setup, steps = min(setup, t1 - t0), min(steps, t2 - t1)
+        setup, steps, n = run(sens, 1)
+        _, steps_all, _ = run(sens, numba.config.NUMBA_NUM_THREADS)
         rate = n / steps
         res[sens] = {"events": n, "setup_s": setup, "steps_s": steps, "sim_s_per_wall_s": duration_s / steps,
                      "mev_s": rate / 1e6, "mev_s_with_setup": n / (setup + steps) / 1e6,
+                     "threads": numba.config.NUMBA_NUM_THREADS, "steps_s_all_threads": steps_all,
+                     "mev_s_all_threads": n / steps_all / 1e6,
                      "x_real_time_busiest_profile": rate / (PROFILES_MEV_S["rotation-high (busiest)"] * 1e6)}
     return res
 
@@ -239,9 +256,10 @@ def main(argv: list[str] | None = None) -> int:
     }
     print_decoder_rows(results["decoder"], 44)
     for sens, s in results["synthesis"].items():
-        print(f"{'LED synthesis, static ' + sens:<44}{s['mev_s']:>10.2f} M/s  "
+        print(f"{'LED synthesis, static ' + sens + ', 1 core':<44}{s['mev_s']:>10.2f} M/s  "
               f"{s['sim_s_per_wall_s']:.2f} sim s / wall s; {s['x_real_time_busiest_profile']:.2f}x the 8 Mev/s profile; "
-              f"{s['mev_s_with_setup']:.2f} M/s with the {s['setup_s'] * 1e3:.0f} ms set-up")
+              f"{s['mev_s_with_setup']:.2f} M/s with the {s['setup_s'] * 1e3:.0f} ms set-up; "
+              f"{s['mev_s_all_threads']:.2f} M/s on {s['threads']} threads")
     h = results["hdf5"]
     print(f"{'HDF5 windowed read':<44}{h['read_windows_mev_s']:>10.1f} M/s  "
           f"plain h5py {h['plain_h5py_read_mev_s']:.1f} M/s, ratio {h['read_vs_plain_h5py']:.2f}")

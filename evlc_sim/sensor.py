@@ -195,9 +195,13 @@ class LedInput:
     led_ids: np.ndarray
 
 
-#: Chunks of a keyframe interval's scene pass (run in parallel; a constant, so that the events do not
-#: depend on the number of threads).
+#: Chunks of a parallel pixel pass (a keyframe interval's scene pass, a window's LED pixels): a constant,
+#: so that the events do not depend on the number of threads.
 _PASS_CHUNKS = 16
+
+#: A window with at least this many pixels to visit runs them in parallel chunks (fewer: one call, whose
+#: cost is below the parallel launch's).
+_PARALLEL_MIN_PIXELS = 256
 
 
 class SensorModel:
@@ -210,7 +214,9 @@ class SensorModel:
     Two ways to feed a rendered scene: full images at both ends of every :meth:`process` interval, or one
     keyframe interval at a time (:meth:`begin_scene_pair` with the changing pixels at their samples, then
     :meth:`process` without images for each of its sample intervals): the pixels no LED lights are then
-    computed pixel by pixel over the whole interval, in parallel chunks, with the same events.
+    computed pixel by pixel over the whole interval, in parallel chunks, with the same events. A window
+    with many pixels to visit (the LEDs' footprints) runs them in parallel chunks too; pixels are
+    independent and the chunks fixed, so the events never depend on the number of threads.
 
     Args:
         cfg: sensor configuration.
@@ -246,6 +252,8 @@ class SensorModel:
         empty = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.uint8), np.zeros(0, np.int32))
         self._pending = empty  # (t, pix, p, src) stamped at or after the last window end
         self._cap = 1 << 16
+        self._chunk_cap = 4096  # least events per parallel chunk before it goes on alone
+        self._parallel_min = _PARALLEL_MIN_PIXELS
         self._false = np.zeros(0, np.bool_)
         self._zi = np.zeros(0, np.int64)
         self._ar = np.zeros(0, np.int64)
@@ -300,34 +308,17 @@ class SensorModel:
             knot_e[:, 1] = knot_e[:, 0] if scene_lux_end is None else scene_end[pix]
         knot_t = np.array([t0_us, t1_us], dtype=np.float64)
         settled = np.zeros(len(pix), dtype=np.bool_)
-        # The pending events go first into the kernel's buffers, which are then sorted in place: no copies
-        # unless a window overflows them (then the filled parts are set aside and the buffers reused).
-        n0 = len(self._pending[0])
-        while self._cap < 2 * n0:
-            self._cap *= 4
-        bufs = self._buffers()
-        for b, q in zip(bufs, self._pending):
-            b[:n0] = q
-        start = 0
-        parts = []
-        while True:
-            n_out, start = kp.pixel_window_kernel(
-                pix, knot_e, self._arange(len(pix)), knot_t, self._use_all, self._zeros_i64(len(pix)), cptr, cled,
-                cw, inp.eptr, inp.et_us, inp.elev, inp.level0, inp.led_ids,
-                *self._kernel_state(), start, False, self._no_pending(len(pix)),
-                *bufs, n0, settled,
-            )
-            if start >= len(pix):
-                break
-            if n_out == n0:  # one pixel alone needs more room than the buffer has
-                self._cap *= 4
-                old = bufs
-                bufs = self._buffers()
-                for b, q in zip(bufs, old):
-                    b[:n0] = q[:n0]
-            else:
-                parts.append(tuple(b[:n_out].copy() for b in bufs))
-                n0 = 0
+        k = len(pix)
+        leds = (cptr, cled, cw, inp.eptr, inp.et_us, inp.elev, inp.level0, inp.led_ids)
+        if k >= self._parallel_min:
+            # Parallel chunks in pixel order after the pending events: the same sequence as one call.
+            parts = [self._pending] + self._run_chunks(
+                pix, knot_e, self._arange(k), knot_t, self._use_all, self._zeros_i64(k), leds, False,
+                self._no_pending(k), settled)
+            n_out = 0
+            bufs = None
+        else:
+            parts, bufs, n_out = self._run_with_pending(pix, knot_e, knot_t, leds, settled)
         self._live = pix[~settled]
         tail = []
         if len(self._queue[0]):
@@ -337,8 +328,9 @@ class SensorModel:
             if n_due:
                 tail.append(tuple(a[:n_due] for a in q))
                 self._queue = tuple(a[n_due:] for a in q)
-        if parts or tail:
+        if bufs is not None and (parts or tail):
             parts.append(tuple(b[:n_out] for b in bufs))
+        if bufs is None or parts or tail:
             t, pxl, pol, src = (np.concatenate([q[f] for q in parts + tail]) for f in range(4))
         else:
             t, pxl, pol, src = (b[:n_out] for b in bufs)
@@ -349,6 +341,86 @@ class SensorModel:
         cut = kp.emit_sorted(t, pxl, pol, src, int(math.ceil(t1_us)), self.cfg.width, ev, src_out, *pend)
         self._pending = tuple(a[: n - cut] for a in pend)
         return ev[:cut], src_out[:cut]
+
+    def _run_with_pending(self, pix: np.ndarray, knot_e: np.ndarray, knot_t: np.ndarray, leds: tuple,
+                          settled: np.ndarray) -> tuple[list, tuple, int]:
+        """One kernel call over ``pix`` (one interval) writing after the pending events in the shared buffers.
+
+        The pending events go first into the kernel's buffers, which are then sorted in place: no copies
+        unless the window overflows them (then the filled parts are set aside and the buffers reused).
+
+        Returns:
+            ``(parts, bufs, n_out)``: event parts set aside, and the buffers holding the last ``n_out``.
+        """
+        n0 = len(self._pending[0])
+        while self._cap < 2 * n0:
+            self._cap *= 4
+        bufs = self._buffers()
+        for b, q in zip(bufs, self._pending):
+            b[:n0] = q
+        start = 0
+        parts = []
+        k = len(pix)
+        while True:
+            n_out, start = kp.pixel_window_kernel(
+                pix, knot_e, self._arange(k), knot_t, self._use_all, self._zeros_i64(k), *leds,
+                *self._kernel_state(), start, False, self._no_pending(k), *bufs, n0, settled,
+            )
+            if start >= k:
+                return parts, bufs, n_out
+            if n_out == n0:  # one pixel alone needs more room than the buffer has
+                self._cap *= 4
+                old = bufs
+                bufs = self._buffers()
+                for b, q in zip(bufs, old):
+                    b[:n0] = q[:n0]
+            else:
+                parts.append(tuple(b[:n_out].copy() for b in bufs))
+                n0 = 0
+
+    def _run_chunks(self, px: np.ndarray, knots: np.ndarray, krow: np.ndarray, knot_t: np.ndarray,
+                    use: np.ndarray, pats: np.ndarray, leds: tuple, band_skip: bool, pending0: np.ndarray,
+                    settled: np.ndarray) -> list:
+        """The pixel kernel over ``px`` in :data:`_PASS_CHUNKS` fixed chunks, in parallel.
+
+        Args:
+            px, knots, krow, knot_t, use, pats: the kernel's pixels and knots (see
+                :func:`evlc_sim.kernels.pixel.pixel_window_kernel`).
+            leds: ``(cptr, cled, cw, eptr, et, elev, level0, led_ids)``, the LEDs' CSR and edges.
+            band_skip, pending0: the kernel's visit-band skipping and pending flags.
+            settled: (K,) bool output, as the kernel's.
+
+        Returns:
+            The events as ``(t, pix, p, src)`` parts, in pixel order (the order of one call over ``px``).
+        """
+        cptr = leds[0]
+        n_chunks = _PASS_CHUNKS
+        bounds = np.linspace(0, len(px), n_chunks + 1).astype(np.int64)
+        cap_per = max(self._chunk_cap, 2 * int(np.diff(bounds).max(initial=0)))
+        out = (np.empty(n_chunks * cap_per, np.int64), np.empty(n_chunks * cap_per, np.int64),
+               np.empty(n_chunks * cap_per, np.uint8), np.empty(n_chunks * cap_per, np.int32))
+        n_out_c = np.zeros(n_chunks, np.int64)
+        next_c = np.zeros(n_chunks, np.int64)
+        state = self._kernel_state()
+        kp.pixel_window_chunks(bounds, px, knots, krow, knot_t, use, pats, *leds, *state, band_skip, pending0,
+                               *out, cap_per, settled, n_out_c, next_c)
+        parts = []
+        for c in range(n_chunks):
+            o = c * cap_per
+            parts.append(tuple(a[o:o + n_out_c[c]] for a in out))
+            start, end = int(next_c[c]), int(bounds[c + 1])
+            while start < end:  # the chunk's slice filled: go on alone with the shared buffers
+                out_t, out_pix, out_p, out_src = self._buffers()
+                sl = slice(start, end)
+                n_out, nxt = kp.pixel_window_kernel(
+                    px[sl], knots, krow[sl], knot_t, use, pats[sl], cptr[start:end + 1], *leds[1:], *state,
+                    0, band_skip, pending0[sl], out_t, out_pix, out_p, out_src, 0, settled[sl])
+                parts.append((out_t[:n_out].copy(), out_pix[:n_out].copy(), out_p[:n_out].copy(),
+                              out_src[:n_out].copy()))
+                if nxt == 0 and n_out == 0:  # one pixel alone needs more room than the buffer has
+                    self._cap *= 4
+                start += nxt
+        return parts
 
     def _pending_buffers(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Two alternating sets of pending-event arrays of at least ``n`` entries (the set written now must
@@ -550,39 +622,10 @@ class SensorModel:
         use = np.concatenate([use, ends])
         pats = np.concatenate([pat[rows], np.full(len(extra), len(use) - 1, np.int64)])
         settled = np.zeros(len(px), np.bool_)
-        z = np.zeros(len(px) + 1, np.int64)
-        ze = np.zeros(0, np.int64)
-        knot_t = np.asarray(t_us, np.float64)
-        no_led = (ze, np.zeros(0), np.zeros(1, np.int64), np.zeros(0), np.zeros(0, np.uint8),
-                  np.zeros(0, np.uint8), np.zeros(0, np.int32))
-        state = self._kernel_state()
-        # Fixed chunks (not one per thread: the events must not depend on the machine), in parallel.
-        n_chunks = _PASS_CHUNKS
-        bounds = np.linspace(0, len(px), n_chunks + 1).astype(np.int64)
-        cap_per = max(4096, 2 * int(np.diff(bounds).max(initial=0)))
-        out = (np.empty(n_chunks * cap_per, np.int64), np.empty(n_chunks * cap_per, np.int64),
-               np.empty(n_chunks * cap_per, np.uint8), np.empty(n_chunks * cap_per, np.int32))
-        n_out_c = np.zeros(n_chunks, np.int64)
-        next_c = np.zeros(n_chunks, np.int64)
-        kp.pixel_window_chunks(bounds, px, knots, krow, knot_t, use, pats, z, *no_led, *state, True, pending0,
-                               *out, cap_per, settled, n_out_c, next_c)
-        parts = [self._queue]
-        for c in range(n_chunks):
-            o = c * cap_per
-            parts.append(tuple(a[o:o + n_out_c[c]] for a in out))
-            start = int(next_c[c])
-            while start < bounds[c + 1]:  # the chunk's slice filled: go on alone with the shared buffers
-                out_t, out_pix, out_p, out_src = self._buffers()
-                sl = slice(start, int(bounds[c + 1]))
-                n_out, nxt = kp.pixel_window_kernel(
-                    px[sl], knots, krow[sl], knot_t, use, pats[sl], z[start:int(bounds[c + 1]) + 1], *no_led,
-                    *state,
-                    0, True, pending0[sl], out_t, out_pix, out_p, out_src, 0, settled[sl])
-                parts.append((out_t[:n_out].copy(), out_pix[:n_out].copy(), out_p[:n_out].copy(),
-                              out_src[:n_out].copy()))
-                if nxt == 0 and n_out == 0:  # one pixel alone needs more room than the buffer has
-                    self._cap *= 4
-                start += nxt
+        no_led = (np.zeros(len(px) + 1, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(1, np.int64),
+                  np.zeros(0), np.zeros(0, np.uint8), np.zeros(0, np.uint8), np.zeros(0, np.int32))
+        parts = [self._queue] + self._run_chunks(px, knots, krow, np.asarray(t_us, np.float64), use, pats, no_led,
+                                                 True, pending0, settled)
         q = tuple(np.concatenate([q[f] for q in parts]) for f in range(4))
         order = np.argsort(q[0], kind="stable")  # by stamp (process() releases prefixes)
         self._queue = tuple(a[order] for a in q)

@@ -221,10 +221,14 @@ def test_emit_sorted_matches_reference(n, t_span, n_pix, seed):
 
 
 def test_small_output_buffers_give_the_same_events():
-    """A window that overflows the kernel's buffers (set aside, grown, pending events kept first) changes nothing."""
+    """A window that overflows the kernel's buffers (set aside, grown, pending events kept first) changes
+    nothing, in one call over the window's pixels or in parallel chunks (whose slices fill and go on alone)."""
     outs = []
-    for cap in (1 << 16, 4, 64):
+    for cap, chunk_cap, parallel in ((1 << 16, 4096, False), (4, 4096, False), (64, 4096, False),
+                                     (1 << 16, 4096, True), (4, 1, True), (64, 1, True)):
         g = SequenceGenerator(resolve_config("static", "high", 1200, 0.03, 1, overrides=["scene.backend=analytic"]))
         g.sensor._cap = cap
+        g.sensor._chunk_cap = chunk_cap
+        g.sensor._parallel_min = 1 if parallel else 10**9
         outs.append(np.concatenate([g.step(g.t_us + 7000).events for _ in range(5)]).tobytes())
-    assert len(outs[0]) > 0 and outs[1] == outs[0] and outs[2] == outs[0]
+    assert len(outs[0]) > 0 and all(o == outs[0] for o in outs[1:])
