@@ -475,8 +475,7 @@ class SceneSampler:
         t_us = np.array([ka.t_us, *times], dtype=np.int64)
         n = len(times)
         lux = np.empty((len(pix), n + 1), dtype=np.float64)
-        lux[:, 0] = self.view0[pix]
-        lux[:, n] = kb.lux[pix]
+        kw.sample_ends(pix, self.view0, kb.lux, lux)
         use, pat = self._patterns(ka, kb, pix, t_us)
         if self.quiet is not None and cfg.intermediate == "warp" and n > 1 and len(pix):
             # Pixels that provably cannot fire over the interval need no samples: their ends only.
@@ -552,12 +551,10 @@ class SceneSampler:
         both renders over a square of that radius (plus 10 % for the lens and 2 px for the lookups) bound it.
         """
         r = self._range_radius(ka, kb.t_us - ka.t_us)
-        lo = hi = None
-        for k in (ka, kb):
-            mn, mx = self._range_filters(k, r)
-            lo = mn[pix] if lo is None else np.minimum(lo, mn[pix])
-            hi = mx[pix] if hi is None else np.maximum(hi, mx[pix])
-        return lo.astype(np.float64) * self.scale, hi.astype(np.float64) * self.scale
+        (mn_a, mx_a), (mn_b, mx_b) = self._range_filters(ka, r), self._range_filters(kb, r)
+        lo, hi = np.empty(len(pix)), np.empty(len(pix))
+        kw.value_range(pix, mn_a, mx_a, mn_b, mx_b, self.scale, lo, hi)
+        return lo, hi
 
     def _warp_samples(self, ka: _Keyframe, kb: _Keyframe, pix: np.ndarray, t_us: np.ndarray,
                       alphas: np.ndarray, use: np.ndarray, pat: np.ndarray, out: np.ndarray) -> None:
@@ -569,8 +566,7 @@ class SceneSampler:
         idle = np.flatnonzero(~needs)
         if len(idle):
             a = alphas[1:-1]
-            f = (a - alphas[0]) / (alphas[-1] - alphas[0])
-            out[idle, 1:-1] = out[idle, :1] + (out[idle, -1:] - out[idle, :1]) * f
+            kw.linear_fill(out, idle, (a - alphas[0]) / (alphas[-1] - alphas[0]))
         at_edge = self._depth_edge_band(ka, kb).ravel()[pix]
         rows_s, rows_e = np.flatnonzero(~at_edge & needs), np.flatnonzero(at_edge & needs)
         smooth, edge = pix[rows_s], pix[rows_e]
@@ -626,10 +622,9 @@ class SceneSampler:
         ``g = (fx (x v_z - v_x), fy (y v_z - v_y))``. Where the two sides move alike (rotation, distant
         background) a surface slides under nothing, the keyframe correspondences stay right and the band
         is one pixel; elsewhere a jump pixel is dilated by its relative displacement over the keyframe
-        interval (times ``flow_safety``) plus one pixel.
+        interval (times ``flow_safety``) plus one pixel (the union of the squares in one pass,
+        :func:`evlc_sim.kernels.warp.square_union`).
         """
-        import cv2
-
         dt_s = (kb.t_us - ka.t_us) * 1e-6
         idx = []
         rad = []
@@ -638,15 +633,11 @@ class SceneSampler:
             idx.append(pix)
             rad.append(np.ceil(rate * dt_s * self.cfg.flow_safety).astype(np.int64) + 1)
         pix, r_all = np.concatenate(idx), np.concatenate(rad)
-        # Radii rounded up to classes 25 % apart beyond 6 px (one dilation per class).
+        # Radii rounded up to classes 25 % apart beyond 6 px (the band of the former dilation per class).
         r_all = np.where(r_all <= 6, r_all, np.ceil(6 * 1.25 ** np.ceil(np.log(r_all / 6) / np.log(1.25) - 1e-9)))
-        r_all = r_all.astype(np.int64)
-        band = np.zeros((self.H, self.W), np.uint8)
-        for r in np.unique(r_all).tolist():
-            seed = np.zeros(self.H * self.W, np.uint8)
-            seed[pix[r_all == r]] = 1
-            band |= cv2.dilate(seed.reshape(self.H, self.W), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
-        return band.astype(bool)
+        band = np.empty(self.H * self.W, np.uint8)
+        kw.square_union(pix, r_all.astype(np.int64), self.W, self.H, band)
+        return band.view(np.bool_).reshape(self.H, self.W)
 
     def _jump_rates(self, k: _Keyframe) -> tuple[np.ndarray, np.ndarray]:
         """Depth-jump pixels of a keyframe (flat, int64) and their relative image speed (px/s), once."""

@@ -8,7 +8,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from evlc_sim.kernels.warp import correspondences, interpolate_samples, warp_pixels
+from evlc_sim.kernels.warp import (
+    correspondences,
+    interpolate_samples,
+    linear_fill,
+    sample_ends,
+    square_union,
+    value_range,
+    warp_pixels,
+)
 
 W, H, F, Z0, SHIFT_M = 48, 32, 40.0, 2.0, 0.25
 CX, CY = (W - 1) / 2, (H - 1) / 2
@@ -112,3 +120,46 @@ def test_backward_warp_matches_the_plane_at_the_sample_pose():
     assert nf == len(alphas) - 2
     a = alphas[1:-1]
     np.testing.assert_allclose(out1[0, 1:-1], (1 - a) * val_a[one[0]] + a * val_b[one[0]], rtol=1e-15)
+
+
+def test_square_union_is_the_union_of_dilations():
+    import cv2
+
+    rng = np.random.default_rng(4)
+    w, h = 37, 23
+    centres = np.concatenate([rng.integers(0, w * h, 40), [0, w - 1, w * h - 1, (h - 1) * w]]).astype(np.int64)
+    radii = np.concatenate([rng.integers(0, 9, 40), [3, 0, 12, 30]]).astype(np.int64)
+    expect = np.zeros((h, w), np.uint8)
+    for r in np.unique(radii).tolist():  # the NumPy / OpenCV reference: one dilation per radius
+        seed = np.zeros(w * h, np.uint8)
+        seed[centres[radii == r]] = 1
+        expect |= cv2.dilate(seed.reshape(h, w), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
+    out = np.full(w * h, 7, np.uint8)
+    square_union(centres, radii, w, h, out)
+    np.testing.assert_array_equal(out.reshape(h, w), expect)
+    square_union(centres[:0], radii[:0], w, h, out)
+    assert not out.any()
+
+
+def test_sample_matrix_helpers_match_numpy():
+    rng = np.random.default_rng(5)
+    first, last = rng.random(200), rng.random(200)
+    pix = np.sort(rng.choice(200, 50, replace=False)).astype(np.int64)
+    out = np.full((len(pix), 6), np.nan)
+    sample_ends(pix, first, last, out)
+    np.testing.assert_array_equal(out[:, 0], first[pix])
+    np.testing.assert_array_equal(out[:, -1], last[pix])
+    alphas = np.array([0.0, 0.1, 0.35, 0.5, 0.9, 1.0])
+    rows = np.flatnonzero(rng.random(len(pix)) < 0.5).astype(np.int64)
+    f = (alphas[1:-1] - alphas[0]) / (alphas[-1] - alphas[0])
+    expect = out.copy()
+    expect[rows, 1:-1] = expect[rows, :1] + (expect[rows, -1:] - expect[rows, :1]) * f
+    linear_fill(out, rows, f)
+    np.testing.assert_array_equal(out, expect)  # bit for bit: the same operations
+    lo_a, hi_a, lo_b, hi_b = (rng.random(200).astype(np.float32) for _ in range(4))
+    lo_a[pix[3]] = np.nan
+    hi_b[pix[4]] = np.nan
+    lo, hi = np.empty(len(pix)), np.empty(len(pix))
+    value_range(pix, lo_a, hi_a, lo_b, hi_b, 1200.0, lo, hi)
+    np.testing.assert_array_equal(lo, np.minimum(lo_a[pix], lo_b[pix]).astype(np.float64) * 1200.0)
+    np.testing.assert_array_equal(hi, np.maximum(hi_a[pix], hi_b[pix]).astype(np.float64) * 1200.0)

@@ -291,3 +291,79 @@ def warp_pixels(pix, rows, rays, W, H, fx, fy, cx, cy, dist,
                 out[r, j] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
         fill_gaps(out, r, u, alphas)
     return n_fallback
+
+
+@njit
+def square_union(centres, radii, W, H, out):
+    """``out[i] = 1`` where pixel ``i`` lies within the square of radius ``radii[k]`` of any ``centres[k]``.
+
+    The union of the dilations of each centre by a ``(2 r + 1)``-square, clipped to the image (what
+    ``cv2.dilate`` of a seed image per radius does, OR-ed over the radii), in one pass: every square adds
+    +1 / -1 at its row ends (a difference array per row) and a running sum over each row marks the pixels.
+
+    Args:
+        centres: (N,) int64 flat pixel indices; radii: (N,) int64 their radii (>= 0).
+        W, H: image size.
+        out: (H*W,) uint8 (every entry written).
+    """
+    diff = np.zeros((H, W + 1), np.int32)
+    for k in range(centres.shape[0]):
+        p = centres[k]
+        r = radii[k]
+        y = p // W
+        x = p - y * W
+        x0 = max(x - r, 0)
+        x1 = min(x + r, W - 1)
+        for yy in range(max(y - r, 0), min(y + r, H - 1) + 1):
+            diff[yy, x0] += 1
+            diff[yy, x1 + 1] -= 1
+    for yy in range(H):
+        c = 0
+        base = yy * W
+        for xx in range(W):
+            c += diff[yy, xx]
+            out[base + xx] = 1 if c > 0 else 0
+
+
+@njit
+def sample_ends(pix, first, last, out):
+    """The end columns of a sample matrix: ``out[k, 0] = first[pix[k]]``, ``out[k, -1] = last[pix[k]]``."""
+    n = out.shape[1] - 1
+    for k in range(pix.shape[0]):
+        i = pix[k]
+        out[k, 0] = first[i]
+        out[k, n] = last[i]
+
+
+@njit
+def linear_fill(out, rows, f):
+    """``out[r, 1:-1] = out[r, 0] + (out[r, -1] - out[r, 0]) * f`` for every listed row ``r``.
+
+    Args:
+        out: (R, n + 1) float64 sample values, end columns filled; rows: (K,) int64; f: (n - 1,) float64.
+    """
+    n = out.shape[1] - 1
+    for k in range(rows.shape[0]):
+        r = rows[k]
+        v0 = out[r, 0]
+        d = out[r, n] - v0
+        for j in range(1, n):
+            out[r, j] = v0 + d * f[j - 1]
+
+
+@njit
+def value_range(pix, lo_a, hi_a, lo_b, hi_b, scale, lo, hi):
+    """``lo[k] = min(lo_a, lo_b)[pix[k]] * scale`` and ``hi[k] = max(hi_a, hi_b)[pix[k]] * scale`` (float64).
+
+    The minimum and maximum are taken in the inputs' dtype (NaN wins, as in ``np.minimum``), then widened.
+    """
+    for k in range(pix.shape[0]):
+        i = pix[k]
+        a = lo_a[i]
+        b = lo_b[i]
+        m = a if (a <= b or math.isnan(a)) else b
+        lo[k] = np.float64(m) * scale
+        a = hi_a[i]
+        b = hi_b[i]
+        m = a if (a >= b or math.isnan(a)) else b
+        hi[k] = np.float64(m) * scale
