@@ -184,8 +184,8 @@ def interpolate_samples(pix, rows, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alp
     return n_fallback
 
 
-@njit
-def _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val, dep, T_kt, T_tk, n_iter, max_err_px, z0):
+@njit(inline="always")
+def _warp_one(i, x, y, W, H, fx, fy, cx, cy, dist, val, dep, T_kt, T_tk, j, n_iter, max_err_px, z0):
     """Backward warp of flat target pixel ``i`` from one keyframe; ``(value, depth at t, accepted)``.
 
     Fixed point on the target-frame depth ``z`` of the surface seen at ``i``: ``X_t = z ray(i)`` goes to the
@@ -193,35 +193,47 @@ def _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val, dep, T_kt, T_tk, n_iter,
     is the next ``z``. It starts from ``z0`` when finite (the pixel's solution at the previous sample), else
     from the keyframe depth at ``i``. Accepted when the final surface point reprojects within
     ``max_err_px`` of ``i``.
+
+    ``(x, y)`` is the pixel's ray and ``T_kt[j]``, ``T_tk[j]`` the sample's transforms (indexed here, not
+    sliced: no array views per sample). Inlined into :func:`warp_pixels`; the products of the transform
+    with the ray and the first two rows of the way back are formed once (the same operations, so the same
+    values, as evaluating every iteration in full).
     """
-    x = rays[i, 0]
-    y = rays[i, 1]
     z = z0 if np.isfinite(z0) else dep[i]
     if not np.isfinite(z):
         return 0.0, np.inf, False
+    a00 = T_kt[j, 0, 0] * x
+    a01 = T_kt[j, 0, 1] * y
+    a10 = T_kt[j, 1, 0] * x
+    a11 = T_kt[j, 1, 1] * y
+    a20 = T_kt[j, 2, 0] * x
+    a21 = T_kt[j, 2, 1] * y
     u = np.nan
     v = np.nan
-    Y0 = 0.0
-    Y1 = 0.0
+    K0 = 0.0
+    K1 = 0.0
+    K2 = 0.0
+    s = 0.0
     Y2 = 1.0
     for _ in range(n_iter):
-        K0 = T_kt[0, 0] * x * z + T_kt[0, 1] * y * z + T_kt[0, 2] * z + T_kt[0, 3]
-        K1 = T_kt[1, 0] * x * z + T_kt[1, 1] * y * z + T_kt[1, 2] * z + T_kt[1, 3]
-        K2 = T_kt[2, 0] * x * z + T_kt[2, 1] * y * z + T_kt[2, 2] * z + T_kt[2, 3]
+        K0 = a00 * z + a01 * z + T_kt[j, 0, 2] * z + T_kt[j, 0, 3]
+        K1 = a10 * z + a11 * z + T_kt[j, 1, 2] * z + T_kt[j, 1, 3]
+        K2 = a20 * z + a21 * z + T_kt[j, 2, 2] * z + T_kt[j, 2, 3]
         u, v = _project(K0, K1, K2, fx, fy, cx, cy, dist)
         if not (u >= -0.5 and u <= W - 0.5 and v >= -0.5 and v <= H - 0.5):
             return 0.0, np.inf, False
-        j = min(max(int(u + 0.5), 0), W - 1) + W * min(max(int(v + 0.5), 0), H - 1)
-        zk = dep[j]
+        jk = min(max(int(u + 0.5), 0), W - 1) + W * min(max(int(v + 0.5), 0), H - 1)
+        zk = dep[jk]
         if not np.isfinite(zk):
             return 0.0, np.inf, False
         s = zk / K2
-        Y0 = T_tk[0, 0] * K0 * s + T_tk[0, 1] * K1 * s + T_tk[0, 2] * K2 * s + T_tk[0, 3]
-        Y1 = T_tk[1, 0] * K0 * s + T_tk[1, 1] * K1 * s + T_tk[1, 2] * K2 * s + T_tk[1, 3]
-        Y2 = T_tk[2, 0] * K0 * s + T_tk[2, 1] * K1 * s + T_tk[2, 2] * K2 * s + T_tk[2, 3]
+        Y2 = T_tk[j, 2, 0] * K0 * s + T_tk[j, 2, 1] * K1 * s + T_tk[j, 2, 2] * K2 * s + T_tk[j, 2, 3]
         if Y2 <= 1e-9:
             return 0.0, np.inf, False
         z = Y2
+    # The rest of the final surface point (only its depth steers the iterations).
+    Y0 = T_tk[j, 0, 0] * K0 * s + T_tk[j, 0, 1] * K1 * s + T_tk[j, 0, 2] * K2 * s + T_tk[j, 0, 3]
+    Y1 = T_tk[j, 1, 0] * K0 * s + T_tk[j, 1, 1] * K1 * s + T_tk[j, 1, 2] * K2 * s + T_tk[j, 1, 3]
     ex = fx * (Y0 / Y2 - x)
     ey = fy * (Y1 / Y2 - y)
     if ex * ex + ey * ey > max_err_px * max_err_px:
@@ -260,20 +272,22 @@ def warp_pixels(pix, rows, rays, W, H, fx, fy, cx, cy, dist,
     for k in numba.prange(len(pix)):
         i = pix[k]
         r = rows[k]
-        u = use[pat[k]]
+        p = pat[k]
+        x = rays[i, 0]
+        y = rays[i, 1]
         za = np.inf
         zb = np.inf
         for j in range(1, n):
-            if not u[j]:
+            if not use[p, j]:
                 continue
             alpha = alphas[j]
             # After the first sample the search starts from the previous sample's surface (a few tenths of a
             # pixel away): one iteration less.
             it_a = n_iter if not np.isfinite(za) else max(1, n_iter - 1)
             it_b = n_iter if not np.isfinite(zb) else max(1, n_iter - 1)
-            va, za, oka = _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val_a, dep_a, T_at[j], T_ta[j], it_a,
+            va, za, oka = _warp_one(i, x, y, W, H, fx, fy, cx, cy, dist, val_a, dep_a, T_at, T_ta, j, it_a,
                                     max_err_px, za)
-            vb, zb, okb = _warp_one(i, rays, W, H, fx, fy, cx, cy, dist, val_b, dep_b, T_bt[j], T_tb[j], it_b,
+            vb, zb, okb = _warp_one(i, x, y, W, H, fx, fy, cx, cy, dist, val_b, dep_b, T_bt, T_tb, j, it_b,
                                     max_err_px, zb)
             if oka and okb:
                 if za < zb * (1.0 - depth_tol):  # B's surface is hidden behind A's at t
@@ -289,7 +303,7 @@ def warp_pixels(pix, rows, rays, W, H, fx, fy, cx, cy, dist,
             else:
                 n_fallback += 1
                 out[r, j] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
-        fill_gaps(out, r, u, alphas)
+        fill_gaps(out, r, use[p], alphas)
     return n_fallback
 
 
