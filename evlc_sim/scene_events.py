@@ -38,7 +38,8 @@ interval (they step to the render later, once their difference reaches ``change_
   surface and its flow change, are backward-warped with depth from both keyframes to the sample's camera
   pose at each of their samples (:func:`evlc_sim.kernels.warp.warp_pixels`: a fixed-point search for the
   visible surface, warm-started from the previous sample, the nearer surface winning where the two
-  keyframes disagree). Both kernels run pixel by pixel over all the pixel's samples, in parallel.
+  keyframes disagree). Both kernels run pixel by pixel over all the pixel's samples (the backward warp in
+  parallel).
 * ``"render"``: every sample is rendered (exact, slow: the brute-force reference).
 * ``"interpolate"``: samples are the log-linear blend of the two keyframes (what the sensor would do with
   keyframes alone; cheapest, its timing error grows with ``keyframe_px``).

@@ -14,6 +14,11 @@ time ``t`` was at ``p + alpha (q_A - p)`` in A and will be at ``p + (1 - alpha) 
 is the time blend ``(1 - alpha) A(.) + alpha B(.)`` of the bilinear samples over the accepted
 correspondences, so a region hidden in one keyframe (disocclusion) takes its value from the other; with
 neither accepted the pixel keeps the time blend of the two keyframes at ``p``.
+
+Threads: :func:`warp_pixels` (tens of milliseconds per keyframe interval at 1280x720) runs in parallel; the
+shorter kernels (a few milliseconds: the changed mask, the correspondences, the interpolated samples) run
+serially: beside the generator's renderer and frame-camera threads on a 2-core machine, waking a worker
+for them costs more than it saves (measured in-process: 2-4x their serial time).
 """
 
 from __future__ import annotations
@@ -60,7 +65,7 @@ def _bilinear(img, W, H, u, v):
     return (1 - ay) * ((1 - ax) * a + ax * b) + ay * ((1 - ax) * c + ax * d)
 
 
-@njit(parallel=True)
+@njit
 def changed_mask(a, b, eps, ratio, out):
     """``out[i] = 1`` where ``(a[i] + eps) / (b[i] + eps)`` lies outside ``[1 / ratio, ratio]``, else 0.
 
@@ -68,13 +73,13 @@ def changed_mask(a, b, eps, ratio, out):
         a, b: (N,) float64 images (lux); eps: offset (lux); ratio: ``exp`` of the log threshold.
         out: (N,) uint8.
     """
-    for i in numba.prange(a.shape[0]):
+    for i in range(a.shape[0]):
         x = a[i] + eps
         y = b[i] + eps
         out[i] = 1 if (x > y * ratio or y > x * ratio) else 0
 
 
-@njit(parallel=True)
+@njit
 def correspondences(pix, rays, W, H, fx, fy, cx, cy, dist, dep_src, T_dst_src, dep_dst, tol_m, tol_frac,
                     out_q, out_ok):
     """Where the surfaces seen at listed pixels of a source keyframe lie in a destination keyframe.
@@ -90,7 +95,7 @@ def correspondences(pix, rays, W, H, fx, fy, cx, cy, dist, dep_src, T_dst_src, d
         out_q: (K, 2) float64 destination pixel coordinates (written for every pixel).
         out_ok: (K,) bool accepted.
     """
-    for k in numba.prange(len(pix)):
+    for k in range(len(pix)):
         i = pix[k]
         out_q[k, 0] = i % W
         out_q[k, 1] = i // W
@@ -133,7 +138,7 @@ def fill_gaps(out, r, use_row, alphas):
         last = j
 
 
-@njit(parallel=True)
+@njit
 def interpolate_samples(pix, rows, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alphas, use, pat, out):
     """Values at the sample times of the listed pixels from the keyframe correspondences (module docstring).
 
@@ -153,7 +158,7 @@ def interpolate_samples(pix, rows, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alp
     """
     n_fallback = 0
     n = alphas.shape[0] - 1
-    for k in numba.prange(len(pix)):
+    for k in range(len(pix)):
         i = pix[k]
         r = rows[k]
         u = use[pat[k]]
@@ -381,3 +386,4 @@ def value_range(pix, lo_a, hi_a, lo_b, hi_b, scale, lo, hi):
         b = hi_b[i]
         m = a if (a >= b or math.isnan(a)) else b
         hi[k] = np.float64(m) * scale
+
