@@ -355,9 +355,8 @@ class SceneSampler:
         if self.pair is None or self._j == len(self.pair.t_us) - 1:
             old = self.pair
             if old is not None:  # the views (and both image buffers) move to the keyframe
-                end = old.lux[:, -1]
                 for a in (self.view0, self._scratch) + ((self._prev, self._view) if self.images else ()):
-                    a[old.pix] = end
+                    kw.scatter_column(a, old.pix, old.lux, old.lux.shape[1] - 1)
             self._next_pair()
         pair = self.pair
         assert pair is not None
@@ -368,7 +367,7 @@ class SceneSampler:
         if not self.images:
             return self.t_us, None
         dst = self._prev
-        dst[pair.pix] = pair.lux[:, j]
+        kw.scatter_column(dst, pair.pix, pair.lux, j)
         self._prev, self._view = self._view, dst
         self.lux = dst
         return self.t_us, dst
@@ -381,12 +380,11 @@ class SceneSampler:
         """
         pair = self.pair
         assert pair is not None
-        cols = np.ascontiguousarray(pair.lux.T)  # one transpose: each column then reads contiguously
         for j in range(len(pair.t_us) - 1):
             if j > 0:
-                self._scratch[pair.pix] = cols[j]
+                kw.scatter_column(self._scratch, pair.pix, pair.lux, j)
             yield int(pair.t_us[j]), self._scratch
-        self._scratch[pair.pix] = cols[0]
+        kw.scatter_column(self._scratch, pair.pix, pair.lux, 0)
 
     @property
     def keyframe_lux(self) -> np.ndarray:

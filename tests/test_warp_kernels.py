@@ -13,6 +13,7 @@ from evlc_sim.kernels.warp import (
     interpolate_samples,
     linear_fill,
     sample_ends,
+    scatter_column,
     square_union,
     value_range,
     warp_pixels,
@@ -163,3 +164,7 @@ def test_sample_matrix_helpers_match_numpy():
     value_range(pix, lo_a, hi_a, lo_b, hi_b, 1200.0, lo, hi)
     np.testing.assert_array_equal(lo, np.minimum(lo_a[pix], lo_b[pix]).astype(np.float64) * 1200.0)
     np.testing.assert_array_equal(hi, np.maximum(hi_a[pix], hi_b[pix]).astype(np.float64) * 1200.0)
+    img, expect_img = first.copy(), first.copy()
+    expect_img[pix] = out[:, 2]
+    scatter_column(img, pix, out, 2)
+    np.testing.assert_array_equal(img, expect_img)
