@@ -211,3 +211,21 @@ def test_noise_ground_truth_matches_the_written_sequence(static_sequence):
     assert all(counts.get(p, 0) == h["events"] for p, h in hot.items())
     bg = src == SOURCE_NOISE
     assert int(bg.sum()) == gt["background_events_on"] + gt["background_events_off"] > 0
+
+
+def test_tile_extrema_match_numpy():
+    """The tile extrema kernel against NumPy's per-tile minimum and maximum (edge tiles cut, NaN skipped)."""
+    rng = np.random.default_rng(2)
+    w, h, tile = 50, 37, 16
+    e = rng.random(w * h) * 100.0
+    e[::97] = 0.0
+    e[11] = np.nan
+    tx, ty = -(-w // tile), -(-h // tile)
+    emin, emax = np.empty(tx * ty), np.empty(tx * ty)
+    kn.tile_extrema(e, w, h, tile, emin, emax)
+    img = e.reshape(h, w)
+    for ty_ in range(ty):
+        for tx_ in range(tx):
+            block = img[ty_ * tile:(ty_ + 1) * tile, tx_ * tile:(tx_ + 1) * tile]
+            assert emin[ty_ * tx + tx_] == np.nanmin(block)
+            assert emax[ty_ * tx + tx_] == np.nanmax(block)

@@ -99,16 +99,25 @@ def tile_extrema(e_lux, width, height, tile, emin, emax):
     tx = (width + tile - 1) // tile
     emin[:] = np.inf
     emax[:] = -np.inf
+    # Tile by tile along each row, the extrema kept in registers (no division or tile store per pixel);
+    # the same comparisons in the same order as pixel by pixel, so the same values (NaN skipped).
     for y in range(height):
         row = (y // tile) * tx
         base = y * width
-        for x in range(width):
-            e = e_lux[base + x]
-            g = row + x // tile
-            if e < emin[g]:
-                emin[g] = e
-            if e > emax[g]:
-                emax[g] = e
+        for c in range(tx):
+            lo = np.inf
+            hi = -np.inf
+            for x in range(c * tile, min(c * tile + tile, width)):
+                e = e_lux[base + x]
+                if e < lo:
+                    lo = e
+                if e > hi:
+                    hi = e
+            g = row + c
+            if lo < emin[g]:
+                emin[g] = lo
+            if hi > emax[g]:
+                emax[g] = hi
 
 
 @njit
