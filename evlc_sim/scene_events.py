@@ -153,14 +153,16 @@ def _grid_flow(depth_m: np.ndarray, twist_cam: np.ndarray, calib: CameraCalibrat
     H, W = depth_m.shape
     g = max(1, min(g, H, W))
     Hc, Wc = -(-H // g), -(-W // g)
-    pad = np.full((Hc * g, Wc * g), np.inf, np.float32)
-    pad[:H, :W] = depth_m
-    cells = pad.reshape(Hc, g, Wc, g)
     if conservative:
-        z = cells.min(axis=(1, 3)).astype(np.float64)
+        zc = np.empty((Hc, Wc), np.float32)
+        kw.cell_min(np.ascontiguousarray(depth_m, np.float32), g, zc)
+        z = zc.astype(np.float64)
         uc = np.minimum(np.arange(Wc) * g + np.where(np.arange(Wc) * g < calib.cx, 0, g - 1), W - 1)
         vc = np.minimum(np.arange(Hc) * g + np.where(np.arange(Hc) * g < calib.cy, 0, g - 1), H - 1)
     else:
+        pad = np.full((Hc * g, Wc * g), np.inf, np.float32)
+        pad[:H, :W] = depth_m
+        cells = pad.reshape(Hc, g, Wc, g)
         z = np.median(cells.transpose(0, 2, 1, 3).reshape(Hc, Wc, g * g), axis=2).astype(np.float64)
         uc = np.minimum(np.arange(Wc) * g + (g - 1) / 2, W - 1)
         vc = np.minimum(np.arange(Hc) * g + (g - 1) / 2, H - 1)
@@ -641,18 +643,17 @@ class SceneSampler:
     def _jump_rates(self, k: _Keyframe) -> tuple[np.ndarray, np.ndarray]:
         """Depth-jump pixels of a keyframe (flat, int64) and their relative image speed (px/s), once."""
         if k._jumps is None:
-            import cv2
-
-            k3 = np.ones((3, 3), np.uint8)
-            z = np.where(np.isfinite(k.view.depth_m), k.view.depth_m, 1e6).astype(np.float32)
-            z_far, z_near = cv2.dilate(z, k3).ravel(), cv2.erode(z, k3).ravel()
-            pix = np.flatnonzero(z_far - z_near > self.cfg.depth_tol_frac * z.ravel())
+            d = np.ascontiguousarray(k.view.depth_m, np.float32)
+            pix = np.empty(d.size, np.int64)
+            z_near, z_far = np.empty(d.size, np.float32), np.empty(d.size, np.float32)
+            m = kw.depth_jumps(d, self.cfg.depth_tol_frac, pix, z_near, z_far)
+            pix, z_near, z_far = pix[:m].copy(), z_near[:m], z_far[:m]
             c = self.calib
             vx, vy, vz = k.twist[3:]
             gx = c.fx * (self._rays[pix, 0] * vz - vx)
             gy = c.fy * (self._rays[pix, 1] * vz - vy)
-            rate = np.hypot(gx, gy) * (1.0 / z_near[pix].astype(np.float64) - 1.0 / z_far[pix])
-            k._jumps = (pix.astype(np.int64), rate)
+            rate = np.hypot(gx, gy) * (1.0 / z_near.astype(np.float64) - 1.0 / z_far)
+            k._jumps = (pix, rate)
         return k._jumps
 
     def _changed_pixels(self, kb: _Keyframe) -> np.ndarray:

@@ -9,7 +9,9 @@ from __future__ import annotations
 import numpy as np
 
 from evlc_sim.kernels.warp import (
+    cell_min,
     correspondences,
+    depth_jumps,
     interpolate_samples,
     linear_fill,
     sample_ends,
@@ -168,3 +170,45 @@ def test_sample_matrix_helpers_match_numpy():
     expect_img[pix] = out[:, 2]
     scatter_column(img, pix, out, 2)
     np.testing.assert_array_equal(img, expect_img)
+
+
+def _depth_scene(w=53, h=31):
+    """Float32 depth with steps, a hole (inf), a NaN and a far ramp."""
+    rng = np.random.default_rng(6)
+    d = np.full((h, w), 3.0, np.float32)
+    d[5:20, 10:30] = 1.5
+    d[h - 8:, w - 12:] = np.inf
+    d[:, :4] = 2.0 + rng.random((h, 4)).astype(np.float32)
+    d[12, 40] = np.nan
+    d[0, 0] = 0.7
+    return d
+
+
+def test_cell_min_matches_numpy():
+    d = _depth_scene()
+    h, w = d.shape
+    for g in (1, 4, 16):
+        hc, wc = -(-h // g), -(-w // g)
+        pad = np.full((hc * g, wc * g), np.inf, np.float32)  # the NumPy reference: pad, reshape, minimum
+        pad[:h, :w] = d
+        expect = pad.reshape(hc, g, wc, g).min(axis=(1, 3))
+        out = np.empty((hc, wc), np.float32)
+        cell_min(d, g, out)
+        np.testing.assert_array_equal(out, expect)
+
+
+def test_depth_jumps_match_opencv():
+    import cv2
+
+    d = _depth_scene()
+    k3 = np.ones((3, 3), np.uint8)  # the reference: 3x3 dilation / erosion of the finite depth
+    z = np.where(np.isfinite(d), d, 1e6).astype(np.float32)
+    z_far, z_near = cv2.dilate(z, k3).ravel(), cv2.erode(z, k3).ravel()
+    expect = np.flatnonzero(z_far - z_near > 0.02 * z.ravel())
+    pix = np.empty(d.size, np.int64)
+    zn, zf = np.empty(d.size, np.float32), np.empty(d.size, np.float32)
+    n = depth_jumps(d, 0.02, pix, zn, zf)
+    assert n > 0
+    np.testing.assert_array_equal(pix[:n], expect)
+    np.testing.assert_array_equal(zn[:n], z_near[expect])
+    np.testing.assert_array_equal(zf[:n], z_far[expect])

@@ -394,3 +394,100 @@ def scatter_column(dst, pix, src, j):
     """``dst[pix[k]] = src[k, j]`` for every ``k`` (one sample column into a flat image, no transpose)."""
     for k in range(pix.shape[0]):
         dst[pix[k]] = src[k, j]
+
+
+
+@njit(inline="always")
+def _lo(a, b):
+    """``b`` when it is below ``a``, else ``a`` (a bare select: vectorises, unlike ``min`` with its NaN rule)."""
+    return b if b < a else a  # noqa: FURB136
+
+
+@njit(inline="always")
+def _hi(a, b):
+    """``b`` when it is above ``a``, else ``a``."""
+    return b if b > a else a  # noqa: FURB136
+
+
+@njit
+def cell_min(img, g, out):
+    """Minimum of ``img`` over every ``g x g`` cell; border cells hold only the pixels inside the image.
+
+    The same values as ``np.min`` over each cell of the image padded with ``inf`` (NaN wins). Row by row,
+    an element-wise running minimum over the cell's rows, then one minimum per cell.
+
+    Args:
+        img: (H, W) float32; g: cell size; out: (ceil(H / g), ceil(W / g)) float32 (every entry written).
+    """
+    H, W = img.shape
+    Hc, Wc = out.shape
+    acc = np.empty(W, img.dtype)
+    nan = np.zeros(W, np.bool_)
+    for cy in range(Hc):
+        acc[:] = np.inf
+        nan[:] = False
+        for y in range(cy * g, min(cy * g + g, H)):
+            for x in range(W):
+                v = img[y, x]
+                acc[x] = _lo(acc[x], v)
+                nan[x] = nan[x] | math.isnan(v)
+        for cx in range(Wc):
+            m = acc[cx * g]
+            bad = False
+            for x in range(cx * g, min(cx * g + g, W)):
+                m = _lo(m, acc[x])
+                bad |= nan[x]
+            out[cy, cx] = np.nan if bad else m
+
+
+@njit
+def depth_jumps(depth, tol_frac, pix, z_near, z_far):
+    """Pixels where the depth jumps: the 3x3 maximum minus minimum exceeds ``tol_frac`` times the depth.
+
+    Non-finite depths count as 1e6 m and the 3x3 window is clipped to the image (what ``cv2.dilate`` and
+    ``cv2.erode`` with a 3x3 square give); the test is float32 arithmetic, as NumPy does it on the float32
+    image (``z_far - z_near > tol_frac * z``), so the same pixels. Row by row: the column extrema over the
+    three rows, then over three columns.
+
+    Args:
+        depth: (H, W) float32 depth (metres); tol_frac: relative jump.
+        pix: (H*W,) int64 output, the jump pixels (increasing); z_near, z_far: (H*W,) float32 outputs, their
+            3x3 minimum and maximum depth.
+
+    Returns:
+        Number of jump pixels written.
+    """
+    H, W = depth.shape
+    tol = np.float32(tol_frac)
+    big = np.float32(1e6)
+    z = np.empty((3, W), np.float32)  # rows y - 1, y, y + 1 (finite), cycled
+    cmin = np.empty(W, np.float32)
+    cmax = np.empty(W, np.float32)
+    n = 0
+    for y in range(H):
+        for r in range(3):
+            yy = min(max(y - 1 + r, 0), H - 1)
+            for x in range(W):
+                v = depth[yy, x]
+                z[r, x] = v if np.isfinite(v) else big
+        for x in range(W):
+            a = z[0, x]
+            b = z[1, x]
+            c = z[2, x]
+            lo = _lo(_lo(a, b), c)
+            hi = _hi(_hi(a, b), c)
+            cmin[x] = lo
+            cmax[x] = hi
+        for x in range(W):
+            x0 = max(x - 1, 0)
+            x1 = min(x + 1, W - 1)
+            lo = cmin[x0]
+            lo = _lo(_lo(lo, cmin[x]), cmin[x1])
+            hi = cmax[x0]
+            hi = _hi(_hi(hi, cmax[x]), cmax[x1])
+            if hi - lo > tol * z[1, x]:
+                pix[n] = y * W + x
+                z_near[n] = lo
+                z_far[n] = hi
+                n += 1
+    return n
