@@ -119,13 +119,14 @@ def correspondences(pix, rays, W, H, fx, fy, cx, cy, dist, dep_src, T_dst_src, d
         out_ok[k] = np.isfinite(zd) and abs(zd - D2) <= tol_m + tol_frac * D2
 
 
-@njit
-def fill_gaps(out, r, use_row, alphas):
-    """Fill the unused sample columns of row ``r`` linearly in time between the used ones (and the ends)."""
+@njit(inline="always")
+def fill_gaps(out, r, use, p, alphas):
+    """Fill the sample columns of row ``r`` that pattern ``use[p]`` leaves out, linearly in time between the
+    used ones (and the ends)."""
     n = alphas.shape[0] - 1
     last = 0
     for j in range(1, n + 1):
-        if j < n and not use_row[j]:
+        if j < n and not use[p, j]:
             continue
         if j > last + 1:
             a0 = alphas[last]
@@ -161,18 +162,24 @@ def interpolate_samples(pix, rows, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alp
     for k in range(len(pix)):
         i = pix[k]
         r = rows[k]
-        u = use[pat[k]]
+        p = pat[k]  # (indexed, not sliced: no array view per pixel)
         px = float(i % W)
         py = float(i // W)
+        oa = ok_a[k]
+        ob = ok_b[k]
+        qa0 = q_a[k, 0]
+        qa1 = q_a[k, 1]
+        qb0 = q_b[k, 0]
+        qb1 = q_b[k, 1]
         for j in range(1, n):
-            if not u[j]:
+            if not use[p, j]:
                 continue
             alpha = alphas[j]
-            wa = (1.0 - alpha) if ok_a[k] else 0.0
-            wb = alpha if ok_b[k] else 0.0
-            if ok_a[k] and not ok_b[k]:
+            wa = (1.0 - alpha) if oa else 0.0
+            wb = alpha if ob else 0.0
+            if oa and not ob:
                 wa = 1.0
-            if ok_b[k] and not ok_a[k]:
+            if ob and not oa:
                 wb = 1.0
             if wa + wb == 0.0:
                 n_fallback += 1
@@ -180,12 +187,11 @@ def interpolate_samples(pix, rows, W, H, q_a, ok_a, val_a, q_b, ok_b, val_b, alp
                 continue
             acc = 0.0
             if wa > 0.0:
-                acc += wa * _bilinear(val_a, W, H, px + alpha * (q_a[k, 0] - px), py + alpha * (q_a[k, 1] - py))
+                acc += wa * _bilinear(val_a, W, H, px + alpha * (qa0 - px), py + alpha * (qa1 - py))
             if wb > 0.0:
-                acc += wb * _bilinear(val_b, W, H, px + (1.0 - alpha) * (q_b[k, 0] - px),
-                                      py + (1.0 - alpha) * (q_b[k, 1] - py))
+                acc += wb * _bilinear(val_b, W, H, px + (1.0 - alpha) * (qb0 - px), py + (1.0 - alpha) * (qb1 - py))
             out[r, j] = acc / (wa + wb)
-        fill_gaps(out, r, u, alphas)
+        fill_gaps(out, r, use, p, alphas)
     return n_fallback
 
 
@@ -308,7 +314,7 @@ def warp_pixels(pix, rows, rays, W, H, fx, fy, cx, cy, dist,
             else:
                 n_fallback += 1
                 out[r, j] = (1.0 - alpha) * val_a[i] + alpha * val_b[i]
-        fill_gaps(out, r, use[p], alphas)
+        fill_gaps(out, r, use, p, alphas)
     return n_fallback
 
 
