@@ -568,6 +568,56 @@ def _joined(evs: list, srcs: list) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(evs), np.concatenate(srcs)
 
 
+class _InOrderWorker:
+    """Calls ``fn`` on every item :meth:`put`, in order, in one worker thread (a bounded queue between).
+
+    Used as a context manager: leaving it waits for the items put so far; an exception of ``fn`` is raised
+    in the caller (at the next :meth:`put` or on leaving), and after one no further item is processed.
+    """
+
+    def __init__(self, fn, maxsize: int = 4) -> None:
+        import queue
+        import threading
+
+        self._fn = fn
+        self._q: queue.Queue = queue.Queue(maxsize)
+        self._error: Exception | None = None
+        self._thread = threading.Thread(target=self._run, name="evlc-writer", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while True:
+            item = self._q.get()
+            if item is _STOP:
+                return
+            if self._error is None:
+                try:
+                    self._fn(item)
+                except Exception as exc:  # noqa: BLE001 (raised in the caller)
+                    self._error = exc
+
+    def _raise(self) -> None:
+        if self._error is not None:
+            err, self._error = self._error, None
+            raise err
+
+    def put(self, item) -> None:
+        self._raise()
+        self._q.put(item)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, *exc) -> None:
+        self._q.put(_STOP)
+        self._thread.join()
+        if exc_type is None:
+            self._raise()
+
+
+_STOP = object()
+
+
 def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = False,
                    progress: bool = False, raw: bool = False) -> dict[str, Any]:
     """Generate ``cfg`` into the folder ``out`` (built under a temporary name, renamed when complete).
@@ -603,20 +653,27 @@ def _write(gen: SequenceGenerator, cfg: SequenceConfig, out: Path, overwrite: bo
                                          gen.calibration.frame.height,
                                          cfg.trigger_rate_hz / cfg.frame_every_n_triggers,
                                          cfg.frame_camera.video_quality)
-            while not gen.done:
-                win = gen.step()
+
+            def store(win: WindowOutput) -> None:
                 for _, _, img in win.frames:
                     video.write(img)
                 w.append(win.events)
                 n0 = src_ds.shape[0]
                 src_ds.resize((n0 + len(win.source),))
                 src_ds[n0:] = win.source
-                stats["events"] += len(win.events)
                 stats["events_on"] += int(np.sum(win.events["p"]))
                 ids, counts = np.unique(win.source, return_counts=True)
                 for i, c in zip(ids.tolist(), counts.tolist()):
                     stats["events_by_source"][i] = stats["events_by_source"].get(i, 0) + c
-                bar.update(win.t1_us, stats["events"])
+
+            # The windows are stored (compressed HDF5, video) in a writer thread, in order, while the next
+            # ones are synthesised: the files are the same as when stored here.
+            with _InOrderWorker(store) as writer:
+                while not gen.done:
+                    win = gen.step()
+                    writer.put(win)
+                    stats["events"] += len(win.events)
+                    bar.update(win.t1_us, stats["events"])
             bar.close()
             if video is not None:
                 video.close()
