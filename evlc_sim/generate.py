@@ -160,6 +160,9 @@ class WindowOutput:
         events: time-sorted :data:`EVENT_DTYPE` events stamped in the window.
         source: (N,) int32 ground-truth source per event.
         frames: frame-camera frames whose exposure started in the window: ``(index, t_us, (H, W) uint8)``.
+
+    The arrays belong to the window: later steps never write into them (:func:`write_sequence` stores
+    them in its writer thread while the next windows are made).
     """
 
     t0_us: int
