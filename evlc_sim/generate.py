@@ -212,6 +212,9 @@ class SequenceGenerator:
         self.trajectory = self._make_trajectory(rng_traj)
         if not self.scene.leds:
             raise EvlcError(f"scene {getattr(self.scene, 'name', '')} has no LED sites (led_m<mcu>_c<ch>)")
+        # The LED sites, once (the scene builds these arrays on every access).
+        self._led_pos, self._led_nrm = self.scene.positions, self.scene.normals
+        self._led_pos.flags.writeable = self._led_nrm.flags.writeable = False
         n_mcu = max(l.mcu for l in self.scene.leds) + 1
         tc = cfg.transmitters
         phase = rng_tx.uniform(0.0, tc.phase_spread_us, n_mcu)
@@ -317,9 +320,9 @@ class SequenceGenerator:
 
     def _occluded(self, T: np.ndarray, t_us: float) -> np.ndarray:
         if self.sampler is None:
-            return self.scene.occluded(self.scene.positions, T)
+            return self.scene.occluded(self._led_pos, T)
         T_k, depth = self.sampler.depth_view(t_us)
-        return self._event_renderer.occluded(self.scene.positions, T_k, depth)
+        return self._event_renderer.occluded(self._led_pos, T_k, depth)
 
     def _footprints(self, t_us: float, scene_lux: np.ndarray | None = None, cutoff_log: float | None = None):
         """LED pixels and their added illuminance at ``t_us``, the scene illuminance used, the LED images.
@@ -330,8 +333,7 @@ class SequenceGenerator:
         T = self.camera_pose(t_us)
         if scene_lux is None:
             scene_lux = self._scene_lux
-        imgs = image_leds(self.scene.positions, self.scene.normals, T, cam, self.cfg.optics,
-                          self._occluded(T, t_us))
+        imgs = image_leds(self._led_pos, self._led_nrm, T, cam, self.cfg.optics, self._occluded(T, t_us))
         if self.sampler is not None and not self.sampler.static:
             e_floor = self._pair_floor  # the sample arrays are reused buffers: the floor of the interval
         else:
