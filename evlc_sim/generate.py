@@ -215,6 +215,7 @@ class SequenceGenerator:
         # The LED sites, once (the scene builds these arrays on every access).
         self._led_pos, self._led_nrm = self.scene.positions, self.scene.normals
         self._led_pos.flags.writeable = self._led_nrm.flags.writeable = False
+        self._occ_cache: dict[int, tuple] = {}
         n_mcu = max(l.mcu for l in self.scene.leds) + 1
         tc = cfg.transmitters
         phase = rng_tx.uniform(0.0, tc.phase_spread_us, n_mcu)
@@ -322,7 +323,17 @@ class SequenceGenerator:
         if self.sampler is None:
             return self.scene.occluded(self._led_pos, T)
         T_k, depth = self.sampler.depth_view(t_us)
-        return self._event_renderer.occluded(self._led_pos, T_k, depth)
+        # The test is against the nearest keyframe's render alone: one per keyframe, however many sample
+        # intervals ask (a keyframe's arrays are never rewritten).
+        hit = self._occ_cache.get(id(depth))
+        if hit is None or hit[0] is not depth or hit[1] is not T_k:
+            if len(self._occ_cache) >= 4:
+                self._occ_cache.pop(next(iter(self._occ_cache)))
+            occ = self._event_renderer.occluded(self._led_pos, T_k, depth)
+            occ.flags.writeable = False
+            hit = (depth, T_k, occ)
+            self._occ_cache[id(depth)] = hit
+        return hit[2]
 
     def _footprints(self, t_us: float, scene_lux: np.ndarray | None = None, cutoff_log: float | None = None):
         """LED pixels and their added illuminance at ``t_us``, the scene illuminance used, the LED images.
