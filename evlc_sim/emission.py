@@ -339,6 +339,7 @@ class FootprintImager:
         self._mark = np.full(self.width * self.height, -1, np.int64)
         self._stamp = 0
         self._cap = 1 << 14
+        self._out: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def footprints(self, uv: np.ndarray, total_lux: np.ndarray, scene_lux: np.ndarray,
                    cutoff_log: float | None = None, e_floor_lux: float | None = None
@@ -365,9 +366,10 @@ class FootprintImager:
         scene = np.asarray(scene_lux, np.float64)
         need = (math.exp(cut) - 1.0) * e_floor_lux
         while True:
-            out_pix = np.empty(self._cap, np.int64)
-            out_led = np.empty(self._cap, np.int64)
-            out_w = np.empty(self._cap, np.float64)
+            if self._out is None or len(self._out[0]) < self._cap:  # kept between calls (copied out)
+                self._out = (np.empty(self._cap, np.int64), np.empty(self._cap, np.int64),
+                             np.empty(self._cap, np.float64))
+            out_pix, out_led, out_w = self._out
             n = ke.footprints_kernel(uv, total, scene, self.width, self.height, float(cut), float(need), self._op,
                                      self._cos, self._sin, self._mark, self._stamp, out_pix, out_led, out_w)
             self._stamp += len(uv)
