@@ -319,6 +319,8 @@ class SceneSampler:
         self.calib = calib
         self.W, self.H = calib.width, calib.height
         self._rays = None
+        self._band_diff: np.ndarray | None = None  # square_union's scratch (all zero between calls)
+        self._mask_bufs: tuple[np.ndarray, np.ndarray] | None = None  # _changed_pixels' masks
         self._ahead = None  # (t_us, future) of the next keyframe, rendering in the renderer's thread
         #: Optional ``(pix, lo_lux, hi_lux) -> (K,) bool``: the changed pixels that cannot fire while their
         #: scene stays within ``[lo, hi]`` (:meth:`evlc_sim.sensor.SensorModel.quiet_pixels`); they get no
@@ -541,7 +543,8 @@ class SceneSampler:
                     use[p, j] = True
                     last = t_us[j]
         Wc = -(-self.W // g)
-        cell = (pix // self.W) // g * Wc + (pix % self.W) // g
+        cell = np.empty(len(pix), np.int64)
+        kw.pixel_cells(pix, self.W, g, Wc, cell)
         return use, cell_pat.reshape(-1)[cell].astype(np.int64)
 
     def _value_range(self, ka: _Keyframe, kb: _Keyframe, pix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -637,7 +640,9 @@ class SceneSampler:
         # Radii rounded up to classes 25 % apart beyond 6 px (the band of the former dilation per class).
         r_all = np.where(r_all <= 6, r_all, np.ceil(6 * 1.25 ** np.ceil(np.log(r_all / 6) / np.log(1.25) - 1e-9)))
         band = np.empty(self.H * self.W, np.uint8)
-        kw.square_union(pix, r_all.astype(np.int64), self.W, self.H, band)
+        if self._band_diff is None:
+            self._band_diff = np.zeros((self.H, self.W + 1), np.int32)
+        kw.square_union(pix, r_all.astype(np.int64), self.W, self.H, band, self._band_diff)
         return band.view(np.bool_).reshape(self.H, self.W)
 
     def _jump_rates(self, k: _Keyframe) -> tuple[np.ndarray, np.ndarray]:
@@ -663,10 +668,12 @@ class SceneSampler:
         """
         import cv2
 
-        d = np.empty(self.W * self.H, np.uint8)
-        kw.changed_mask(kb.lux, self.view0, _LOG_EPS, math.exp(self.cfg.change_eps_log), d)
+        if self._mask_bufs is None:  # (kept: fresh pages for two full-frame masks per interval cost more)
+            self._mask_bufs = (np.empty((self.H, self.W), np.uint8), np.empty((self.H, self.W), np.uint8))
+        d, mask = self._mask_bufs
+        kw.changed_mask(kb.lux, self.view0, _LOG_EPS, math.exp(self.cfg.change_eps_log), d.reshape(-1))
         # The changed set already holds the pixels an edge sweeps over; the dilation adds the
         # neighbours the bilinear samples and the flow bound's slack reach.
         r = self.cfg.dilate_px
-        mask = cv2.dilate(d.reshape(self.H, self.W), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
-        return np.flatnonzero(mask.ravel()).astype(np.int64)
+        cv2.dilate(d, np.ones((2 * r + 1, 2 * r + 1), np.uint8), dst=mask)
+        return np.flatnonzero(mask.reshape(-1)).astype(np.int64, copy=False)

@@ -14,6 +14,7 @@ from evlc_sim.kernels.warp import (
     depth_jumps,
     interpolate_samples,
     linear_fill,
+    pixel_cells,
     sample_ends,
     scatter_column,
     square_union,
@@ -138,10 +139,22 @@ def test_square_union_is_the_union_of_dilations():
         seed[centres[radii == r]] = 1
         expect |= cv2.dilate(seed.reshape(h, w), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
     out = np.full(w * h, 7, np.uint8)
-    square_union(centres, radii, w, h, out)
+    diff = np.zeros((h, w + 1), np.int32)
+    square_union(centres, radii, w, h, out, diff)
     np.testing.assert_array_equal(out.reshape(h, w), expect)
-    square_union(centres[:0], radii[:0], w, h, out)
+    assert not diff.any()  # left zero for the next call
+    square_union(centres[:0], radii[:0], w, h, out, diff)
     assert not out.any()
+
+
+def test_pixel_cells_match_numpy():
+    rng = np.random.default_rng(7)
+    w, h, g = 45, 33, 16
+    pix = np.sort(rng.choice(w * h, 300, replace=False)).astype(np.int64)
+    wc = -(-w // g)
+    out = np.empty(len(pix), np.int64)
+    pixel_cells(pix, w, g, wc, out)
+    np.testing.assert_array_equal(out, (pix // w) // g * wc + (pix % w) // g)
 
 
 def test_sample_matrix_helpers_match_numpy():

@@ -319,7 +319,7 @@ def warp_pixels(pix, rows, rays, W, H, fx, fy, cx, cy, dist,
 
 
 @njit
-def square_union(centres, radii, W, H, out):
+def square_union(centres, radii, W, H, out, diff):
     """``out[i] = 1`` where pixel ``i`` lies within the square of radius ``radii[k]`` of any ``centres[k]``.
 
     The union of the dilations of each centre by a ``(2 r + 1)``-square, clipped to the image (what
@@ -330,8 +330,8 @@ def square_union(centres, radii, W, H, out):
         centres: (N,) int64 flat pixel indices; radii: (N,) int64 their radii (>= 0).
         W, H: image size.
         out: (H*W,) uint8 (every entry written).
+        diff: (H, W + 1) int32 scratch, all zero on entry and left all zero (reused between calls).
     """
-    diff = np.zeros((H, W + 1), np.int32)
     for k in range(centres.shape[0]):
         p = centres[k]
         r = radii[k]
@@ -347,7 +347,9 @@ def square_union(centres, radii, W, H, out):
         base = yy * W
         for xx in range(W):
             c += diff[yy, xx]
+            diff[yy, xx] = 0
             out[base + xx] = 1 if c > 0 else 0
+        diff[yy, W] = 0
 
 
 @njit
@@ -497,3 +499,19 @@ def depth_jumps(depth, tol_frac, pix, z_near, z_far):
                 z_far[n] = hi
                 n += 1
     return n
+
+
+@njit
+def pixel_cells(pix, W, g, Wc, out):
+    """``out[k]`` = the ``g``-pixel grid cell (row-major, ``Wc`` per row) of increasing flat pixels ``pix``.
+
+    The row advances along the sorted list (no division per pixel but the column's).
+    """
+    y = 0
+    row_end = W
+    for k in range(pix.shape[0]):
+        i = pix[k]
+        while i >= row_end:
+            y += 1
+            row_end += W
+        out[k] = (y // g) * Wc + (i - (row_end - W)) // g
