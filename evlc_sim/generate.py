@@ -160,6 +160,9 @@ class WindowOutput:
         events: time-sorted :data:`EVENT_DTYPE` events stamped in the window.
         source: (N,) int32 ground-truth source per event.
         frames: frame-camera frames whose exposure started in the window: ``(index, t_us, (H, W) uint8)``.
+
+    The arrays belong to the window: later steps never write into them (:func:`write_sequence` stores
+    them in its writer thread while the next windows are made).
     """
 
     t0_us: int
@@ -209,6 +212,10 @@ class SequenceGenerator:
         self.trajectory = self._make_trajectory(rng_traj)
         if not self.scene.leds:
             raise EvlcError(f"scene {getattr(self.scene, 'name', '')} has no LED sites (led_m<mcu>_c<ch>)")
+        # The LED sites, once (the scene builds these arrays on every access).
+        self._led_pos, self._led_nrm = self.scene.positions, self.scene.normals
+        self._led_pos.flags.writeable = self._led_nrm.flags.writeable = False
+        self._occ_cache: dict[int, tuple] = {}
         n_mcu = max(l.mcu for l in self.scene.leds) + 1
         tc = cfg.transmitters
         phase = rng_tx.uniform(0.0, tc.phase_spread_us, n_mcu)
@@ -314,9 +321,19 @@ class SequenceGenerator:
 
     def _occluded(self, T: np.ndarray, t_us: float) -> np.ndarray:
         if self.sampler is None:
-            return self.scene.occluded(self.scene.positions, T)
+            return self.scene.occluded(self._led_pos, T)
         T_k, depth = self.sampler.depth_view(t_us)
-        return self._event_renderer.occluded(self.scene.positions, T_k, depth)
+        # The test is against the nearest keyframe's render alone: one per keyframe, however many sample
+        # intervals ask (a keyframe's arrays are never rewritten).
+        hit = self._occ_cache.get(id(depth))
+        if hit is None or hit[0] is not depth or hit[1] is not T_k:
+            if len(self._occ_cache) >= 4:
+                self._occ_cache.pop(next(iter(self._occ_cache)))
+            occ = self._event_renderer.occluded(self._led_pos, T_k, depth)
+            occ.flags.writeable = False
+            hit = (depth, T_k, occ)
+            self._occ_cache[id(depth)] = hit
+        return hit[2]
 
     def _footprints(self, t_us: float, scene_lux: np.ndarray | None = None, cutoff_log: float | None = None):
         """LED pixels and their added illuminance at ``t_us``, the scene illuminance used, the LED images.
@@ -327,8 +344,7 @@ class SequenceGenerator:
         T = self.camera_pose(t_us)
         if scene_lux is None:
             scene_lux = self._scene_lux
-        imgs = image_leds(self.scene.positions, self.scene.normals, T, cam, self.cfg.optics,
-                          self._occluded(T, t_us))
+        imgs = image_leds(self._led_pos, self._led_nrm, T, cam, self.cfg.optics, self._occluded(T, t_us))
         if self.sampler is not None and not self.sampler.static:
             e_floor = self._pair_floor  # the sample arrays are reused buffers: the floor of the interval
         else:
@@ -568,6 +584,56 @@ def _joined(evs: list, srcs: list) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(evs), np.concatenate(srcs)
 
 
+class _InOrderWorker:
+    """Calls ``fn`` on every item :meth:`put`, in order, in one worker thread (a bounded queue between).
+
+    Used as a context manager: leaving it waits for the items put so far; an exception of ``fn`` is raised
+    in the caller (at the next :meth:`put` or on leaving), and after one no further item is processed.
+    """
+
+    def __init__(self, fn, maxsize: int = 4) -> None:
+        import queue
+        import threading
+
+        self._fn = fn
+        self._q: queue.Queue = queue.Queue(maxsize)
+        self._error: Exception | None = None
+        self._thread = threading.Thread(target=self._run, name="evlc-writer", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while True:
+            item = self._q.get()
+            if item is _STOP:
+                return
+            if self._error is None:
+                try:
+                    self._fn(item)
+                except Exception as exc:  # noqa: BLE001 (raised in the caller)
+                    self._error = exc
+
+    def _raise(self) -> None:
+        if self._error is not None:
+            err, self._error = self._error, None
+            raise err
+
+    def put(self, item) -> None:
+        self._raise()
+        self._q.put(item)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, *exc) -> None:
+        self._q.put(_STOP)
+        self._thread.join()
+        if exc_type is None:
+            self._raise()
+
+
+_STOP = object()
+
+
 def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = False,
                    progress: bool = False, raw: bool = False) -> dict[str, Any]:
     """Generate ``cfg`` into the folder ``out`` (built under a temporary name, renamed when complete).
@@ -603,20 +669,27 @@ def _write(gen: SequenceGenerator, cfg: SequenceConfig, out: Path, overwrite: bo
                                          gen.calibration.frame.height,
                                          cfg.trigger_rate_hz / cfg.frame_every_n_triggers,
                                          cfg.frame_camera.video_quality)
-            while not gen.done:
-                win = gen.step()
+
+            def store(win: WindowOutput) -> None:
                 for _, _, img in win.frames:
                     video.write(img)
                 w.append(win.events)
                 n0 = src_ds.shape[0]
                 src_ds.resize((n0 + len(win.source),))
                 src_ds[n0:] = win.source
-                stats["events"] += len(win.events)
                 stats["events_on"] += int(np.sum(win.events["p"]))
                 ids, counts = np.unique(win.source, return_counts=True)
                 for i, c in zip(ids.tolist(), counts.tolist()):
                     stats["events_by_source"][i] = stats["events_by_source"].get(i, 0) + c
-                bar.update(win.t1_us, stats["events"])
+
+            # The windows are stored (compressed HDF5, video) in a writer thread, in order, while the next
+            # ones are synthesised: the files are the same as when stored here.
+            with _InOrderWorker(store) as writer:
+                while not gen.done:
+                    win = gen.step()
+                    writer.put(win)
+                    stats["events"] += len(win.events)
+                    bar.update(win.t1_us, stats["events"])
             bar.close()
             if video is not None:
                 video.close()

@@ -38,7 +38,8 @@ interval (they step to the render later, once their difference reaches ``change_
   surface and its flow change, are backward-warped with depth from both keyframes to the sample's camera
   pose at each of their samples (:func:`evlc_sim.kernels.warp.warp_pixels`: a fixed-point search for the
   visible surface, warm-started from the previous sample, the nearer surface winning where the two
-  keyframes disagree). Both kernels run pixel by pixel over all the pixel's samples, in parallel.
+  keyframes disagree). Both kernels run pixel by pixel over all the pixel's samples (the backward warp in
+  parallel).
 * ``"render"``: every sample is rendered (exact, slow: the brute-force reference).
 * ``"interpolate"``: samples are the log-linear blend of the two keyframes (what the sensor would do with
   keyframes alone; cheapest, its timing error grows with ``keyframe_px``).
@@ -152,14 +153,16 @@ def _grid_flow(depth_m: np.ndarray, twist_cam: np.ndarray, calib: CameraCalibrat
     H, W = depth_m.shape
     g = max(1, min(g, H, W))
     Hc, Wc = -(-H // g), -(-W // g)
-    pad = np.full((Hc * g, Wc * g), np.inf, np.float32)
-    pad[:H, :W] = depth_m
-    cells = pad.reshape(Hc, g, Wc, g)
     if conservative:
-        z = cells.min(axis=(1, 3)).astype(np.float64)
+        zc = np.empty((Hc, Wc), np.float32)
+        kw.cell_min(np.ascontiguousarray(depth_m, np.float32), g, zc)
+        z = zc.astype(np.float64)
         uc = np.minimum(np.arange(Wc) * g + np.where(np.arange(Wc) * g < calib.cx, 0, g - 1), W - 1)
         vc = np.minimum(np.arange(Hc) * g + np.where(np.arange(Hc) * g < calib.cy, 0, g - 1), H - 1)
     else:
+        pad = np.full((Hc * g, Wc * g), np.inf, np.float32)
+        pad[:H, :W] = depth_m
+        cells = pad.reshape(Hc, g, Wc, g)
         z = np.median(cells.transpose(0, 2, 1, 3).reshape(Hc, Wc, g * g), axis=2).astype(np.float64)
         uc = np.minimum(np.arange(Wc) * g + (g - 1) / 2, W - 1)
         vc = np.minimum(np.arange(Hc) * g + (g - 1) / 2, H - 1)
@@ -316,6 +319,8 @@ class SceneSampler:
         self.calib = calib
         self.W, self.H = calib.width, calib.height
         self._rays = None
+        self._band_diff: np.ndarray | None = None  # square_union's scratch (all zero between calls)
+        self._mask_bufs: tuple[np.ndarray, np.ndarray] | None = None  # _changed_pixels' masks
         self._ahead = None  # (t_us, future) of the next keyframe, rendering in the renderer's thread
         #: Optional ``(pix, lo_lux, hi_lux) -> (K,) bool``: the changed pixels that cannot fire while their
         #: scene stays within ``[lo, hi]`` (:meth:`evlc_sim.sensor.SensorModel.quiet_pixels`); they get no
@@ -354,9 +359,8 @@ class SceneSampler:
         if self.pair is None or self._j == len(self.pair.t_us) - 1:
             old = self.pair
             if old is not None:  # the views (and both image buffers) move to the keyframe
-                end = old.lux[:, -1]
                 for a in (self.view0, self._scratch) + ((self._prev, self._view) if self.images else ()):
-                    a[old.pix] = end
+                    kw.scatter_column(a, old.pix, old.lux, old.lux.shape[1] - 1)
             self._next_pair()
         pair = self.pair
         assert pair is not None
@@ -367,7 +371,7 @@ class SceneSampler:
         if not self.images:
             return self.t_us, None
         dst = self._prev
-        dst[pair.pix] = pair.lux[:, j]
+        kw.scatter_column(dst, pair.pix, pair.lux, j)
         self._prev, self._view = self._view, dst
         self.lux = dst
         return self.t_us, dst
@@ -380,12 +384,11 @@ class SceneSampler:
         """
         pair = self.pair
         assert pair is not None
-        cols = np.ascontiguousarray(pair.lux.T)  # one transpose: each column then reads contiguously
         for j in range(len(pair.t_us) - 1):
             if j > 0:
-                self._scratch[pair.pix] = cols[j]
+                kw.scatter_column(self._scratch, pair.pix, pair.lux, j)
             yield int(pair.t_us[j]), self._scratch
-        self._scratch[pair.pix] = cols[0]
+        kw.scatter_column(self._scratch, pair.pix, pair.lux, 0)
 
     @property
     def keyframe_lux(self) -> np.ndarray:
@@ -475,8 +478,7 @@ class SceneSampler:
         t_us = np.array([ka.t_us, *times], dtype=np.int64)
         n = len(times)
         lux = np.empty((len(pix), n + 1), dtype=np.float64)
-        lux[:, 0] = self.view0[pix]
-        lux[:, n] = kb.lux[pix]
+        kw.sample_ends(pix, self.view0, kb.lux, lux)
         use, pat = self._patterns(ka, kb, pix, t_us)
         if self.quiet is not None and cfg.intermediate == "warp" and n > 1 and len(pix):
             # Pixels that provably cannot fire over the interval need no samples: their ends only.
@@ -541,7 +543,8 @@ class SceneSampler:
                     use[p, j] = True
                     last = t_us[j]
         Wc = -(-self.W // g)
-        cell = (pix // self.W) // g * Wc + (pix % self.W) // g
+        cell = np.empty(len(pix), np.int64)
+        kw.pixel_cells(pix, self.W, g, Wc, cell)
         return use, cell_pat.reshape(-1)[cell].astype(np.int64)
 
     def _value_range(self, ka: _Keyframe, kb: _Keyframe, pix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -552,12 +555,10 @@ class SceneSampler:
         both renders over a square of that radius (plus 10 % for the lens and 2 px for the lookups) bound it.
         """
         r = self._range_radius(ka, kb.t_us - ka.t_us)
-        lo = hi = None
-        for k in (ka, kb):
-            mn, mx = self._range_filters(k, r)
-            lo = mn[pix] if lo is None else np.minimum(lo, mn[pix])
-            hi = mx[pix] if hi is None else np.maximum(hi, mx[pix])
-        return lo.astype(np.float64) * self.scale, hi.astype(np.float64) * self.scale
+        (mn_a, mx_a), (mn_b, mx_b) = self._range_filters(ka, r), self._range_filters(kb, r)
+        lo, hi = np.empty(len(pix)), np.empty(len(pix))
+        kw.value_range(pix, mn_a, mx_a, mn_b, mx_b, self.scale, lo, hi)
+        return lo, hi
 
     def _warp_samples(self, ka: _Keyframe, kb: _Keyframe, pix: np.ndarray, t_us: np.ndarray,
                       alphas: np.ndarray, use: np.ndarray, pat: np.ndarray, out: np.ndarray) -> None:
@@ -569,8 +570,7 @@ class SceneSampler:
         idle = np.flatnonzero(~needs)
         if len(idle):
             a = alphas[1:-1]
-            f = (a - alphas[0]) / (alphas[-1] - alphas[0])
-            out[idle, 1:-1] = out[idle, :1] + (out[idle, -1:] - out[idle, :1]) * f
+            kw.linear_fill(out, idle, (a - alphas[0]) / (alphas[-1] - alphas[0]))
         at_edge = self._depth_edge_band(ka, kb).ravel()[pix]
         rows_s, rows_e = np.flatnonzero(~at_edge & needs), np.flatnonzero(at_edge & needs)
         smooth, edge = pix[rows_s], pix[rows_e]
@@ -626,10 +626,9 @@ class SceneSampler:
         ``g = (fx (x v_z - v_x), fy (y v_z - v_y))``. Where the two sides move alike (rotation, distant
         background) a surface slides under nothing, the keyframe correspondences stay right and the band
         is one pixel; elsewhere a jump pixel is dilated by its relative displacement over the keyframe
-        interval (times ``flow_safety``) plus one pixel.
+        interval (times ``flow_safety``) plus one pixel (the union of the squares in one pass,
+        :func:`evlc_sim.kernels.warp.square_union`).
         """
-        import cv2
-
         dt_s = (kb.t_us - ka.t_us) * 1e-6
         idx = []
         rad = []
@@ -638,31 +637,28 @@ class SceneSampler:
             idx.append(pix)
             rad.append(np.ceil(rate * dt_s * self.cfg.flow_safety).astype(np.int64) + 1)
         pix, r_all = np.concatenate(idx), np.concatenate(rad)
-        # Radii rounded up to classes 25 % apart beyond 6 px (one dilation per class).
+        # Radii rounded up to classes 25 % apart beyond 6 px (the band of the former dilation per class).
         r_all = np.where(r_all <= 6, r_all, np.ceil(6 * 1.25 ** np.ceil(np.log(r_all / 6) / np.log(1.25) - 1e-9)))
-        r_all = r_all.astype(np.int64)
-        band = np.zeros((self.H, self.W), np.uint8)
-        for r in np.unique(r_all).tolist():
-            seed = np.zeros(self.H * self.W, np.uint8)
-            seed[pix[r_all == r]] = 1
-            band |= cv2.dilate(seed.reshape(self.H, self.W), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
-        return band.astype(bool)
+        band = np.empty(self.H * self.W, np.uint8)
+        if self._band_diff is None:
+            self._band_diff = np.zeros((self.H, self.W + 1), np.int32)
+        kw.square_union(pix, r_all.astype(np.int64), self.W, self.H, band, self._band_diff)
+        return band.view(np.bool_).reshape(self.H, self.W)
 
     def _jump_rates(self, k: _Keyframe) -> tuple[np.ndarray, np.ndarray]:
         """Depth-jump pixels of a keyframe (flat, int64) and their relative image speed (px/s), once."""
         if k._jumps is None:
-            import cv2
-
-            k3 = np.ones((3, 3), np.uint8)
-            z = np.where(np.isfinite(k.view.depth_m), k.view.depth_m, 1e6).astype(np.float32)
-            z_far, z_near = cv2.dilate(z, k3).ravel(), cv2.erode(z, k3).ravel()
-            pix = np.flatnonzero(z_far - z_near > self.cfg.depth_tol_frac * z.ravel())
+            d = np.ascontiguousarray(k.view.depth_m, np.float32)
+            pix = np.empty(d.size, np.int64)
+            z_near, z_far = np.empty(d.size, np.float32), np.empty(d.size, np.float32)
+            m = kw.depth_jumps(d, self.cfg.depth_tol_frac, pix, z_near, z_far)
+            pix, z_near, z_far = pix[:m].copy(), z_near[:m], z_far[:m]
             c = self.calib
             vx, vy, vz = k.twist[3:]
             gx = c.fx * (self._rays[pix, 0] * vz - vx)
             gy = c.fy * (self._rays[pix, 1] * vz - vy)
-            rate = np.hypot(gx, gy) * (1.0 / z_near[pix].astype(np.float64) - 1.0 / z_far[pix])
-            k._jumps = (pix.astype(np.int64), rate)
+            rate = np.hypot(gx, gy) * (1.0 / z_near.astype(np.float64) - 1.0 / z_far)
+            k._jumps = (pix, rate)
         return k._jumps
 
     def _changed_pixels(self, kb: _Keyframe) -> np.ndarray:
@@ -672,10 +668,12 @@ class SceneSampler:
         """
         import cv2
 
-        d = np.empty(self.W * self.H, np.uint8)
-        kw.changed_mask(kb.lux, self.view0, _LOG_EPS, math.exp(self.cfg.change_eps_log), d)
+        if self._mask_bufs is None:  # (kept: fresh pages for two full-frame masks per interval cost more)
+            self._mask_bufs = (np.empty((self.H, self.W), np.uint8), np.empty((self.H, self.W), np.uint8))
+        d, mask = self._mask_bufs
+        kw.changed_mask(kb.lux, self.view0, _LOG_EPS, math.exp(self.cfg.change_eps_log), d.reshape(-1))
         # The changed set already holds the pixels an edge sweeps over; the dilation adds the
         # neighbours the bilinear samples and the flow bound's slack reach.
         r = self.cfg.dilate_px
-        mask = cv2.dilate(d.reshape(self.H, self.W), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
-        return np.flatnonzero(mask.ravel()).astype(np.int64)
+        cv2.dilate(d, np.ones((2 * r + 1, 2 * r + 1), np.uint8), dst=mask)
+        return np.flatnonzero(mask.reshape(-1)).astype(np.int64, copy=False)

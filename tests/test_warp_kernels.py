@@ -8,7 +8,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from evlc_sim.kernels.warp import correspondences, interpolate_samples, warp_pixels
+from evlc_sim.kernels.warp import (
+    cell_min,
+    correspondences,
+    depth_jumps,
+    interpolate_samples,
+    linear_fill,
+    pixel_cells,
+    sample_ends,
+    scatter_column,
+    square_union,
+    value_range,
+    warp_pixels,
+)
 
 W, H, F, Z0, SHIFT_M = 48, 32, 40.0, 2.0, 0.25
 CX, CY = (W - 1) / 2, (H - 1) / 2
@@ -112,3 +124,104 @@ def test_backward_warp_matches_the_plane_at_the_sample_pose():
     assert nf == len(alphas) - 2
     a = alphas[1:-1]
     np.testing.assert_allclose(out1[0, 1:-1], (1 - a) * val_a[one[0]] + a * val_b[one[0]], rtol=1e-15)
+
+
+def test_square_union_is_the_union_of_dilations():
+    import cv2
+
+    rng = np.random.default_rng(4)
+    w, h = 37, 23
+    centres = np.concatenate([rng.integers(0, w * h, 40), [0, w - 1, w * h - 1, (h - 1) * w]]).astype(np.int64)
+    radii = np.concatenate([rng.integers(0, 9, 40), [3, 0, 12, 30]]).astype(np.int64)
+    expect = np.zeros((h, w), np.uint8)
+    for r in np.unique(radii).tolist():  # the NumPy / OpenCV reference: one dilation per radius
+        seed = np.zeros(w * h, np.uint8)
+        seed[centres[radii == r]] = 1
+        expect |= cv2.dilate(seed.reshape(h, w), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
+    out = np.full(w * h, 7, np.uint8)
+    diff = np.zeros((h, w + 1), np.int32)
+    square_union(centres, radii, w, h, out, diff)
+    np.testing.assert_array_equal(out.reshape(h, w), expect)
+    assert not diff.any()  # left zero for the next call
+    square_union(centres[:0], radii[:0], w, h, out, diff)
+    assert not out.any()
+
+
+def test_pixel_cells_match_numpy():
+    rng = np.random.default_rng(7)
+    w, h, g = 45, 33, 16
+    pix = np.sort(rng.choice(w * h, 300, replace=False)).astype(np.int64)
+    wc = -(-w // g)
+    out = np.empty(len(pix), np.int64)
+    pixel_cells(pix, w, g, wc, out)
+    np.testing.assert_array_equal(out, (pix // w) // g * wc + (pix % w) // g)
+
+
+def test_sample_matrix_helpers_match_numpy():
+    rng = np.random.default_rng(5)
+    first, last = rng.random(200), rng.random(200)
+    pix = np.sort(rng.choice(200, 50, replace=False)).astype(np.int64)
+    out = np.full((len(pix), 6), np.nan)
+    sample_ends(pix, first, last, out)
+    np.testing.assert_array_equal(out[:, 0], first[pix])
+    np.testing.assert_array_equal(out[:, -1], last[pix])
+    alphas = np.array([0.0, 0.1, 0.35, 0.5, 0.9, 1.0])
+    rows = np.flatnonzero(rng.random(len(pix)) < 0.5).astype(np.int64)
+    f = (alphas[1:-1] - alphas[0]) / (alphas[-1] - alphas[0])
+    expect = out.copy()
+    expect[rows, 1:-1] = expect[rows, :1] + (expect[rows, -1:] - expect[rows, :1]) * f
+    linear_fill(out, rows, f)
+    np.testing.assert_array_equal(out, expect)  # bit for bit: the same operations
+    lo_a, hi_a, lo_b, hi_b = (rng.random(200).astype(np.float32) for _ in range(4))
+    lo_a[pix[3]] = np.nan
+    hi_b[pix[4]] = np.nan
+    lo, hi = np.empty(len(pix)), np.empty(len(pix))
+    value_range(pix, lo_a, hi_a, lo_b, hi_b, 1200.0, lo, hi)
+    np.testing.assert_array_equal(lo, np.minimum(lo_a[pix], lo_b[pix]).astype(np.float64) * 1200.0)
+    np.testing.assert_array_equal(hi, np.maximum(hi_a[pix], hi_b[pix]).astype(np.float64) * 1200.0)
+    img, expect_img = first.copy(), first.copy()
+    expect_img[pix] = out[:, 2]
+    scatter_column(img, pix, out, 2)
+    np.testing.assert_array_equal(img, expect_img)
+
+
+def _depth_scene(w=53, h=31):
+    """Float32 depth with steps, a hole (inf), a NaN and a far ramp."""
+    rng = np.random.default_rng(6)
+    d = np.full((h, w), 3.0, np.float32)
+    d[5:20, 10:30] = 1.5
+    d[h - 8:, w - 12:] = np.inf
+    d[:, :4] = 2.0 + rng.random((h, 4)).astype(np.float32)
+    d[12, 40] = np.nan
+    d[0, 0] = 0.7
+    return d
+
+
+def test_cell_min_matches_numpy():
+    d = _depth_scene()
+    h, w = d.shape
+    for g in (1, 4, 16):
+        hc, wc = -(-h // g), -(-w // g)
+        pad = np.full((hc * g, wc * g), np.inf, np.float32)  # the NumPy reference: pad, reshape, minimum
+        pad[:h, :w] = d
+        expect = pad.reshape(hc, g, wc, g).min(axis=(1, 3))
+        out = np.empty((hc, wc), np.float32)
+        cell_min(d, g, out)
+        np.testing.assert_array_equal(out, expect)
+
+
+def test_depth_jumps_match_opencv():
+    import cv2
+
+    d = _depth_scene()
+    k3 = np.ones((3, 3), np.uint8)  # the reference: 3x3 dilation / erosion of the finite depth
+    z = np.where(np.isfinite(d), d, 1e6).astype(np.float32)
+    z_far, z_near = cv2.dilate(z, k3).ravel(), cv2.erode(z, k3).ravel()
+    expect = np.flatnonzero(z_far - z_near > 0.02 * z.ravel())
+    pix = np.empty(d.size, np.int64)
+    zn, zf = np.empty(d.size, np.float32), np.empty(d.size, np.float32)
+    n = depth_jumps(d, 0.02, pix, zn, zf)
+    assert n > 0
+    np.testing.assert_array_equal(pix[:n], expect)
+    np.testing.assert_array_equal(zn[:n], z_near[expect])
+    np.testing.assert_array_equal(zf[:n], z_far[expect])
