@@ -199,9 +199,11 @@ class LedInput:
 #: so that the events do not depend on the number of threads.
 _PASS_CHUNKS = 16
 
-#: A window with at least this many pixels to visit runs them in parallel chunks (fewer: one call, whose
-#: cost is below the parallel launch's).
-_PARALLEL_MIN_PIXELS = 256
+#: A window runs its pixels in parallel chunks when it has at least this much work, counted as pixels x
+#: (1 + LED edges per LED): a static window of 10 ms with four LEDs' footprints has about 40 000 and runs
+#: 1.3-1.4x faster on 2 threads; the short sample intervals of a moving scene (a few edges each) stay in
+#: one call, where waking the workers beside the renderer's and frame camera's threads would cost more.
+_PARALLEL_MIN_WORK = 20_000
 
 
 class SensorModel:
@@ -215,7 +217,7 @@ class SensorModel:
     keyframe interval at a time (:meth:`begin_scene_pair` with the changing pixels at their samples, then
     :meth:`process` without images for each of its sample intervals): the pixels no LED lights are then
     computed pixel by pixel over the whole interval, in parallel chunks, with the same events. A window
-    with many pixels to visit (the LEDs' footprints) runs them in parallel chunks too; pixels are
+    with much work (many LED pixels over many edges) runs them in parallel chunks too; pixels are
     independent and the chunks fixed, so the events never depend on the number of threads.
 
     Args:
@@ -253,7 +255,7 @@ class SensorModel:
         self._pending = empty  # (t, pix, p, src) stamped at or after the last window end
         self._cap = 1 << 16
         self._chunk_cap = 4096  # least events per parallel chunk before it goes on alone
-        self._parallel_min = _PARALLEL_MIN_PIXELS
+        self._parallel_min_work = _PARALLEL_MIN_WORK
         self._false = np.zeros(0, np.bool_)
         self._zi = np.zeros(0, np.int64)
         self._ar = np.zeros(0, np.int64)
@@ -310,7 +312,7 @@ class SensorModel:
         settled = np.zeros(len(pix), dtype=np.bool_)
         k = len(pix)
         leds = (cptr, cled, cw, inp.eptr, inp.et_us, inp.elev, inp.level0, inp.led_ids)
-        if k >= self._parallel_min:
+        if k * (1 + len(inp.et_us) / max(1, len(inp.led_ids))) >= self._parallel_min_work:
             # Parallel chunks in pixel order after the pending events: the same sequence as one call.
             parts = [self._pending] + self._run_chunks(
                 pix, knot_e, self._arange(k), knot_t, self._use_all, self._zeros_i64(k), leds, False,

@@ -229,6 +229,6 @@ def test_small_output_buffers_give_the_same_events():
         g = SequenceGenerator(resolve_config("static", "high", 1200, 0.03, 1, overrides=["scene.backend=analytic"]))
         g.sensor._cap = cap
         g.sensor._chunk_cap = chunk_cap
-        g.sensor._parallel_min = 1 if parallel else 10**9
+        g.sensor._parallel_min_work = 0 if parallel else math.inf
         outs.append(np.concatenate([g.step(g.t_us + 7000).events for _ in range(5)]).tobytes())
     assert len(outs[0]) > 0 and all(o == outs[0] for o in outs[1:])
