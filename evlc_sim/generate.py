@@ -597,7 +597,8 @@ class _InOrderWorker:
 
         self._fn = fn
         self._q: queue.Queue = queue.Queue(maxsize)
-        self._error: Exception | None = None
+        self._error: Exception | None = None  # raised once in the caller
+        self._failed = False  # stays set: no item is processed after an error
         self._thread = threading.Thread(target=self._run, name="evlc-writer", daemon=True)
         self._thread.start()
 
@@ -606,11 +607,12 @@ class _InOrderWorker:
             item = self._q.get()
             if item is _STOP:
                 return
-            if self._error is None:
+            if not self._failed:
                 try:
                     self._fn(item)
                 except Exception as exc:  # noqa: BLE001 (raised in the caller)
                     self._error = exc
+                    self._failed = True
 
     def _raise(self) -> None:
         if self._error is not None:

@@ -243,3 +243,36 @@ def test_aruco_in_generated_frames_bright_still_vs_dim_moving(static_sequence, t
                                   lux=10.0, duration_s=0.03, seed=0), out)
     dim = read_frames(out / layout.FRAMES_MP4)
     assert len(dim) >= 1 and max(count(f) for f in dim) == 0
+
+
+def test_writer_thread_keeps_order_and_raises_in_the_caller():
+    """write_sequence's writer thread: items stored in order; an error of the store is raised in the caller
+    (at the next put or on leaving) and no later item is stored after it."""
+    from evlc_sim.generate import _InOrderWorker
+
+    seen = []
+
+    def store(i):
+        if i == 3:
+            raise OSError("disk full")
+        seen.append(i)
+
+    with pytest.raises(OSError, match="disk full"):
+        with _InOrderWorker(store, maxsize=2) as w:
+            for i in range(50):
+                w.put(i)
+    assert seen == [0, 1, 2]
+
+    done = []
+    with _InOrderWorker(done.append) as w:
+        for i in range(20):
+            w.put(i)
+    assert done == list(range(20))
+
+    # An error of the caller is not masked by the worker, which still finishes what was put.
+    kept = []
+    with pytest.raises(KeyError):
+        with _InOrderWorker(kept.append) as w:
+            w.put(1)
+            raise KeyError("caller")
+    assert kept == [1]
