@@ -395,7 +395,6 @@ class SensorModel:
         Returns:
             The events as ``(t, pix, p, src)`` parts, in pixel order (the order of one call over ``px``).
         """
-        cptr = leds[0]
         n_chunks = _PASS_CHUNKS
         bounds = np.linspace(0, len(px), n_chunks + 1).astype(np.int64)
         cap_per = max(self._chunk_cap, 2 * int(np.diff(bounds).max(initial=0)))
@@ -410,18 +409,33 @@ class SensorModel:
         for c in range(n_chunks):
             o = c * cap_per
             parts.append(tuple(a[o:o + n_out_c[c]] for a in out))
-            start, end = int(next_c[c]), int(bounds[c + 1])
-            while start < end:  # the chunk's slice filled: go on alone with the shared buffers
-                out_t, out_pix, out_p, out_src = self._buffers()
-                sl = slice(start, end)
-                n_out, nxt = kp.pixel_window_kernel(
-                    px[sl], knots, krow[sl], knot_t, use, pats[sl], cptr[start:end + 1], *leds[1:], *state,
-                    0, band_skip, pending0[sl], out_t, out_pix, out_p, out_src, 0, settled[sl])
-                parts.append((out_t[:n_out].copy(), out_pix[:n_out].copy(), out_p[:n_out].copy(),
-                              out_src[:n_out].copy()))
-                if nxt == 0 and n_out == 0:  # one pixel alone needs more room than the buffer has
-                    self._cap *= 4
-                start += nxt
+            # A chunk whose slice filled goes on alone with the shared buffers.
+            parts += self._run_serial(px, knots, krow, knot_t, use, pats, leds, band_skip, pending0, settled,
+                                      int(next_c[c]), int(bounds[c + 1]))
+        return parts
+
+    def _run_serial(self, px: np.ndarray, knots: np.ndarray, krow: np.ndarray, knot_t: np.ndarray,
+                    use: np.ndarray, pats: np.ndarray, leds: tuple, band_skip: bool, pending0: np.ndarray,
+                    settled: np.ndarray, start: int, end: int) -> list:
+        """The pixel kernel over ``px[start:end]`` in this thread (arguments as :meth:`_run_chunks`).
+
+        Returns:
+            The events as ``(t, pix, p, src)`` parts (copies), in pixel order.
+        """
+        parts = []
+        state = self._kernel_state()
+        cptr = leds[0]
+        while start < end:
+            out_t, out_pix, out_p, out_src = self._buffers()
+            sl = slice(start, end)
+            n_out, nxt = kp.pixel_window_kernel(
+                px[sl], knots, krow[sl], knot_t, use, pats[sl], cptr[start:end + 1], *leds[1:], *state,
+                0, band_skip, pending0[sl], out_t, out_pix, out_p, out_src, 0, settled[sl])
+            parts.append((out_t[:n_out].copy(), out_pix[:n_out].copy(), out_p[:n_out].copy(),
+                          out_src[:n_out].copy()))
+            if nxt == 0 and n_out == 0:  # one pixel alone needs more room than the buffer has
+                self._cap *= 4
+            start += nxt
         return parts
 
     def _pending_buffers(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -610,24 +624,21 @@ class SensorModel:
         m2[pix] = False
         m2[free] = True
         act = pix[rows]
-        pending0 = np.concatenate([m2[act], np.ones(len(extra), np.bool_)])
+        pending0 = m2[act]
         m2[free] = False
         px = np.concatenate([act, extra])
-        # The constant pending pixels take rows of their own after the pair's, and their two ends only.
-        knots = lux
-        krow = rows
-        if len(extra):
-            knots = np.concatenate([lux, np.repeat(scene_lux0[extra, None], len(t_us), axis=1)])
-            krow = np.concatenate([rows, len(lux) + np.arange(len(extra))])
-        ends = np.zeros((1, len(t_us)), np.bool_)
-        ends[0, 0] = ends[0, -1] = True
-        use = np.concatenate([use, ends])
-        pats = np.concatenate([pat[rows], np.full(len(extra), len(use) - 1, np.int64)])
         settled = np.zeros(len(px), np.bool_)
-        no_led = (np.zeros(len(px) + 1, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(1, np.int64),
-                  np.zeros(0), np.zeros(0, np.uint8), np.zeros(0, np.uint8), np.zeros(0, np.int32))
-        parts = [self._queue] + self._run_chunks(px, knots, krow, np.asarray(t_us, np.float64), use, pats, no_led,
-                                                 True, pending0, settled)
+        knot_t = np.asarray(t_us, np.float64)
+        parts = [self._queue] + self._run_chunks(act, lux, rows, knot_t, use, pat[rows], _no_leds(len(act)), True,
+                                                 pending0, settled[:len(act)])
+        if len(extra):
+            # The constant pending pixels after them (the same order as one pass over both), on their own
+            # knots: the interval's two ends at their constant scene.
+            e = len(extra)
+            ends = np.repeat(scene_lux0[extra, None].astype(np.float64), 2, axis=1)
+            parts += self._run_serial(extra, ends, np.arange(e, dtype=np.int64), knot_t[[0, -1]], self._use_all,
+                                      np.zeros(e, np.int64), _no_leds(e), True, np.ones(e, np.bool_),
+                                      settled[len(act):], 0, e)
         q = tuple(np.concatenate([q[f] for q in parts]) for f in range(4))
         order = np.argsort(q[0], kind="stable")  # by stamp (process() releases prefixes)
         self._queue = tuple(a[order] for a in q)
@@ -689,6 +700,12 @@ class SensorModel:
         kp.emit_sorted(t, pix, p, src, int(t.max()) + 1 if len(t) else 0, self.cfg.width, ev, src_out,
                        *(a[:0] for a in (t, pix, p, src)))
         return ev, src_out
+
+
+def _no_leds(k: int) -> tuple:
+    """The kernel's LED arguments (CSR and edges) for ``k`` pixels no LED lights."""
+    return (np.zeros(k + 1, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(1, np.int64), np.zeros(0),
+            np.zeros(0, np.uint8), np.zeros(0, np.uint8), np.zeros(0, np.int32))
 
 
 def _mismatch(g: np.ndarray, mis: float, theta: float) -> np.ndarray:

@@ -232,3 +232,41 @@ def test_scene_less_process_needs_an_open_pair_and_its_sample_intervals():
     model.begin_scene_pair(t_us, pix, np.array([[100.0, 150.0, 90.0]]), np.zeros(0, np.int64), np.full(16, 100.0))
     with pytest.raises(EvlcError, match="not a sample interval"):
         model.process(no_leds(), None, 0.0, 900.0)
+
+
+def test_pending_pixels_left_out_of_the_next_pair_keep_their_events():
+    """A pixel whose crossings are still pending when its scene stops changing (a slow photoreceptor in
+    the dark) is not among the next keyframe interval's changing pixels: the pass takes it on its own, at
+    its constant scene, with the events of processing the full images sample by sample."""
+    cfg = ramp_cfg(0.0, width=8, height=2, tau_exponent=0.5, tau_at_ref_us=40.0)
+    n = cfg.width * cfg.height
+    t1 = np.array([0, 500, 1000], np.int64)
+    t2 = np.array([1000, 3000, 6000], np.int64)
+    lux1 = np.array([[0.5, 2.0, 8.0], [0.5, 0.9, 0.6]])  # pixels 0 and 5 ramp in the first interval only
+    lux2 = np.array([[40.0, 40.0, 40.0]])  # then only pixel 3 (constant: a changing pixel's row)
+    base = np.full(n, 40.0)
+    base[0] = base[5] = 0.5
+
+    def frame(t):
+        f = base.copy()
+        if t > 0:
+            j = int(np.searchsorted(t1, min(t, 1000)))
+            f[0], f[5] = lux1[0, j], lux1[1, j]
+        return f
+
+    full = SensorModel(cfg, np.random.default_rng(2))
+    paired = SensorModel(cfg, np.random.default_rng(2))
+    out_full, out_pair = [], []
+    for t_us, pix, lux in ((t1, np.array([0, 5], np.int64), lux1), (t2, np.array([3], np.int64), lux2)):
+        paired.begin_scene_pair(t_us, pix, lux, np.zeros(0, np.int64), frame(t_us[0]))
+        if t_us[0] == 1000:
+            assert paired._pass_live is not None  # pixel 0 or 5 with a crossing pending across the pairs
+        for a, b in zip(t_us[:-1], t_us[1:]):
+            out_full.append(full.process(no_leds(), frame(a), float(a), float(b), frame(b))[0])
+            out_pair.append(paired.process(no_leds(), None, float(a), float(b))[0])
+    out_full.append(full.flush()[0])
+    out_pair.append(paired.flush()[0])
+    ev_full, ev_pair = np.concatenate(out_full), np.concatenate(out_pair)
+    late = ev_pair[ev_pair["t"] >= 1000]
+    assert len(late) > 0  # the pending pixel fired after its scene stopped changing
+    assert np.array_equal(ev_full, ev_pair)
