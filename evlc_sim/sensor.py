@@ -317,25 +317,20 @@ class SensorModel:
             parts = [self._pending] + self._run_chunks(
                 pix, knot_e, self._arange(k), knot_t, self._use_all, self._zeros_i64(k), leds, False,
                 self._no_pending(k), settled)
-            n_out = 0
-            bufs = None
         else:
-            parts, bufs, n_out = self._run_with_pending(pix, knot_e, knot_t, leds, settled)
+            parts = self._run_with_pending(pix, knot_e, knot_t, leds, settled)
         self._live = pix[~settled]
-        tail = []
         if len(self._queue[0]):
             # The scene pass's events are kept sorted by stamp: those due are a prefix (views, no copy).
             q = self._queue
             n_due = int(np.searchsorted(q[0], int(math.ceil(t1_us)), side="left"))
             if n_due:
-                tail.append(tuple(a[:n_due] for a in q))
+                parts.append(tuple(a[:n_due] for a in q))
                 self._queue = tuple(a[n_due:] for a in q)
-        if bufs is not None and (parts or tail):
-            parts.append(tuple(b[:n_out] for b in bufs))
-        if bufs is None or parts or tail:
-            t, pxl, pol, src = (np.concatenate([q[f] for q in parts + tail]) for f in range(4))
+        if len(parts) == 1:  # the kernel's buffers alone (pending events first): sorted where they are
+            t, pxl, pol, src = parts[0]
         else:
-            t, pxl, pol, src = (b[:n_out] for b in bufs)
+            t, pxl, pol, src = (np.concatenate([q[f] for q in parts]) for f in range(4))
         n = len(t)
         ev = np.empty(n, dtype=EVENT_DTYPE)
         src_out = np.empty(n, dtype=np.int32)
@@ -345,14 +340,14 @@ class SensorModel:
         return ev[:cut], src_out[:cut]
 
     def _run_with_pending(self, pix: np.ndarray, knot_e: np.ndarray, knot_t: np.ndarray, leds: tuple,
-                          settled: np.ndarray) -> tuple[list, tuple, int]:
+                          settled: np.ndarray) -> list:
         """One kernel call over ``pix`` (one interval) writing after the pending events in the shared buffers.
 
         The pending events go first into the kernel's buffers, which are then sorted in place: no copies
         unless the window overflows them (then the filled parts are set aside and the buffers reused).
 
         Returns:
-            ``(parts, bufs, n_out)``: event parts set aside, and the buffers holding the last ``n_out``.
+            The event parts, in order: those set aside, then views of the buffers holding the last ones.
         """
         n0 = len(self._pending[0])
         while self._cap < 2 * n0:
@@ -369,7 +364,7 @@ class SensorModel:
                 *self._kernel_state(), start, False, self._no_pending(k), *bufs, n0, settled,
             )
             if start >= k:
-                return parts, bufs, n_out
+                return parts + [tuple(b[:n_out] for b in bufs)]
             if n_out == n0:  # one pixel alone needs more room than the buffer has
                 self._cap *= 4
                 old = bufs
