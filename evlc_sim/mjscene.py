@@ -440,9 +440,16 @@ class RenderThread:
         self.renderer: CameraRenderer = self._ex.submit(scene.renderer, calib, camera, msaa_samples).result()
         self.calib = calib
 
+    def in_worker(self) -> bool:
+        """Whether the caller is the worker thread (the renderer's GL context is current only there)."""
+        return self.renderer._owner == threading.get_ident()
+
     def render(self, T_world_cam: np.ndarray) -> RenderedView:
-        """Render now (in the worker) and wait for it."""
-        return self.run(self.renderer.render, np.array(T_world_cam, dtype=np.float64)).result()
+        """Render in the worker and wait for it (directly when called in the worker, e.g. by a :meth:`run` job)."""
+        T = np.array(T_world_cam, dtype=np.float64)
+        if self.in_worker():
+            return self.renderer.render(T)
+        return self.run(self.renderer.render, T).result()
 
     def run(self, fn, *args):
         """Run ``fn(*args)`` in the worker thread (where ``self.renderer.render`` may be called); a future."""
@@ -461,7 +468,7 @@ class RenderThread:
         ex, self._ex = getattr(self, "_ex", None), None
         if ex is None:
             return
-        here = self.renderer._owner == threading.get_ident()
+        here = self.in_worker()
         if here:
             self.renderer.close()
         elif block:

@@ -68,7 +68,7 @@ keyframe's depth, so an LED disappears behind an edge up to ``keyframe_px / 2`` 
 from __future__ import annotations
 
 import math
-import threading
+import time
 from dataclasses import dataclass, field
 from typing import Callable, Literal
 
@@ -407,8 +407,6 @@ class SceneSampler:
     # -- internals ----------------------------------------------------------------------------------------
     def _keyframe(self, t_us: int) -> _Keyframe:
         """The keyframe at ``t_us``: the one made ahead in the renderer's thread, or rendered now."""
-        import time
-
         ahead, self._ahead = self._ahead, None
         if ahead is not None and ahead[0] == t_us:
             w0 = time.perf_counter()
@@ -423,12 +421,9 @@ class SceneSampler:
         With ``r_prev`` (the value-range radius of the interval it ends) the depth jumps and the value-range
         filters of both its intervals are made too (so that a keyframe made ahead costs the caller nothing).
         """
-        import time
-
         w0 = time.perf_counter()
         T = (self.cam_poses(np.array([float(t_us)]))[0] if self.cam_poses is not None else self.cam_pose(t_us))
-        inner = getattr(self.r, "renderer", None)  # a RenderThread's renderer, when in its thread
-        view = inner.render(T) if inner is not None and inner._owner == threading.get_ident() else self.r.render(T)
+        view = self.r.render(T)
         lux = np.multiply(view.value.ravel(), self.scale, dtype=np.float64)
         self.stats["keyframes"] += 1
         twist = np.zeros(6) if self.static else np.asarray(self.cam_twist(t_us), np.float64)
@@ -461,14 +456,12 @@ class SceneSampler:
 
     def _next_pair(self) -> None:
         """Render the next keyframe and make the samples of the interval that it ends."""
-        import time
-
         if self._kb is not None:
             self._ka = self._kb
         ka = self._ka
         times = self._schedule(ka)
         kb = self._kb = self._keyframe(times[-1])
-        if hasattr(self.r, "run"):  # make the keyframe after kb while this interval is computed
+        if isinstance(self.r, RenderThread):  # make the keyframe after kb while this interval is computed
             t_next = self._schedule(kb)[-1]
             self._ahead = (t_next, self.r.run(self._make_keyframe, t_next,
                                               self._range_radius(kb, t_next - kb.t_us)))
