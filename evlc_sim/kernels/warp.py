@@ -396,13 +396,11 @@ def value_range(pix, lo_a, hi_a, lo_b, hi_b, scale, lo, hi):
         hi[k] = np.float64(m) * scale
 
 
-
 @njit
 def scatter_column(dst, pix, src, j):
     """``dst[pix[k]] = src[k, j]`` for every ``k`` (one sample column into a flat image, no transpose)."""
     for k in range(pix.shape[0]):
         dst[pix[k]] = src[k, j]
-
 
 
 @njit(inline="always")
