@@ -201,7 +201,7 @@ _PASS_CHUNKS = 16
 
 #: A window runs its pixels in parallel chunks when it has at least this much work, counted as pixels x
 #: (1 + LED edges per LED): a static window of 10 ms with four LEDs' footprints has about 40 000 and runs
-#: 1.3-1.4x faster on 2 threads; the short sample intervals of a moving scene (a few edges each) stay in
+#: 1.2-1.4x faster on 2 threads (static-high, ``python -m evaluate.bench``); the short sample intervals of a moving scene (a few edges each) stay in
 #: one call, where waking the workers beside the renderer's and frame camera's threads would cost more.
 _PARALLEL_MIN_WORK = 20_000
 
