@@ -7,7 +7,7 @@ the main thread spends in
 
 * **rendering**: MuJoCo keyframes of the event camera (value + depth, software OpenGL);
 * **scene samples**: the changed pixels of each keyframe interval at their samples (depth-based warping,
-  ``evlc_sim.scene_events``);
+  ``evlc_sim.scene.sampling``);
 * **events**: the sensor model (the pixel-major scene pass of each keyframe interval and the LED pixels of
   every sample interval, one per-pixel state);
 * **LED geometry**: LED projection, occlusion test, footprints and annotation boxes of every sample
@@ -34,7 +34,7 @@ from evaluate._report import write_json
 
 def run(scenario: str, sensitivity: str, lux: float, duration_s: float, seed: int = 0) -> dict:
     """Generate one sequence into a temporary folder; return its summary with the stage breakdown."""
-    from evlc_sim.generate import resolve_config, write_sequence
+    from evlc_sim.synth.generator import resolve_config, write_sequence
 
     cfg = resolve_config(scenario, sensitivity, lux, duration_s, seed)
     with tempfile.TemporaryDirectory() as d:

@@ -63,7 +63,7 @@ def _edge_window(rng, cam, n, warp, theta):
 
 def bench_cmax(n_windows: int) -> dict:
     from evlc_sim.calibration import default_calibration
-    from evlc_sim.cmax import CMaxConfig, ContrastMaximizer
+    from evlc_sim.pipeline.cmax import CMaxConfig, ContrastMaximizer
 
     cam = default_calibration().event
     rng = np.random.default_rng(0)
@@ -155,7 +155,7 @@ def build_busy_sequence(out: Path, rate_mev_s: float, duration_s: float, seed: i
 
 def bench_pipeline(duration_s: float, repeat: int) -> dict:
     from evlc_sim.io.sequence import Sequence
-    from evlc_sim.localize import LocalizeConfig, decoder_config_for, localize_sequence
+    from evlc_sim.pipeline.localize import LocalizeConfig, decoder_config_for, localize_sequence
 
     rate = PROFILES_MEV_S["rotation-high (busiest)"]
     res: dict = {}

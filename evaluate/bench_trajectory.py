@@ -20,7 +20,7 @@ def main(argv: list[str] | None = None) -> int:
     from scipy.spatial.transform import Rotation
 
     from evlc_sim.calibration import default_calibration
-    from evlc_sim.trajectory import TrajectoryConfig, make_trajectory
+    from evlc_sim.scene.trajectory import TrajectoryConfig, make_trajectory
 
     ap = argparse.ArgumentParser(prog="python -m evaluate.bench_trajectory", description=__doc__.split("\n\n")[0])
     ap.add_argument("--n", type=int, default=100_000, help="number of times per call (default: 1e5)")

@@ -6,7 +6,7 @@ sequence folders, real or synthetic. For each folder and method it writes the pe
 frames with a pose, L1 location error mean / median, Euclidean median, speed) and a PNG of the location
 error over time (``OUT/errors.png``).
 
-The ArUco frame baseline (:mod:`evlc_sim.aruco`) runs too when the folder has ``basler0/frames.mp4`` and
+The ArUco frame baseline (:mod:`evlc_sim.pipeline.aruco`) runs too when the folder has ``basler0/frames.mp4`` and
 the board's world pose in ``references/aruco_board.json`` (``{"T_world_board": 4x4}``, OpenCV board
 frame); otherwise the table says why it is missing.
 """
@@ -24,7 +24,7 @@ METHODS = ("baseline", "cmax")
 
 
 def _aruco(seq) -> dict[str, Any] | None | str:
-    from evlc_sim.aruco import iter_video_frames, localize_frames
+    from evlc_sim.pipeline.aruco import iter_video_frames, localize_frames
     from evlc_sim.io import layout
 
     video = seq.path / layout.FRAMES_MP4
@@ -42,7 +42,7 @@ def evaluate(paths: list[str], out: Path, warp: str = "auto", progress: bool = T
     """Run every method on every sequence; write the per-frame JSON, the table and the PNG."""
     from evlc_sim.io.atomic import atomic_write_text
     from evlc_sim.io.sequence import Sequence
-    from evlc_sim.localize import LocalizeConfig, decoder_config_for, localize_sequence
+    from evlc_sim.pipeline.localize import LocalizeConfig, decoder_config_for, localize_sequence
 
     out.mkdir(parents=True, exist_ok=True)
     rows: list[dict[str, Any]] = []

@@ -2,9 +2,9 @@
 
 The MuJoCo scenarios (``configs/scenarios/``) render scene edges and frames but take minutes per simulated
 second. This module writes the analytic static wall scene (4 LEDs on a 0.5 m board, evenly lit wall) with the recorder moving along a hand-held trajectory of
-:mod:`evlc_sim.trajectory` (``rotation``, ``translation-xyz``, ``translation-z``), through the real
+:mod:`evlc_sim.scene.trajectory` (``rotation``, ``translation-xyz``, ``translation-z``), through the real
 generator and writer: :func:`write_moving_sequence` swaps the generator's trajectory for the duration
-of one :func:`evlc_sim.generate.write_sequence` call. The sequence's ``sequence.yaml`` records the
+of one :func:`evlc_sim.synth.generator.write_sequence` call. The sequence's ``sequence.yaml`` records the
 scenario as ``static`` plus an ``evaluate.moving`` note in ``gt/moving.json``; the localization reads the
 motion type from that note only through its ``--warp`` argument, never from ground truth.
 
@@ -34,8 +34,8 @@ DEFAULT_OVERRIDES: dict[str, dict[str, Any]] = {
 
 @contextlib.contextmanager
 def _moving_generator(kind: str, overrides: dict[str, Any]):
-    from evlc_sim import generate
-    from evlc_sim.trajectory import TrajectoryConfig, make_trajectory
+    from evlc_sim.synth import generator as generate
+    from evlc_sim.scene.trajectory import TrajectoryConfig, make_trajectory
 
     base = generate.SequenceGenerator
 
@@ -60,7 +60,7 @@ def write_moving_sequence(out: str | Path, kind: str, sensitivity: str = "medium
                           progress: bool = False) -> dict[str, Any]:
     """Write one moving sequence (see the module docstring) and return the generator's summary."""
     from evlc_sim.errors import EvlcError
-    from evlc_sim.generate import resolve_config, write_sequence
+    from evlc_sim.synth.generator import resolve_config, write_sequence
 
     if kind not in KINDS:
         raise EvlcError(f"unknown kind {kind!r}; choose one of {', '.join(KINDS)}")

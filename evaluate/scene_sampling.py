@@ -30,8 +30,8 @@ import numpy as np
 
 from evlc_sim.calibration import CameraCalibration
 from evlc_sim.geometry import exp_so3, look_at, make_transform
-from evlc_sim.scene_events import SceneEventsConfig, SceneSampler, camera_twist
-from evlc_sim.sensor import Biases, LedInput, SensorConfig, SensorModel
+from evlc_sim.scene.sampling import SceneEventsConfig, SceneSampler, camera_twist
+from evlc_sim.sim.sensor import Biases, LedInput, SensorConfig, SensorModel
 
 
 class ScrewMotion:
@@ -125,7 +125,7 @@ def pair_timing(ref: np.ndarray, ev: np.ndarray) -> dict:
 
 def compare(width: int = 160, duration_us: int = 60000, seed: int = 0) -> dict:
     """Run the three samplers and return their figures against the reference."""
-    from evlc_sim.mjscene import MujocoScene
+    from evlc_sim.scene.mujoco import MujocoScene
 
     scene = MujocoScene("objects", 16)
     calib = small_camera(width)

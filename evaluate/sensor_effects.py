@@ -23,11 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-from evlc_sim.emission import footprint_box
+from evlc_sim.sim.emission import footprint_box
 from evlc_sim.events import SOURCE_NOISE
-from evlc_sim.generate import SequenceGenerator, resolve_config
-from evlc_sim.noise import NoiseConfig, NoiseModel, background_rates_hz
-from evlc_sim.sensor import SensorConfig
+from evlc_sim.synth.generator import SequenceGenerator, resolve_config
+from evlc_sim.sim.noise import NoiseConfig, NoiseModel, background_rates_hz
+from evlc_sim.sim.sensor import SensorConfig
 
 from .tail import PRESET_BIASES
 

@@ -8,7 +8,7 @@ limit (3 GB):
 
 * ``write``: the fast synthetic writer;
 * ``info``: ``evlc-sim info`` on the folder;
-* ``decode``: :class:`evlc_sim.decoder.TimeMapDecoder` over every 25 ms window of the sequence;
+* ``decode``: :class:`evlc_sim.pipeline.decoder.TimeMapDecoder` over every 25 ms window of the sequence;
 * ``localize``: ``evlc-sim localize`` (decoding, detection and SQPnP at every frame; no GT, so no errors);
 * with ``--raw``: ``evlc-sim convert`` to EVT 3.0, and ``evlc-sim info`` on a RAW-only folder (which
   decodes the whole file once to build its index);
@@ -34,7 +34,7 @@ LIMIT_GB = 3.0
 _WRITE = r"""
 import sys, numpy as np
 from pathlib import Path
-from evlc_sim.generate import SequenceGenerator, resolve_config
+from evlc_sim.synth.generator import SequenceGenerator, resolve_config
 from evlc_sim.io.events_h5 import EventsWriter
 from evlc_sim.io.sequence import write_led_map
 n_target, folder = int(float(sys.argv[1])), Path(sys.argv[2])
@@ -65,7 +65,7 @@ print(f"events {n} duration_s {t_end / 1e6}")
 
 _DECODE = r"""
 import sys, time, numpy as np
-from evlc_sim.decoder import TimeMapDecoder
+from evlc_sim.pipeline.decoder import TimeMapDecoder
 from evlc_sim.io.sequence import Sequence
 t0 = time.perf_counter()
 ids = 0

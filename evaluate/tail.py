@@ -1,13 +1,13 @@
 """The IMX636 low-light OFF "tail" of the sensor model.
 
 Run ``python -m evaluate.tail [--out DIR] [--seed N]``. A 1-D patch of pixels is lit by one LED through the
-real :class:`evlc_sim.sensor.SensorModel`, at several ambient levels. The photoreceptor time constant of the
+real :class:`evlc_sim.sim.sensor.SensorModel`, at several ambient levels. The photoreceptor time constant of the
 model grows as the pixel's illuminance falls, so after a falling edge (the pixel drops to the ambient level)
 OFF events come later and more spread out in a dim scene than in a bright one, while after a rising edge
 (the pixel is lit by the LED whatever the ambient level) ON latency changes much less.
 
 The LED sends either a square wave (default: 1 ms on, 1 ms off) or the E-VLC interval-protocol waveform
-(:class:`evlc_sim.protocol.Transmitter`, base period 200 us, 16-bit words); the script runs both. The
+(:class:`evlc_sim.sim.protocol.Transmitter`, base period 200 us, 16-bit words); the script runs both. The
 protocol's OFF gaps last only one base period (200 us), which cuts the OFF tail short, so the square wave is
 what shows the tail's full length.
 
@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from evlc_sim.protocol import ProtocolConfig, Transmitter
-from evlc_sim.sensor import Biases, SensorConfig, SensorModel
+from evlc_sim.sim.protocol import ProtocolConfig, Transmitter
+from evlc_sim.sim.sensor import Biases, SensorConfig, SensorModel
 
 #: Bias offsets of the sensitivity presets (``configs/sensitivity/*.yaml``).
 PRESET_BIASES = {

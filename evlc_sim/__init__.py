@@ -19,12 +19,12 @@ def __getattr__(name: str):
     # Lazy re-exports keep `import evlc_sim` light (no numba compile, no OpenCV) for the CLI's --help.
     lazy = {
         "Sequence": ("evlc_sim.io.sequence", "Sequence"),
-        "SequenceConfig": ("evlc_sim.generate", "SequenceConfig"),
-        "SequenceGenerator": ("evlc_sim.generate", "SequenceGenerator"),
-        "resolve_config": ("evlc_sim.generate", "resolve_config"),
-        "write_sequence": ("evlc_sim.generate", "write_sequence"),
-        "TimeMapDecoder": ("evlc_sim.decoder", "TimeMapDecoder"),
-        "localize_sequence": ("evlc_sim.localize", "localize_sequence"),
+        "SequenceConfig": ("evlc_sim.synth.generator", "SequenceConfig"),
+        "SequenceGenerator": ("evlc_sim.synth.generator", "SequenceGenerator"),
+        "resolve_config": ("evlc_sim.synth.generator", "resolve_config"),
+        "write_sequence": ("evlc_sim.synth.generator", "write_sequence"),
+        "TimeMapDecoder": ("evlc_sim.pipeline.decoder", "TimeMapDecoder"),
+        "localize_sequence": ("evlc_sim.pipeline.localize", "localize_sequence"),
     }
     if name in lazy:
         import importlib

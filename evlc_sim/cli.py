@@ -14,7 +14,7 @@ from pathlib import Path
 from . import __version__
 from .errors import EvlcError
 
-from .scenario import SCENARIOS
+from .scene.scenario import SCENARIOS
 
 SENSITIVITIES = ["low", "medium", "high"]
 
@@ -164,7 +164,7 @@ def _localize(path: str, args: argparse.Namespace | None = None, out: str | None
               progress: bool = False) -> dict:
     from .io.atomic import atomic_write_text
     from .io.sequence import Sequence
-    from .localize import LocalizeConfig, decoder_config_for, localize_sequence
+    from .pipeline.localize import LocalizeConfig, decoder_config_for, localize_sequence
 
     with Sequence.open(path) as seq:
         if args is not None:
@@ -258,7 +258,7 @@ def run(argv: list[str] | None = None) -> int:
     if args.command == "export":
         return _export(args)
     if args.command == "generate":
-        from .generate import resolve_config, write_sequence
+        from .synth.generator import resolve_config, write_sequence
 
         cfg = resolve_config(args.scenario, args.sensitivity, args.lux, args.duration, args.seed, args.config,
                              args.set)
@@ -282,7 +282,7 @@ def run(argv: list[str] | None = None) -> int:
             print(f"results: {args.out}")
         return 0
     if args.command == "demo":
-        from .generate import resolve_config, write_sequence
+        from .synth.generator import resolve_config, write_sequence
         from .io.sequence import Sequence
 
         cfg = resolve_config("static", "low", 1200.0, args.duration, args.seed)

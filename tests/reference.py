@@ -194,7 +194,7 @@ def noise_bins_reference(key, b0, nb, bin_us, gcdf, gx0, gy0, gw, gh, gbound, go
     Returns a list of (t_us, flat pixel, polarity, group) tuples in bin then candidate order.
     """
     from evlc_sim.kernels.rng import uniform
-    from evlc_sim.noise import background_rates_hz
+    from evlc_sim.sim.noise import background_rates_hz
 
     total = float(gcdf[-1])
     lam = total * bin_us * 1e-6

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from evlc_sim.calibration import default_calibration
-from evlc_sim.cmax import CMaxConfig, ContrastMaximizer, MotionCompensator
+from evlc_sim.pipeline.cmax import CMaxConfig, ContrastMaximizer, MotionCompensator
 from evlc_sim.geometry import exp_so3
 
 CAM = default_calibration().event
@@ -164,7 +164,7 @@ def test_warp_events_kernel_matches_to_canvas(warp):
 
 
 def test_bearing_table_matches_opencv_undistortion():
-    from evlc_sim.cmax import BearingTable
+    from evlc_sim.pipeline.cmax import BearingTable
 
     tab = BearingTable(CAM)
     rng = np.random.default_rng(9)

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from evlc_sim.detection import DetectionConfig, detect_leds
+from evlc_sim.pipeline.detection import DetectionConfig, detect_leds
 
 
 def blob(rng, u, v, led, n=400, sigma=1.2):
@@ -73,7 +73,7 @@ def test_min_decodes_rejects_single_spurious_decodes():
 
 
 def test_clusters_match_a_brute_force_reference():
-    from evlc_sim.detection import _clusters
+    from evlc_sim.pipeline.detection import _clusters
 
     rng = np.random.default_rng(5)
     for _ in range(20):

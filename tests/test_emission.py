@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from evlc_sim.emission import LedOpticsConfig, footprint, footprint_box, psf_weights, streak_weights
-from evlc_sim.generate import SequenceGenerator, resolve_config
+from evlc_sim.sim.emission import LedOpticsConfig, footprint, footprint_box, psf_weights, streak_weights
+from evlc_sim.synth.generator import SequenceGenerator, resolve_config
 
 W, H = 1280, 720
 UV = np.array([640.3, 360.7])
@@ -109,7 +109,7 @@ def test_streak_pixels_fire_events():
 )
 def test_footprint_kernel_equals_numpy_reference(u, v, log_total, lux, streaks, seed):
     """footprint_fast (numba) gives footprint's pixels and weights (to rounding) on any LED image."""
-    from evlc_sim.emission import footprint_fast
+    from evlc_sim.sim.emission import footprint_fast
 
     cfg = dataclasses.replace(LedOpticsConfig(), streak_count=streaks)
     rng = np.random.default_rng(seed)
@@ -125,7 +125,7 @@ def test_footprint_kernel_equals_numpy_reference(u, v, log_total, lux, streaks, 
 @given(n=st.integers(1, 6), seed=st.integers(0, 2**31 - 1), streaks=st.sampled_from([0, 6]))
 def test_footprint_imager_many_leds_equals_the_reference_led_by_led(n, seed, streaks):
     """One call for N LEDs (shared scratch, overlapping footprints, invisible ones) = footprint() per LED."""
-    from evlc_sim.emission import FootprintImager
+    from evlc_sim.sim.emission import FootprintImager
 
     cfg = dataclasses.replace(LedOpticsConfig(), streak_count=streaks)
     rng = np.random.default_rng(seed)

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from evlc_sim.calibration import default_calibration
-from evlc_sim.frame_camera import FrameCamera, FrameCameraConfig, expose
+from evlc_sim.scene.frame_camera import FrameCamera, FrameCameraConfig, expose
 from evlc_sim.geometry import look_at
-from evlc_sim.mjscene import MujocoScene
-from evlc_sim.scene_events import camera_twist
+from evlc_sim.scene.mujoco import MujocoScene
+from evlc_sim.scene.sampling import camera_twist
 
 
 def test_photon_transfer_mean_and_variance():
@@ -68,7 +68,7 @@ def test_aruco_fails_in_dim_moving_frames(wall):
 
 def test_frame_worker_makes_the_frames_of_the_camera_in_the_callers_thread():
     """Frames made ahead in the worker thread are the bytes the same camera makes in the caller's thread."""
-    from evlc_sim.generate import SequenceGenerator, resolve_config
+    from evlc_sim.synth.generator import SequenceGenerator, resolve_config
 
     with SequenceGenerator(resolve_config("dynamic", "medium", 600.0, 0.08, 3)) as g:
         assert g.frame_cam is not None

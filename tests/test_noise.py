@@ -5,9 +5,9 @@ import pytest
 from reference import noise_bins_reference
 
 from evlc_sim.events import SOURCE_HOT_PIXEL, SOURCE_NOISE, is_time_sorted
-from evlc_sim.generate import SequenceGenerator, resolve_config
+from evlc_sim.synth.generator import SequenceGenerator, resolve_config
 from evlc_sim.kernels import noise as kn
-from evlc_sim.noise import NoiseConfig, NoiseModel, background_rates_hz
+from evlc_sim.sim.noise import NoiseConfig, NoiseModel, background_rates_hz
 
 W, H = 96, 64
 THETA = NoiseConfig().theta_ref_log

@@ -1,9 +1,9 @@
 import numpy as np
 
 from evlc_sim.calibration import default_calibration
-from evlc_sim.detection import LedObservation
+from evlc_sim.pipeline.detection import LedObservation
 from evlc_sim.geometry import exp_so3, look_at, make_transform
-from evlc_sim.pose import estimate_pose
+from evlc_sim.pipeline.pose import estimate_pose
 
 
 def test_sqpnp_recovers_pose_from_exact_projections():
@@ -45,7 +45,7 @@ def test_no_pose_with_two_leds_or_collinear():
 
 def test_localize_static_sequence(static_sequence):
     from evlc_sim.io.sequence import Sequence
-    from evlc_sim.localize import localize_sequence
+    from evlc_sim.pipeline.localize import localize_sequence
 
     with Sequence.open(static_sequence) as seq:
         res = localize_sequence(seq)
@@ -57,7 +57,7 @@ def test_localize_static_sequence(static_sequence):
 
 def test_localize_reports_cmax_motion_and_per_frame_records(static_sequence):
     from evlc_sim.io.sequence import Sequence
-    from evlc_sim.localize import LocalizeConfig, decoder_config_for, localize_sequence
+    from evlc_sim.pipeline.localize import LocalizeConfig, decoder_config_for, localize_sequence
 
     with Sequence.open(static_sequence) as seq:
         cfg = LocalizeConfig(decoder=decoder_config_for(seq), method="cmax")
@@ -73,7 +73,7 @@ def test_localize_reports_cmax_motion_and_per_frame_records(static_sequence):
 def test_cmax_compensation_beats_the_baseline_on_a_rotating_camera(tmp_path):
     from evaluate.moving import write_moving_sequence
     from evlc_sim.io.sequence import Sequence
-    from evlc_sim.localize import LocalizeConfig, decoder_config_for, localize_sequence
+    from evlc_sim.pipeline.localize import LocalizeConfig, decoder_config_for, localize_sequence
 
     out = tmp_path / "rot"
     write_moving_sequence(out, "rotation", "low", 1200, 0.35, 1,

@@ -2,9 +2,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from evlc_sim.decoder import DecoderConfig, TimeMapDecoder
+from evlc_sim.pipeline.decoder import DecoderConfig, TimeMapDecoder
 from evlc_sim.events import make_events
-from evlc_sim.protocol import (SYMBOL_START, ProtocolConfig, Transmitter, encode_symbols, word_duration_us,
+from evlc_sim.sim.protocol import (SYMBOL_START, ProtocolConfig, Transmitter, encode_symbols, word_duration_us,
                                word_edges)
 from reference import ideal_led_events, prophesee_decode
 
@@ -117,7 +117,7 @@ def test_moving_live_pixels_keeps_words_in_progress(seed, cut, sx, sy):
 
 
 def test_word_length_is_detected_on_unknown_data():
-    from evlc_sim.decoder import detect_num_bits
+    from evlc_sim.pipeline.decoder import detect_num_bits
 
     for n in (8, 12, 16):
         cfg = ProtocolConfig(200, n)
@@ -140,7 +140,7 @@ def test_word_length_is_detected_on_unknown_data():
     seed=st.integers(0, 2**31 - 1),
 )
 def test_transmitter_bank_equals_each_transmitter(ids, t0, span, jitter, seed):
-    from evlc_sim.protocol import TransmitterBank
+    from evlc_sim.sim.protocol import TransmitterBank
 
     cfg = ProtocolConfig()
     rng = np.random.default_rng(seed)

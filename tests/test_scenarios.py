@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from evlc_sim.config import configs_dir, load_yaml
-from evlc_sim.generate import SequenceGenerator, resolve_config, write_sequence
+from evlc_sim.synth.generator import SequenceGenerator, resolve_config, write_sequence
 from evlc_sim.io import layout
 from evlc_sim.io.sequence import Sequence
-from evlc_sim.mjscene import scenes_dir
-from evlc_sim.scenario import SCENARIOS
+from evlc_sim.scene.mujoco import scenes_dir
+from evlc_sim.scene.scenario import SCENARIOS
 
 LAYOUT_FILES = [layout.EVENTS, layout.FRAME_TIMES, layout.FRAMES_MP4, layout.ANNOTATION, layout.GT_POSE,
                 layout.LEDS, layout.CALIBRATION, layout.SEQUENCE, layout.GT_TRANSMITTERS, layout.GT_SYMBOLS,
@@ -48,7 +48,7 @@ def test_static_sequence_has_every_layout_file(static_sequence, capsys):
     for f in LAYOUT_FILES:
         assert (static_sequence / f).is_file(), f
     from evlc_sim.cli import main
-    from evlc_sim.frame_camera import read_frames
+    from evlc_sim.scene.frame_camera import read_frames
 
     assert main(["info", str(static_sequence)]) == 0
     out = capsys.readouterr().out
@@ -150,9 +150,9 @@ def test_scene_edge_events_by_sensitivity():
     Measured (events per pixel per second): Low 0.02 (all ON), Medium 3.5, High 5.3.
     """
     from evlc_sim.geometry import look_at
-    from evlc_sim.mjscene import MujocoScene
-    from evlc_sim.scene_events import SceneEventsConfig
-    from evlc_sim.sensor import Biases
+    from evlc_sim.scene.mujoco import MujocoScene
+    from evlc_sim.scene.sampling import SceneEventsConfig
+    from evlc_sim.sim.sensor import Biases
 
     sampling = pytest.importorskip("evaluate.scene_sampling")
     scene = MujocoScene("objects", 16)
@@ -228,7 +228,7 @@ def test_aruco_in_generated_frames_bright_still_vs_dim_moving(static_sequence, t
     hand-held translation 3.5 m from it does not."""
     import cv2
 
-    from evlc_sim.frame_camera import read_frames
+    from evlc_sim.scene.frame_camera import read_frames
 
     det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_6X6_250))
 
@@ -248,7 +248,7 @@ def test_aruco_in_generated_frames_bright_still_vs_dim_moving(static_sequence, t
 def test_writer_thread_keeps_order_and_raises_in_the_caller():
     """write_sequence's writer thread: items stored in order; an error of the store is raised in the caller
     (at the next put or on leaving) and no later item is stored after it."""
-    from evlc_sim.generate import _InOrderWorker
+    from evlc_sim.synth.generator import _InOrderWorker
 
     seen = []
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from evlc_sim.geometry import invert, look_at, transform_points
-from evlc_sim.mjscene import MujocoScene, undistorted_rays
-from evlc_sim.scene_events import SceneEventsConfig, SceneSampler, flow_bound_px_s
+from evlc_sim.scene.mujoco import MujocoScene, undistorted_rays
+from evlc_sim.scene.sampling import SceneEventsConfig, SceneSampler, flow_bound_px_s
 
 sampling = pytest.importorskip("evaluate.scene_sampling")
 ScrewMotion, small_camera = sampling.ScrewMotion, sampling.small_camera
@@ -114,7 +114,7 @@ def test_pixel_major_pair_pass_gives_the_events_of_sample_by_sample_processing(o
     keyframe interval's scene pixels in one pixel-major pass and releases their events window by window.
     An LED-free run, so every event is a scene event; the two streams must be identical, event for event.
     """
-    from evlc_sim.sensor import SensorConfig, SensorModel, Biases
+    from evlc_sim.sim.sensor import SensorConfig, SensorModel, Biases
 
     calib = small_camera(160)
     m = _motion()

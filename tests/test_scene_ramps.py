@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from evlc_sim.events import SOURCE_SCENE, is_time_sorted
-from evlc_sim.sensor import LedInput, SensorConfig, SensorModel
+from evlc_sim.sim.sensor import LedInput, SensorConfig, SensorModel
 from reference import brute_force_ramp_pixel
 
 

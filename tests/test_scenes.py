@@ -11,9 +11,9 @@ import pytest
 from evlc_sim.calibration import CameraCalibration, default_calibration
 from evlc_sim.errors import EvlcError
 from evlc_sim.geometry import look_at
-from evlc_sim.markers import APRILGRID, ARUCO_A1, TEXTURES, aruco_board, board_image, board_to_sheet
-from evlc_sim.mjscene import MujocoScene, load_model, scene_names, scenes_dir, unnamed_objects
-from evlc_sim.scene import led_id_table
+from evlc_sim.scene.markers import APRILGRID, ARUCO_A1, TEXTURES, aruco_board, board_image, board_to_sheet
+from evlc_sim.scene.mujoco import MujocoScene, load_model, scene_names, scenes_dir, unnamed_objects
+from evlc_sim.scene.wall import led_id_table
 
 mujoco = pytest.importorskip("mujoco")
 

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from evlc_sim.events import is_time_sorted
-from evlc_sim.generate import SequenceGenerator, resolve_config
-from evlc_sim.sensor import SensorConfig, SensorModel
+from evlc_sim.synth.generator import SequenceGenerator, resolve_config
+from evlc_sim.sim.sensor import SensorConfig, SensorModel
 from reference import brute_force_pixel
 
 
@@ -116,7 +116,7 @@ def test_generator_window_length_does_not_change_output():
 
 def test_preset_event_rates_ordered_and_decodable():
     """The issue's check: static, 1200 lux, 4 LEDs at 3 m, 2 s: High > Medium > Low, every ID decoded."""
-    from evlc_sim.decoder import DecoderConfig, TimeMapDecoder
+    from evlc_sim.pipeline.decoder import DecoderConfig, TimeMapDecoder
     from reference import prophesee_decode
 
     rates = {}

@@ -8,7 +8,7 @@ import pytest
 from evlc_sim.calibration import default_calibration
 from evlc_sim.config import from_dict
 from evlc_sim.errors import EvlcError
-from evlc_sim.trajectory import (
+from evlc_sim.scene.trajectory import (
     HandConfig,
     StaticTrajectory,
     TrajectoryConfig,

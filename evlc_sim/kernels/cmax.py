@@ -2,7 +2,7 @@
 
 The image of warped events (IWE) is the paper's: every warped event adds a sampled Gaussian
 ``N(p; x'_k, sigma^2 I)`` (sigma = 1 px) to the pixels ``p`` of a (2r+1)^2 footprint around
-``round(x'_k)`` (r = 2 by default, see :class:`evlc_sim.cmax.CMaxConfig`), lowered by its value at the
+``round(x'_k)`` (r = 2 by default, see :class:`evlc_sim.pipeline.cmax.CMaxConfig`), lowered by its value at the
 footprint's edge so that it is continuous. The objective is the variance of the IWE over a canvas of ``area``
 pixels (the sensor), ``var = sum(I^2) / area - mu^2`` with ``mu = sum(I) / area``; pixels outside the
 footprints are zero and need no work, so every pass costs O(events x footprint), not O(image).

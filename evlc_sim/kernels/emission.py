@@ -1,6 +1,6 @@
 """Kernel of the LED footprint: the pixels one LED lights and the illuminance it adds (PSF + halo + rays).
 
-It computes what :func:`evlc_sim.emission.footprint` defines with :func:`evlc_sim.emission.psf_weights`
+It computes what :func:`evlc_sim.sim.emission.footprint` defines with :func:`evlc_sim.sim.emission.psf_weights`
 (the NumPy reference the tests compare it with): the Gaussian core integrated over each pixel (separable,
 so one erf pair per column and per row), the Moffat halo (beta = 1.5) and the diffraction spikes sampled
 at pixel centres, over a square around the LED plus the rays rasterised beyond it.
@@ -14,7 +14,7 @@ import numpy as np
 
 from ._jit import njit
 
-# Indices into the optics parameter vector built by evlc_sim.emission.optics_params.
+# Indices into the optics parameter vector built by evlc_sim.sim.emission.optics_params.
 O_SIGMA = 0
 O_HALO_FRAC = 1
 O_HALO_A = 2
@@ -95,7 +95,7 @@ def footprints_kernel(uv, total, scene, width, height, cut, need_rays, op, cos_a
     Per LED: the search square is sized by the halo against the darkest scene within ``max_radius`` of the
     LED, each diffraction ray is rasterised beyond it as far as its peak passes the cut-off against
     ``need_rays``, and a pixel is kept where ``log1p(w / scene) >= cut`` (what
-    :func:`evlc_sim.emission.footprint`, the NumPy reference, computes LED by LED).
+    :func:`evlc_sim.sim.emission.footprint`, the NumPy reference, computes LED by LED).
 
     Args:
         uv: (N, 2) sub-pixel LED centres (NaN: not visible); total: (N,) total illuminance (lux, 0: off).

@@ -15,7 +15,7 @@ Poisson process of its own rate, while the cost is proportional to the candidate
 to pixels x bins. Every draw is keyed by (bin, candidate), so the events of a bin do not depend on how a
 sequence is cut into windows or spread over workers.
 
-Background rates (see :mod:`evlc_sim.noise` for the model and its sources), per pixel of scene-referred
+Background rates (see :mod:`evlc_sim.sim.noise` for the model and its sources), per pixel of scene-referred
 illuminance ``E``::
 
     r_on(E)  = shot_on  * ((E_ref + E_floor) / (E + E_floor)) ** exp_on + leak_per_lux * E
@@ -31,7 +31,7 @@ import numpy as np
 from ._jit import njit
 from .rng import uniform
 
-# Indices into the float64 rate-parameter vector built by evlc_sim.noise.NoiseModel.
+# Indices into the float64 rate-parameter vector built by evlc_sim.sim.noise.NoiseModel.
 R_SHOT_ON = 0
 R_SHOT_OFF = 1
 R_E_REF = 2

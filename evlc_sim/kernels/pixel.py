@@ -39,7 +39,7 @@ import numpy as np
 from ._jit import njit
 from .rng import normal_pair
 
-# Indices into the float64 parameter vector built by evlc_sim.sensor.SensorModel.
+# Indices into the float64 parameter vector built by evlc_sim.sim.sensor.SensorModel.
 P_E_DARK = 0
 P_TAU_REF = 1
 P_E_REF = 2

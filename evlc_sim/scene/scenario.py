@@ -10,7 +10,7 @@ The paper's four motion types (Sec. 3.2) map to scenes and trajectories:
 | ``rotation`` | ``floor_markers`` | standing 2-3 m from floor markers, rotating about the camera centre |
 | ``dynamic`` | ``objects`` | free walk among boxes and tables carrying 35 LEDs |
 
-Trajectories come from :func:`evlc_sim.trajectory.make_trajectory` with the geometry anchors set in the
+Trajectories come from :func:`evlc_sim.scene.trajectory.make_trajectory` with the geometry anchors set in the
 scenario YAMLs (``configs/scenarios/``) from the scene geometry documented in ``scenes/README.md``.
 """
 
@@ -21,9 +21,9 @@ from typing import Any, Literal, get_args
 
 import numpy as np
 
-from .errors import EvlcError
-from .geometry import look_at
-from .scene import StaticSceneConfig, StaticWallScene
+from ..errors import EvlcError
+from ..geometry import look_at
+from .wall import StaticSceneConfig, StaticWallScene
 
 Scenario = Literal["static", "translation-z", "translation-xyz", "rotation", "dynamic"]
 SCENARIOS: tuple[str, ...] = get_args(Scenario)
@@ -40,7 +40,7 @@ class SceneConfig:
         name: a shipped scene (``wall_markers``, ``floor_markers``, ``objects``) or a path to an MJCF
             file; empty takes the scenario's default scene.
         backend: ``"mujoco"`` (rendered scene, scene-edge events, frames) or ``"analytic"`` (the flat,
-            evenly lit wall of :class:`evlc_sim.scene.StaticWallScene`: static scenario only, no
+            evenly lit wall of :class:`evlc_sim.scene.wall.StaticWallScene`: static scenario only, no
             rendering, no frames; fast LED-only studies).
     """
 
@@ -49,13 +49,13 @@ class SceneConfig:
 
 
 def build_scene(scenario: str, cfg: SceneConfig, static: StaticSceneConfig, lux: float, num_bits: int):
-    """The scene object of a sequence (a :class:`~evlc_sim.mjscene.MujocoScene` or the analytic wall)."""
+    """The scene object of a sequence (a :class:`~evlc_sim.scene.mujoco.MujocoScene` or the analytic wall)."""
     if cfg.backend == "analytic":
         if scenario != "static":
             raise EvlcError(f"scene.backend 'analytic' only supports the static scenario, not {scenario!r}; "
                             "use scene.backend=mujoco")
         return StaticWallScene(static, lux, num_bits)
-    from .mjscene import MujocoScene
+    from .mujoco import MujocoScene
 
     return MujocoScene(cfg.name or DEFAULT_SCENES[scenario], num_bits)
 

@@ -15,29 +15,29 @@ from typing import Any, Literal
 import h5py
 import numpy as np
 
-from . import __version__
-from .calibration import Calibration, CalibrationConfig, default_calibration
-from .config import from_dict, load_yaml, merge, parse_override, preset, to_dict, write_yaml
-from .emission import FootprintImager, LedOpticsConfig, footprint_box, image_leds, scene_floor_lux
-from .errors import EvlcError
-from .events import EVENT_DTYPE, merge_time_sorted
-from .geometry import invert
-from .io import layout
-from .io.atomic import atomic_dir, atomic_write_text
-from .io.cvat import Annotations, write_cvat
-from .io.events_h5 import EventsWriter
-from .io.sequence import write_led_map, write_poses
-from .kernels.rng import derive_key
-from .noise import NoiseConfig, NoiseModel
-from .progress import Progress
-from .protocol import ProtocolConfig, Transmitter, TransmitterBank
-from .readout import Readout, ReadoutConfig
-from .frame_camera import FrameCamera, FrameCameraConfig, FrameVideoWriter, FrameWorker
-from .scenario import Scenario, SceneConfig, body_twist, build_scene, tripod_pose
-from .scene import StaticSceneConfig, StaticWallScene
-from .scene_events import SceneEventsConfig, SceneSampler, camera_twist
-from .sensor import LedInput, SensorConfig, SensorModel, check_sensor_config
-from .trajectory import StaticTrajectory, TrajectoryConfig, make_trajectory
+from .. import __version__
+from ..calibration import Calibration, CalibrationConfig, default_calibration
+from ..config import from_dict, load_yaml, merge, parse_override, preset, to_dict, write_yaml
+from ..sim.emission import FootprintImager, LedOpticsConfig, footprint_box, image_leds, scene_floor_lux
+from ..errors import EvlcError
+from ..events import EVENT_DTYPE, merge_time_sorted
+from ..geometry import invert
+from ..io import layout
+from ..io.atomic import atomic_dir, atomic_write_text
+from ..io.cvat import Annotations, write_cvat
+from ..io.events_h5 import EventsWriter
+from ..io.sequence import write_led_map, write_poses
+from ..kernels.rng import derive_key
+from ..sim.noise import NoiseConfig, NoiseModel
+from ..progress import Progress
+from ..sim.protocol import ProtocolConfig, Transmitter, TransmitterBank
+from ..sim.readout import Readout, ReadoutConfig
+from ..scene.frame_camera import FrameCamera, FrameCameraConfig, FrameVideoWriter, FrameWorker
+from ..scene.scenario import Scenario, SceneConfig, body_twist, build_scene, tripod_pose
+from ..scene.wall import StaticSceneConfig, StaticWallScene
+from ..scene.sampling import SceneEventsConfig, SceneSampler, camera_twist
+from ..sim.sensor import LedInput, SensorConfig, SensorModel, check_sensor_config
+from ..scene.trajectory import StaticTrajectory, TrajectoryConfig, make_trajectory
 
 Sensitivity = Literal["low", "medium", "high", "custom"]
 
@@ -175,14 +175,14 @@ class WindowOutput:
 class SequenceGenerator:
     """Window-by-window synthesis of one sequence.
 
-    Per scene-sample interval (:mod:`evlc_sim.scene_events`; one interval per window for a still camera)
+    Per scene-sample interval (:mod:`evlc_sim.scene.sampling`; one interval per window for a still camera)
     the LED footprints are re-projected at the interval start (occlusion by the depth test against the
     nearest rendered keyframe), the sensor gets the LED edges and the scene illuminance at both ends, and
     on every ``footprint_update_us`` grid point the background noise of the elapsed grid step (its rates
     from a recent rendered keyframe's illuminance) joins the stream before the readout. A moving rendered
     camera goes one keyframe interval at a time: when one starts, the footprints and annotation boxes of
     all its sample intervals are made from its samples and the sensor computes the scene pixels no LED
-    lights in one pass (:meth:`evlc_sim.sensor.SensorModel.begin_scene_pair`); its events are released
+    lights in one pass (:meth:`evlc_sim.sim.sensor.SensorModel.begin_scene_pair`); its events are released
     window by window. Annotations (per ON trigger) and frames (per third ON trigger, made ahead in a worker
     thread) are made as the synthesis passes their times. Use it as a context manager (or call
     :meth:`close`) to stop the renderer's and the frame camera's threads.
@@ -240,7 +240,7 @@ class SequenceGenerator:
         self.sampler: SceneSampler | None = None
         self.frame_cam: FrameWorker | None = None
         if self.rendered:
-            from .mjscene import RenderThread
+            from ..scene.mujoco import RenderThread
 
             self._event_renderer = RenderThread(self.scene, cam, "event_cam")
             self.sampler = SceneSampler(self._event_renderer, cfg.lux, self.camera_pose, self._event_twist,
@@ -434,7 +434,7 @@ class SequenceGenerator:
 
         The LED footprints of every sample interval are computed now (from the samples' images), so that
         the pixels any LED lights in the interval are known before the sensor's pixel-major scene pass
-        over the others (:meth:`evlc_sim.sensor.SensorModel.begin_scene_pair`); the annotation boxes of the
+        over the others (:meth:`evlc_sim.sim.sensor.SensorModel.begin_scene_pair`); the annotation boxes of the
         interval's triggers are made from the same images.
         """
         sp = self.sampler
@@ -557,7 +557,7 @@ class SequenceGenerator:
         """The content of ``gt/scene.json``: scene, board poses and sampling statistics."""
         out: dict[str, Any] = {"scene": getattr(self.scene, "name", "analytic_wall"), "boards": {}}
         if self.rendered:
-            from .markers import APRILGRID, ARUCO_A1, board_to_sheet
+            from ..scene.markers import APRILGRID, ARUCO_A1, board_to_sheet
 
             for body, spec in (("aruco_board", ARUCO_A1), ("aprilgrid", APRILGRID)):
                 if self.scene.has_body(body):
@@ -740,7 +740,7 @@ def _write(gen: SequenceGenerator, cfg: SequenceConfig, out: Path, overwrite: bo
             "wall_time_s": round(wall, 3),
         }
         if raw:
-            from .io.convert import hdf5_to_raw
+            from ..io.convert import hdf5_to_raw
 
             hdf5_to_raw(tmp / layout.EVENTS, tmp / layout.EVENTS_RAW, cam.width, cam.height)
         write_yaml(tmp / layout.SEQUENCE, {

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import EvlcError
-from .kernels import rng as krng
+from ..errors import EvlcError
+from ..kernels import rng as krng
 
 SYMBOL_ZERO = 0
 SYMBOL_ONE = 1
@@ -196,7 +196,7 @@ class TransmitterBank:
             ``(eptr, t_us, level)``: (J+1,) int64 CSR offsets per LED, (M,) float64 edge times increasing
             within each LED, (M,) uint8 levels after each edge.
         """
-        from .kernels.protocol import bank_edges
+        from ..kernels.protocol import bank_edges
 
         while True:
             out_t = np.empty(self._cap, dtype=np.float64)

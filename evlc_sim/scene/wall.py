@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import look_at
+from ..geometry import look_at
 
 N_MCUS = 8
 LEDS_PER_MCU = 5

@@ -36,8 +36,8 @@ from typing import Literal, Protocol
 import numpy as np
 from scipy.interpolate import BSpline, make_interp_spline
 
-from .errors import EvlcError
-from .geometry import invert
+from ..errors import EvlcError
+from ..geometry import invert
 
 TrajectoryKind = Literal["static", "translation-z", "translation-xyz", "rotation", "dynamic"]
 WALKING_KINDS = ("translation-z", "translation-xyz", "dynamic")

@@ -20,12 +20,12 @@ from typing import Any
 import cv2
 import numpy as np
 
-from .calibration import CameraCalibration
-from .errors import EvlcError
-from .geometry import invert, make_transform
+from ..calibration import CameraCalibration
+from ..errors import EvlcError
+from ..geometry import invert, make_transform
 
 #: The board of the paper (A1 sheet, 36 markers): dictionary, markers per row and column, marker side and
-#: gap in metres. The scenes' texture generator uses the same numbers (``evlc_sim.markers.ARUCO_A1`` once
+#: gap in metres. The scenes' texture generator uses the same numbers (``evlc_sim.scene.markers.ARUCO_A1`` once
 #: the scenes land; :func:`a1_board` prefers it when present).
 A1_DICTIONARY = "DICT_6X6_250"
 A1_GRID = (6, 6)
@@ -36,7 +36,7 @@ A1_GAP_M = 0.016
 def a1_board() -> Any:
     """The A1 board as a ``cv2.aruco.GridBoard`` (object points in metres, OpenCV board frame)."""
     try:
-        from .markers import aruco_board  # type: ignore[attr-defined]
+        from ..scene.markers import aruco_board  # type: ignore[attr-defined]
 
         return aruco_board()
     except ImportError:

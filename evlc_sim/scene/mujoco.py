@@ -4,7 +4,7 @@ A scene is an MJCF file under ``scenes/<name>/scene.xml`` (see ``scenes/README.m
 
 * loads it and refuses it when MuJoCo reports a warning or an object has no name;
 * reads the LEDs from the sites named ``led_m<mcu>_c<channel>`` (position = site origin, emission axis =
-  site z axis), their IDs from :func:`evlc_sim.scene.led_id_table` (entry ``5 * mcu + channel``);
+  site z axis), their IDs from :func:`evlc_sim.scene.wall.led_id_table` (entry ``5 * mcu + channel``);
 * renders, for a camera calibration and a world-from-camera pose, the **linear** value ``v`` of every
   pixel (albedo x Lambertian shading, 1.0 for a white surface facing the ceiling light; the scene files
   fix the lighting so that this holds, ``scenes/common/visual.xml``) and the **depth** (distance along
@@ -32,10 +32,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .calibration import CameraCalibration
-from .errors import EvlcError
-from .kernels.render import decode_readout
-from .scene import LEDS_PER_MCU, LedSpec, led_id_table
+from ..calibration import CameraCalibration
+from ..errors import EvlcError
+from ..kernels.render import decode_readout
+from .wall import LEDS_PER_MCU, LedSpec, led_id_table
 
 #: Sites that are LEDs: ``led_m<mcu>_c<channel>``.
 LED_SITE = re.compile(r"^led_m(\d+)_c(\d+)$")
@@ -336,7 +336,7 @@ class CameraRenderer:
         Returns:
             (N,) bool.
         """
-        from .geometry import invert, transform_points
+        from ..geometry import invert, transform_points
 
         p = transform_points(invert(T_world_cam), np.asarray(points_w, np.float64).reshape(-1, 3))
         uv = self.calib.project(p)

@@ -18,9 +18,9 @@ from typing import Literal
 
 import numpy as np
 
-from .errors import EvlcError
-from .events import EVENT_DTYPE
-from .kernels.decoder import HIST_LEN, NBITS_MASK, NBITS_SHIFT, active_pixels_kernel, timemap_decode_kernel
+from ..errors import EvlcError
+from ..events import EVENT_DTYPE
+from ..kernels.decoder import HIST_LEN, NBITS_MASK, NBITS_SHIFT, active_pixels_kernel, timemap_decode_kernel
 
 #: Time-map value of a pixel that has not blinked yet (far in the past, no overflow on subtraction).
 NEVER_US = np.iinfo(np.int64).min // 2

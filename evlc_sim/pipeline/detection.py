@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kernels.detection import radius_components_kernel
+from ..kernels.detection import radius_components_kernel
 
 
 @dataclass(frozen=True)

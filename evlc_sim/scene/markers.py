@@ -2,7 +2,7 @@
 
 Both textures are generated with ``cv2.aruco`` from a standard OpenCV dictionary, so a frame-based
 baseline can detect them with stock OpenCV. The PNGs under ``scenes/assets/`` are the output of
-:func:`write_textures` (``python -m evlc_sim.markers``); a test regenerates them and compares.
+:func:`write_textures` (``python -m evlc_sim.scene.markers``); a test regenerates them and compares.
 
 Board geometry (metres) is defined here once; the MJCF files size their planes to match and the
 ArUco baseline gets object points from :func:`aruco_board`.

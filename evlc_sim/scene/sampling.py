@@ -4,7 +4,7 @@ The sensor model makes ``ln(lux + E_dark)`` of a pixel linear in time between tw
 rule). This module chooses the sample times and makes the samples, one keyframe interval at a time
 (:class:`ScenePair`): the pixels that change in the interval, with their values at the samples they need.
 
-**Keyframes** are rendered by MuJoCo (value and depth, :class:`evlc_sim.mjscene.CameraRenderer`). After a
+**Keyframes** are rendered by MuJoCo (value and depth, :class:`evlc_sim.scene.mujoco.CameraRenderer`). After a
 keyframe at ``t_K`` the next one comes at ``t_K + keyframe_px / F`` where ``F`` (pixels per second) bounds
 the image motion: the optical flow of a static world point seen by a moving camera,
 
@@ -45,7 +45,7 @@ interval (they step to the render later, once their difference reaches ``change_
   keyframes alone; cheapest, its timing error grows with ``keyframe_px``).
 
 The sensor then computes the changed pixels that no LED lights in one pixel-major pass per interval
-(:meth:`evlc_sim.sensor.SensorModel.begin_scene_pair`: the same events as visiting every pixel at every
+(:meth:`evlc_sim.sim.sensor.SensorModel.begin_scene_pair`: the same events as visiting every pixel at every
 sample, tested) and the LED pixels sample interval by sample interval.
 
 ``evaluate.scene_sampling`` and ``tests/test_scene_events.py`` measure the event-timing error of
@@ -74,10 +74,10 @@ from typing import Callable, Literal
 
 import numpy as np
 
-from .calibration import CameraCalibration
-from .geometry import invert
-from .kernels import warp as kw
-from .mjscene import CameraRenderer, RenderedView, RenderThread, undistorted_rays
+from ..calibration import CameraCalibration
+from ..geometry import invert
+from ..kernels import warp as kw
+from .mujoco import CameraRenderer, RenderedView, RenderThread, undistorted_rays
 
 
 @dataclass(frozen=True)
@@ -274,7 +274,7 @@ class SceneSampler:
     """Walks the scene-sample schedule of one sequence, one keyframe interval (:class:`ScenePair`) at a time.
 
     Args:
-        renderer: event-camera renderer; with a :class:`evlc_sim.mjscene.RenderThread` the next keyframe
+        renderer: event-camera renderer; with a :class:`evlc_sim.scene.mujoco.RenderThread` the next keyframe
             is rendered in its thread while the current interval's samples are made.
         lux: scene illuminance scale (lux for a white surface facing the light).
         cam_pose: ``t_us -> (4, 4)`` world-from-camera.
@@ -291,7 +291,7 @@ class SceneSampler:
     and returns the full image there (None without ``images``). A moving camera's samples come one keyframe
     interval at a time:
     ``pair`` holds the current interval's changing pixels and their values at all its samples (for a
-    pixel-major pass over them, :meth:`evlc_sim.sensor.SensorModel.begin_scene_pair`), and ``pair_index``
+    pixel-major pass over them, :meth:`evlc_sim.sim.sensor.SensorModel.begin_scene_pair`), and ``pair_index``
     counts the intervals. Pixels outside ``pair.pix`` keep their value: the sampled image differs from a
     keyframe's render by less than ``change_eps_log`` there, and never drifts further (a pixel is changed
     when the render differs from its current value, not from the previous render).
@@ -323,7 +323,7 @@ class SceneSampler:
         self._mask_bufs: tuple[np.ndarray, np.ndarray] | None = None  # _changed_pixels' masks
         self._ahead = None  # (t_us, future) of the next keyframe, rendering in the renderer's thread
         #: Optional ``(pix, lo_lux, hi_lux) -> (K,) bool``: the changed pixels that cannot fire while their
-        #: scene stays within ``[lo, hi]`` (:meth:`evlc_sim.sensor.SensorModel.quiet_pixels`); they get no
+        #: scene stays within ``[lo, hi]`` (:meth:`evlc_sim.sim.sensor.SensorModel.quiet_pixels`); they get no
         #: intermediate samples (the events are the same: the sensor skips them either way).
         self.quiet: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
         self.stats = {"keyframes": 0, "samples": 0, "warped_pixels": 0, "warped_at_depth_edges": 0,

@@ -25,9 +25,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .events import EVENT_DTYPE
-from .kernels.readout import erc_kernel, fifo_kernel
-from .kernels.rng import mix64, uniform
+from ..events import EVENT_DTYPE
+from ..kernels.readout import erc_kernel, fifo_kernel
+from ..kernels.rng import mix64, uniform
 
 #: EVT 3.0 TIME_HIGH step: the upper 12 of the 24 timestamp bits, in microseconds.
 EVT3_TIME_HIGH_US = 4096

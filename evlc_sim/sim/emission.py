@@ -28,8 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import erf
 
-from .calibration import CameraCalibration
-from .geometry import invert, transform_points
+from ..calibration import CameraCalibration
+from ..geometry import invert, transform_points
 
 
 @dataclass(frozen=True)
@@ -356,7 +356,7 @@ class FootprintImager:
             ``(pix, led, lux)``: (M,) int64 flat pixels, (M,) int64 LED indices, (M,) float64 added
             illuminance, sorted by LED then pixel.
         """
-        from .kernels import emission as ke
+        from ..kernels import emission as ke
 
         cut = self.cfg.cutoff_log if cutoff_log is None else cutoff_log
         if e_floor_lux is None:
@@ -390,7 +390,7 @@ def footprint_fast(
 
 def optics_params(cfg: LedOpticsConfig) -> np.ndarray:
     """The footprint kernel's parameter vector (:mod:`evlc_sim.kernels.emission` indices)."""
-    from .kernels import emission as ke
+    from ..kernels import emission as ke
 
     p = np.zeros(ke.N_OPTICS)
     p[ke.O_SIGMA] = cfg.psf_sigma_px

@@ -41,10 +41,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .events import EVENT_DTYPE, SOURCE_HOT_PIXEL, SOURCE_NOISE
-from .kernels import noise as kn
-from .kernels.pixel import emit_sorted
-from .kernels.rng import derive_key
+from ..events import EVENT_DTYPE, SOURCE_HOT_PIXEL, SOURCE_NOISE
+from ..kernels import noise as kn
+from ..kernels.pixel import emit_sorted
+from ..kernels.rng import derive_key
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ A frame is taken at the first of every three ON triggers (40 fps at 120 Hz trigg
 at the trigger edge and lasts ``exposure_us``. The image is formed in electrons:
 
 1. **irradiance**: the MuJoCo render of the frame camera at mid-exposure gives the scene-referred
-   illuminance ``E = lux * v`` of every pixel (:mod:`evlc_sim.mjscene`);
+   illuminance ``E = lux * v`` of every pixel (:mod:`evlc_sim.scene.mujoco`);
 2. **motion blur**: the exposure is integrated over ``n`` taps at evenly spaced times across it; tap
    ``tau`` (relative to mid-exposure) is the mid-exposure image resampled at ``p - flow(p) * tau``, with the
    optical flow from the rendered depth and the camera twist (the same flow formula as the scene sampler,
@@ -29,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import EvlcError
-from .mjscene import CameraRenderer
+from ..errors import EvlcError
+from .mujoco import CameraRenderer
 
 
 @dataclass(frozen=True)
@@ -86,7 +86,7 @@ def expose(lux_taps: list[np.ndarray], cfg: FrameCameraConfig, rng: np.random.Ge
     Returns:
         (H, W) uint8 frame.
     """
-    from .kernels.frame import expose_kernel
+    from ..kernels.frame import expose_kernel
 
     e_lux = np.mean(np.stack(lux_taps), axis=0) if len(lux_taps) > 1 else np.asarray(lux_taps[0])
     e = np.ascontiguousarray(e_lux, dtype=np.float32).ravel()
@@ -140,8 +140,8 @@ class FrameCamera:
         return expose(taps, self.cfg, rng)
 
     def _taps(self, t_us: float) -> list[np.ndarray]:
-        from .kernels.render import blur_taps
-        from .scene_events import flow_field_px_s
+        from ..kernels.render import blur_taps
+        from .sampling import flow_field_px_s
 
         if self.static and self._still is not None:
             return [self._still]
@@ -168,7 +168,7 @@ class FrameCamera:
 class FrameWorker:
     """Makes the frames of a :class:`FrameCamera` ahead of time in its renderer's thread.
 
-    The camera renders with the renderer of a :class:`evlc_sim.mjscene.RenderThread`, whose thread makes the
+    The camera renders with the renderer of a :class:`evlc_sim.scene.mujoco.RenderThread`, whose thread makes the
     next ``lookahead`` frames (render, blur, noise) while the caller synthesises events; rendering and the
     numba kernels release the GIL, so the two run on two cores. Frames depend only on their index and
     time, so they are the same bytes as when made in the caller's thread.

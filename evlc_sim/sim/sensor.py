@@ -27,10 +27,10 @@ from typing import Literal
 
 import numpy as np
 
-from .calibration import EVENT_HEIGHT, EVENT_WIDTH
-from .errors import EvlcError
-from .events import EVENT_DTYPE
-from .kernels import pixel as kp
+from ..calibration import EVENT_HEIGHT, EVENT_WIDTH
+from ..errors import EvlcError
+from ..events import EVENT_DTYPE
+from ..kernels import pixel as kp
 
 
 @dataclass(frozen=True)
@@ -580,11 +580,11 @@ class SensorModel:
 
         Args:
             t_us: (n + 1,) sample times of the interval (the start, ..., the keyframe).
-            pix: (K,) int64 pixels that may change in it (:class:`evlc_sim.scene_events.ScenePair`).
+            pix: (K,) int64 pixels that may change in it (:class:`evlc_sim.scene.sampling.ScenePair`).
             lux: (K, n + 1) float64 their scene illuminance at the sample times.
             led_pix: (L,) int64 every pixel an LED lights in any of the interval's sample intervals.
             scene_lux0: (H*W,) float64 the scene at ``t_us[0]``.
-            use, pat: the pixels' sample patterns (:class:`evlc_sim.scene_events.ScenePair`; default: every
+            use, pat: the pixels' sample patterns (:class:`evlc_sim.scene.sampling.ScenePair`; default: every
                 pixel uses every sample). The LED pixels take every column of ``lux``.
         """
         if use is None or pat is None:

@@ -7,9 +7,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from .calibration import CameraCalibration
+from ..calibration import CameraCalibration
 from .detection import LedObservation
-from .geometry import invert, make_transform
+from ..geometry import invert, make_transform
 
 
 @dataclass

@@ -11,7 +11,7 @@ state persists across chunks, so the result does not depend on the chunking.
 * ``method = "baseline"`` (the paper's "Baseline"): decodes on the sensor grid.
 * ``method = "cmax"`` (the paper's "Ours", its Fig. "proposed motion compensation pipeline"): Contrast
   Maximization estimates the interval's motion from all its events (2-DOF flow or 3-DOF rotation, see
-  :mod:`evlc_sim.cmax`), the events are warped onto a stabilised canvas continuous across intervals, and
+  :mod:`evlc_sim.pipeline.cmax`), the events are warped onto a stabilised canvas continuous across intervals, and
   the decoder and the detector work on the warped events; LED centres are mapped back to the sensor at the
   evaluation time.
 
@@ -30,11 +30,11 @@ from typing import Any, Literal
 import numpy as np
 
 from .cmax import BearingTable, CMaxConfig, ContrastMaximizer, MotionCompensator
-from .config import to_dict
+from ..config import to_dict
 from .decoder import DecoderConfig, TimeMapDecoder, detect_num_bits
 from .detection import DetectionConfig, detect_leds
-from .errors import EvlcError
-from .io.sequence import Sequence
+from ..errors import EvlcError
+from ..io.sequence import Sequence
 from .metrics import box_hits, location_errors, summarize_frames
 from .pose import estimate_pose
 
@@ -182,7 +182,7 @@ def localize_sequence(seq: Sequence, cfg: LocalizeConfig | None = None, *, progr
         ``t_us``, ``leds``, ``ok`` and, with a pose, ``position_m``, ``reproj_error_px`` and (with GT)
         ``error_l1_m`` / ``error_m``; with CMax also ``motion`` (the interval's estimate).
     """
-    from .progress import Progress
+    from ..progress import Progress
 
     if cfg is None:
         cfg = LocalizeConfig(decoder=decoder_config_for(seq))
