@@ -46,7 +46,7 @@ def _best(fn, repeat):
 
 def make_stream(n_events: int, seed: int = 0) -> np.ndarray:
     """A long event stream with real LED structure: a generated static-high second tiled in time."""
-    from evlc_sim.synth.generator import SequenceGenerator, resolve_config
+    from evlc_sim import SequenceGenerator, resolve_config
 
     g = SequenceGenerator(resolve_config("static", "high", 1200, 0.5, seed))
     base = np.concatenate([g.step().events for _ in range(50)])
@@ -96,7 +96,7 @@ def bench_synthesis(duration_s: float, repeat: int) -> dict:
     """
     import numba
 
-    from evlc_sim.synth.generator import SequenceGenerator, resolve_config
+    from evlc_sim import SequenceGenerator, resolve_config
 
     led_only = ["scene.backend=analytic"]
     SequenceGenerator(resolve_config("static", "high", 1200, 0.02, 1, overrides=led_only)).step()  # compile

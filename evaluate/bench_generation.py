@@ -34,7 +34,7 @@ from evaluate._report import write_json
 
 def run(scenario: str, sensitivity: str, lux: float, duration_s: float, seed: int = 0) -> dict:
     """Generate one sequence into a temporary folder; return its summary with the stage breakdown."""
-    from evlc_sim.synth.generator import resolve_config, write_sequence
+    from evlc_sim import resolve_config, write_sequence
 
     cfg = resolve_config(scenario, sensitivity, lux, duration_s, seed)
     with tempfile.TemporaryDirectory() as d:

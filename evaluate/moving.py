@@ -1,10 +1,10 @@
 """Fast moving sequences for the localization evaluation and tests (no rendering).
 
 The MuJoCo scenarios (``configs/scenarios/``) render scene edges and frames but take minutes per simulated
-second. This module writes the analytic static wall scene (4 LEDs on a 0.5 m board, evenly lit wall) with the recorder moving along a hand-held trajectory of
-:mod:`evlc_sim.scene.trajectory` (``rotation``, ``translation-xyz``, ``translation-z``), through the real
-generator and writer: :func:`write_moving_sequence` swaps the generator's trajectory for the duration
-of one :func:`evlc_sim.synth.generator.write_sequence` call. The sequence's ``sequence.yaml`` records the
+second. This module writes the analytic static wall scene (4 LEDs on a 0.5 m board, evenly lit wall)
+with the recorder moving along a hand-held trajectory of :mod:`evlc_sim.scene.trajectory` (``rotation``,
+``translation-xyz``, ``translation-z``), through the real generator and writer
+(:func:`evlc_sim.io.writer.write_sequence` with a ``trajectory``). The sequence's ``sequence.yaml`` records the
 scenario as ``static`` plus an ``evaluate.moving`` note in ``gt/moving.json``; the localization reads the
 motion type from that note only through its ``--warp`` argument, never from ground truth.
 
@@ -14,7 +14,6 @@ Run ``python -m evaluate.moving --kind rotation --sensitivity medium --duration 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -32,27 +31,18 @@ DEFAULT_OVERRIDES: dict[str, dict[str, Any]] = {
 }
 
 
-@contextlib.contextmanager
-def _moving_generator(kind: str, overrides: dict[str, Any]):
-    from evlc_sim.synth import generator as generate
+def moving_trajectory(kind: str, cfg, overrides: dict[str, Any]):
+    """The hand-held trajectory of ``kind`` in front of the analytic wall of ``cfg`` (a resolved config)."""
+    from evlc_sim.calibration import default_calibration
     from evlc_sim.scene.trajectory import TrajectoryConfig, make_trajectory
 
-    base = generate.SequenceGenerator
-
-    class MovingGenerator(base):  # type: ignore[misc, valid-type]
-        def __init__(self, cfg):
-            super().__init__(cfg)
-            sc = cfg.static
-            tcfg = replace(TrajectoryConfig(), kind=kind, target_m=tuple(sc.board_center_m),
-                           distance_m=sc.distance_m, **overrides)
-            rng = np.random.default_rng(np.random.SeedSequence(cfg.seed).spawn(6)[5])
-            self.trajectory = make_trajectory(tcfg, cfg.duration_s, rng, self.calibration.event.body_from_cam)
-
-    generate.SequenceGenerator = MovingGenerator
-    try:
-        yield
-    finally:
-        generate.SequenceGenerator = base
+    sc = cfg.static
+    tcfg = replace(TrajectoryConfig(), kind=kind, target_m=tuple(sc.board_center_m), distance_m=sc.distance_m,
+                   **overrides)
+    # The generator's own trajectory stream (child 5 of the seed), so a kind keeps its draws.
+    rng = np.random.default_rng(np.random.SeedSequence(cfg.seed).spawn(6)[5])
+    body_from_cam = default_calibration(cfg.calibration).event.body_from_cam
+    return make_trajectory(tcfg, cfg.duration_s, rng, body_from_cam)
 
 
 def write_moving_sequence(out: str | Path, kind: str, sensitivity: str = "medium", lux: float = 1200.0,
@@ -60,14 +50,13 @@ def write_moving_sequence(out: str | Path, kind: str, sensitivity: str = "medium
                           progress: bool = False) -> dict[str, Any]:
     """Write one moving sequence (see the module docstring) and return the generator's summary."""
     from evlc_sim.errors import EvlcError
-    from evlc_sim.synth.generator import resolve_config, write_sequence
+    from evlc_sim import resolve_config, write_sequence
 
     if kind not in KINDS:
         raise EvlcError(f"unknown kind {kind!r}; choose one of {', '.join(KINDS)}")
     ov = dict(DEFAULT_OVERRIDES[kind], **(overrides or {}))
     cfg = resolve_config("static", sensitivity, lux, duration_s, seed, overrides=["scene.backend=analytic"])
-    with _moving_generator(kind, ov):
-        s = write_sequence(cfg, out, overwrite=True, progress=progress)
+    s = write_sequence(cfg, out, overwrite=True, progress=progress, trajectory=moving_trajectory(kind, cfg, ov))
     (Path(out) / "gt" / "moving.json").write_text(json.dumps({"kind": kind, "trajectory": {
         k: list(v) if isinstance(v, tuple) else v for k, v in ov.items()}}, indent=1) + "\n")
     return s

@@ -25,7 +25,7 @@ import numpy as np
 
 from evlc_sim.sim.emission import footprint_box
 from evlc_sim.events import SOURCE_NOISE
-from evlc_sim.synth.generator import SequenceGenerator, resolve_config
+from evlc_sim import SequenceGenerator, resolve_config
 from evlc_sim.sim.noise import NoiseConfig, NoiseModel, background_rates_hz
 from evlc_sim.sim.sensor import SensorConfig
 

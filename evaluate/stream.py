@@ -34,9 +34,9 @@ LIMIT_GB = 3.0
 _WRITE = r"""
 import sys, numpy as np
 from pathlib import Path
-from evlc_sim.synth.generator import SequenceGenerator, resolve_config
+from evlc_sim import SequenceGenerator, resolve_config
 from evlc_sim.io.events_h5 import EventsWriter
-from evlc_sim.io.sequence import write_led_map
+from evlc_sim.io.writer import write_led_map
 n_target, folder = int(float(sys.argv[1])), Path(sys.argv[2])
 g = SequenceGenerator(resolve_config("static", "high", 1200, 0.5, 0))
 base = np.concatenate([g.step().events for _ in range(int(np.ceil(g.t_end_us / g.cfg.window_us)))])

@@ -19,10 +19,10 @@ def __getattr__(name: str):
     # Lazy re-exports keep `import evlc_sim` light (no numba compile, no OpenCV) for the CLI's --help.
     lazy = {
         "Sequence": ("evlc_sim.io.sequence", "Sequence"),
-        "SequenceConfig": ("evlc_sim.synth.generator", "SequenceConfig"),
+        "SequenceConfig": ("evlc_sim.synth.config", "SequenceConfig"),
         "SequenceGenerator": ("evlc_sim.synth.generator", "SequenceGenerator"),
-        "resolve_config": ("evlc_sim.synth.generator", "resolve_config"),
-        "write_sequence": ("evlc_sim.synth.generator", "write_sequence"),
+        "resolve_config": ("evlc_sim.synth.config", "resolve_config"),
+        "write_sequence": ("evlc_sim.io.writer", "write_sequence"),
         "TimeMapDecoder": ("evlc_sim.pipeline.decoder", "TimeMapDecoder"),
         "localize_sequence": ("evlc_sim.pipeline.localize", "localize_sequence"),
     }

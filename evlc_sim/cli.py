@@ -258,7 +258,7 @@ def run(argv: list[str] | None = None) -> int:
     if args.command == "export":
         return _export(args)
     if args.command == "generate":
-        from .synth.generator import resolve_config, write_sequence
+        from . import resolve_config, write_sequence
 
         cfg = resolve_config(args.scenario, args.sensitivity, args.lux, args.duration, args.seed, args.config,
                              args.set)
@@ -282,7 +282,7 @@ def run(argv: list[str] | None = None) -> int:
             print(f"results: {args.out}")
         return 0
     if args.command == "demo":
-        from .synth.generator import resolve_config, write_sequence
+        from . import resolve_config, write_sequence
         from .io.sequence import Sequence
 
         cfg = resolve_config("static", "low", 1200.0, args.duration, args.seed)

@@ -11,7 +11,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 @pytest.fixture(scope="session")
 def static_sequence(tmp_path_factory):
     """A small synthetic static sequence (0.3 s, low sensitivity) written with the real writer."""
-    from evlc_sim.synth.generator import resolve_config, write_sequence
+    from evlc_sim import resolve_config, write_sequence
 
     out = tmp_path_factory.mktemp("seq") / "static_low"
     cfg = resolve_config("static", "low", 1200.0, 0.3, 0)

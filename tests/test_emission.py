@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from evlc_sim.sim.emission import LedOpticsConfig, footprint, footprint_box, psf_weights, streak_weights
-from evlc_sim.synth.generator import SequenceGenerator, resolve_config
+from evlc_sim import SequenceGenerator, resolve_config
 
 W, H = 1280, 720
 UV = np.array([640.3, 360.7])

@@ -5,7 +5,7 @@ from hypothesis import given, settings, strategies as st
 from evlc_sim import EVENT_DTYPE, EvlcError
 from evlc_sim.config import from_dict, load_yaml, merge, parse_override, preset, to_dict
 from evlc_sim.events import check_events, make_events
-from evlc_sim.synth.generator import SequenceConfig, resolve_config
+from evlc_sim import SequenceConfig, resolve_config
 
 
 def test_event_dtype_fields_and_units():

@@ -68,7 +68,7 @@ def test_aruco_fails_in_dim_moving_frames(wall):
 
 def test_frame_worker_makes_the_frames_of_the_camera_in_the_callers_thread():
     """Frames made ahead in the worker thread are the bytes the same camera makes in the caller's thread."""
-    from evlc_sim.synth.generator import SequenceGenerator, resolve_config
+    from evlc_sim import SequenceGenerator, resolve_config
 
     with SequenceGenerator(resolve_config("dynamic", "medium", 600.0, 0.08, 3)) as g:
         assert g.frame_cam is not None

@@ -7,7 +7,8 @@ from evlc_sim.events import EVENT_DTYPE, make_events
 from evlc_sim.io.atomic import atomic_dir
 from evlc_sim.io.cvat import Annotations, read_cvat, write_cvat
 from evlc_sim.io.events_h5 import EventsFile, EventsWriter
-from evlc_sim.io.sequence import Sequence, read_led_maps, write_led_map
+from evlc_sim.io.sequence import Sequence, read_led_maps
+from evlc_sim.io.writer import write_led_map
 
 
 def random_events(n, seed=0, t_max=3_000_000):

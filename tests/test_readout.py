@@ -5,7 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from evlc_sim.events import is_time_sorted, make_events
-from evlc_sim.synth.generator import SequenceGenerator, resolve_config
+from evlc_sim import SequenceGenerator, resolve_config
 from evlc_sim.sim.readout import Readout, ReadoutConfig
 
 
@@ -123,7 +123,7 @@ def test_misstamps_match_reference_and_windows(seed, bw, cap, split, prob, perio
 def _write(tmp_path, name, extra):
     import h5py
 
-    from evlc_sim.synth.generator import write_sequence
+    from evlc_sim import write_sequence
 
     out = tmp_path / name
     cfg = resolve_config("static", "high", 1200, 0.1, 0, overrides=extra)

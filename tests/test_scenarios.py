@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from evlc_sim.config import configs_dir, load_yaml
-from evlc_sim.synth.generator import SequenceGenerator, resolve_config, write_sequence
+from evlc_sim import SequenceGenerator, resolve_config, write_sequence
 from evlc_sim.io import layout
 from evlc_sim.io.sequence import Sequence
 from evlc_sim.scene.mujoco import scenes_dir
@@ -248,7 +248,7 @@ def test_aruco_in_generated_frames_bright_still_vs_dim_moving(static_sequence, t
 def test_writer_thread_keeps_order_and_raises_in_the_caller():
     """write_sequence's writer thread: items stored in order; an error of the store is raised in the caller
     (at the next put or on leaving) and no later item is stored after it."""
-    from evlc_sim.synth.generator import _InOrderWorker
+    from evlc_sim.io.writer import InOrderWorker
 
     seen = []
 
@@ -258,13 +258,13 @@ def test_writer_thread_keeps_order_and_raises_in_the_caller():
         seen.append(i)
 
     with pytest.raises(OSError, match="disk full"):
-        with _InOrderWorker(store, maxsize=2) as w:
+        with InOrderWorker(store, maxsize=2) as w:
             for i in range(50):
                 w.put(i)
     assert seen == [0, 1, 2]
 
     done = []
-    with _InOrderWorker(done.append) as w:
+    with InOrderWorker(done.append) as w:
         for i in range(20):
             w.put(i)
     assert done == list(range(20))
@@ -272,7 +272,7 @@ def test_writer_thread_keeps_order_and_raises_in_the_caller():
     # An error of the caller is not masked by the worker, which still finishes what was put.
     kept = []
     with pytest.raises(KeyError):
-        with _InOrderWorker(kept.append) as w:
+        with InOrderWorker(kept.append) as w:
             w.put(1)
             raise KeyError("caller")
     assert kept == [1]

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from evlc_sim.events import is_time_sorted
-from evlc_sim.synth.generator import SequenceGenerator, resolve_config
+from evlc_sim import SequenceGenerator, resolve_config
 from evlc_sim.sim.sensor import SensorConfig, SensorModel
 from reference import brute_force_pixel
 

@@ -262,3 +262,41 @@ def test_sample_poses_is_the_mocap_clock():
     t, T = sample_poses(traj, 2.0, 100.0)
     assert t.dtype == np.int64 and len(t) == 200 and t[1] == 10_000
     np.testing.assert_array_equal(T, traj.pose(t))
+
+
+def test_generator_uses_a_given_trajectory_from_the_first_microsecond():
+    """``SequenceGenerator(cfg, trajectory=...)``: every pose, from t = 0 on, is the given trajectory's,
+    and the first trigger's LED boxes contain the LEDs projected with it (not the config's tripod pose)."""
+    from dataclasses import replace
+
+    from evlc_sim import SequenceGenerator, resolve_config
+    from evlc_sim.scene.trajectory import TrajectoryConfig, make_trajectory
+
+    cfg = resolve_config("static", "medium", 1200.0, 0.02, 3,
+                         overrides=["scene.backend=analytic", "noise.enabled=false"])
+    tcfg = replace(TrajectoryConfig(), kind="rotation", target_m=tuple(cfg.static.board_center_m),
+                   distance_m=cfg.static.distance_m, rotation_amplitude_deg=(8.0, 5.0, 10.0))
+    with SequenceGenerator(cfg) as tripod:
+        bfc = tripod.calibration.event.body_from_cam
+        T_tripod = tripod.camera_pose(0.0).copy()
+    traj = make_trajectory(tcfg, cfg.duration_s, np.random.default_rng(0), bfc)
+    with SequenceGenerator(cfg, trajectory=traj) as gen:
+        for t in (0.0, 500.0, 15000.0):
+            np.testing.assert_allclose(gen.camera_pose(t), traj.pose(np.array([t]))[0] @ bfc, atol=1e-12)
+        ang = np.degrees(np.arccos(np.clip((np.trace(gen.camera_pose(0.0)[:3, :3].T @ T_tripod[:3, :3]) - 1) / 2,
+                                           -1, 1)))
+        assert ang > 1.0  # the given trajectory is not the tripod
+        while not gen.done:
+            gen.step()
+        ann = gen.annotations()
+        cam = gen.calibration.event
+        first = ann.frame == ann.frame.min()
+        t_on = float(gen.on_triggers_us[int(ann.frame.min())])
+        T = traj.pose(np.array([t_on]))[0] @ bfc
+        pos = {l.led_id: np.asarray(l.position) for l in gen.scene.leds}
+        assert first.sum() >= 3
+        for led_id, box in zip(ann.led_id[first], ann.box[first]):
+            p_cam = (np.linalg.inv(T) @ np.append(pos[int(led_id)], 1.0))[:3]
+            u, v = cam.project(p_cam[None])[0]
+            x0, y0, x1, y1 = box
+            assert x0 <= u + 0.5 <= x1 and y0 <= v + 0.5 <= y1  # (CVAT boxes: pixel-edge coordinates)

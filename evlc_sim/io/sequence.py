@@ -14,17 +14,10 @@ import yaml
 from ..calibration import Calibration, default_calibration
 from ..errors import EvlcError
 from . import layout
-from .atomic import atomic_path, atomic_write_text
 from .cvat import Annotations, read_cvat
 from .events_h5 import EventsFile
 from .raw import RawFile
 from .source import EventSource
-
-
-def write_led_map(path: Path, leds: dict[int, np.ndarray]) -> None:
-    """Write ``references/leds.json``: ``{"LED": {"<id>": [x, y, z]}}`` in world metres."""
-    data = {"LED": {str(int(k)): [float(c) for c in v] for k, v in sorted(leds.items())}}
-    atomic_write_text(path, json.dumps(data, indent=1) + "\n")
 
 
 def read_led_maps(folder: Path) -> dict[int, np.ndarray]:
@@ -47,14 +40,6 @@ def read_led_maps(folder: Path) -> dict[int, np.ndarray]:
         except (ValueError, KeyError, TypeError, AttributeError) as exc:
             raise EvlcError(f"{path}: not an LED map {{\"LED\": {{\"<id>\": [x, y, z]}}}} ({exc})") from None
     return out
-
-
-def write_poses(path: Path, t_us: np.ndarray, T_world_body: np.ndarray, calib: Calibration) -> None:
-    """Write ``gt_pose.npz`` (keys documented in docs/format.md)."""
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, t_us=np.asarray(t_us, np.int64), T_world_body=np.asarray(T_world_body, np.float64),
-                     T_body_event_cam=calib.event.body_from_cam, T_body_frame_cam=calib.frame.body_from_cam)
 
 
 #: Names tried, in order, for the time and the pose arrays of a foreign pose ``.npz``.

@@ -30,6 +30,21 @@ _ON_PERIODS = np.array([1, 2, 3], dtype=np.int64)
 
 
 @dataclass(frozen=True)
+class TransmitterConfig:
+    """Microcontroller timing of the LED transmitters.
+
+    Attributes:
+        phase_spread_us: MCU start phases are drawn uniformly in ``[0, phase_spread_us)``.
+        drift_ppm_sigma: spread of the MCU clock rate errors (ppm, 1 sigma).
+        jitter_us: per-edge timing jitter (1 sigma, us).
+    """
+
+    phase_spread_us: float = 20000.0
+    drift_ppm_sigma: float = 20.0
+    jitter_us: float = 0.5
+
+
+@dataclass(frozen=True)
 class ProtocolConfig:
     """Interval-protocol parameters shared by all transmitters.
 

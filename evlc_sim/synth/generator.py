@@ -6,150 +6,32 @@ sequence is a pure function of the resolved config and its seed, whatever the wi
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
-import h5py
 import numpy as np
 
-from .. import __version__
-from ..calibration import Calibration, CalibrationConfig, default_calibration
-from ..config import from_dict, load_yaml, merge, parse_override, preset, to_dict, write_yaml
-from ..sim.emission import FootprintImager, LedOpticsConfig, footprint_box, image_leds, scene_floor_lux
+from ..calibration import Calibration, default_calibration
 from ..errors import EvlcError
 from ..events import EVENT_DTYPE, merge_time_sorted
 from ..geometry import invert
-from ..io import layout
-from ..io.atomic import atomic_dir, atomic_write_text
-from ..io.cvat import Annotations, write_cvat
-from ..io.events_h5 import EventsWriter
-from ..io.sequence import write_led_map, write_poses
+from ..io.cvat import Annotations
 from ..kernels.rng import derive_key
-from ..sim.noise import NoiseConfig, NoiseModel
-from ..progress import Progress
-from ..sim.protocol import ProtocolConfig, Transmitter, TransmitterBank
-from ..sim.readout import Readout, ReadoutConfig
-from ..scene.frame_camera import FrameCamera, FrameCameraConfig, FrameVideoWriter, FrameWorker
-from ..scene.scenario import Scenario, SceneConfig, body_twist, build_scene, tripod_pose
-from ..scene.wall import StaticSceneConfig, StaticWallScene
-from ..scene.sampling import SceneEventsConfig, SceneSampler, camera_twist
-from ..sim.sensor import LedInput, SensorConfig, SensorModel, check_sensor_config
-from ..scene.trajectory import StaticTrajectory, TrajectoryConfig, make_trajectory
-
-Sensitivity = Literal["low", "medium", "high", "custom"]
-
-
-@dataclass(frozen=True)
-class TransmitterConfig:
-    """Microcontroller timing of the LED transmitters.
-
-    Attributes:
-        phase_spread_us: MCU start phases are drawn uniformly in ``[0, phase_spread_us)``.
-        drift_ppm_sigma: spread of the MCU clock rate errors (ppm, 1 sigma).
-        jitter_us: per-edge timing jitter (1 sigma, us).
-    """
-
-    phase_spread_us: float = 20000.0
-    drift_ppm_sigma: float = 20.0
-    jitter_us: float = 0.5
-
-
-@dataclass(frozen=True)
-class SequenceConfig:
-    """Everything that defines one synthetic sequence (with the seed, it defines every byte).
-
-    Attributes:
-        scenario: motion scenario.
-        sensitivity: name of the bias preset the sensor biases came from (a label; biases are in ``sensor``).
-        lux: scene illuminance in lux.
-        duration_s: length of the sequence in seconds.
-        seed: seed of every random draw.
-        window_us: synthesis window (memory and progress granularity; does not change the output).
-        footprint_update_us: how often LED images are re-projected (a grid independent of ``window_us``).
-        trigger_rate_hz: hardware trigger rate (120 Hz in E-VLC).
-        trigger_offset_us: time of the first ON trigger edge.
-        pose_rate_hz: motion-capture rate of the GT poses.
-        pose_noise_m: motion-capture position noise (1 sigma, metres).
-        frame_every_n_triggers: a frame at the first of every n ON triggers.
-        protocol, transmitters, optics, sensor, readout, noise, calibration: the components' configs.
-        static: the tripod of the static scenario (distance and angles from ``static.target_site``).
-        scene: which MuJoCo scene (or the analytic wall) the sequence is rendered in.
-        scene_events: adaptive sampling of the rendered scene for scene-edge events.
-        frame_camera: the Basler frame camera.
-        trajectory: the recorder's motion for the moving scenarios (``kind`` must equal ``scenario``; the
-            scenario presets set it with anchors from the scene geometry).
-    """
-
-    scenario: Scenario = "static"
-    sensitivity: Sensitivity = "medium"
-    lux: float = 1200.0
-    duration_s: float = 2.0
-    seed: int = 0
-    window_us: int = 10000
-    footprint_update_us: int = 1000
-    trigger_rate_hz: float = 120.0
-    trigger_offset_us: int = 1000
-    pose_rate_hz: float = 100.0
-    pose_noise_m: float = 0.0002
-    frame_every_n_triggers: int = 3
-    protocol: ProtocolConfig = field(default_factory=ProtocolConfig)
-    transmitters: TransmitterConfig = field(default_factory=TransmitterConfig)
-    optics: LedOpticsConfig = field(default_factory=LedOpticsConfig)
-    sensor: SensorConfig = field(default_factory=SensorConfig)
-    readout: ReadoutConfig = field(default_factory=ReadoutConfig)
-    noise: NoiseConfig = field(default_factory=NoiseConfig)
-    calibration: CalibrationConfig = field(default_factory=CalibrationConfig)
-    static: StaticSceneConfig = field(default_factory=StaticSceneConfig)
-    scene: SceneConfig = field(default_factory=SceneConfig)
-    scene_events: SceneEventsConfig = field(default_factory=SceneEventsConfig)
-    frame_camera: FrameCameraConfig = field(default_factory=FrameCameraConfig)
-    trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
-
-    def __post_init__(self) -> None:
-        if self.duration_s <= 0:
-            raise ValueError(f"duration_s must be positive, got {self.duration_s}")
-        if self.lux <= 0:
-            raise ValueError(f"lux must be positive, got {self.lux}")
-        if self.window_us <= 0 or self.footprint_update_us <= 0 or self.window_us % self.footprint_update_us:
-            raise ValueError(
-                f"window_us ({self.window_us}) must be a positive multiple of footprint_update_us "
-                f"({self.footprint_update_us})"
-            )
-
+from ..scene.frame_camera import FrameCamera, FrameWorker
+from ..scene.sampling import SceneSampler, camera_twist
+from ..scene.scenario import body_twist, build_scene, tripod_pose
+from ..scene.trajectory import StaticTrajectory, Trajectory, make_trajectory
+from ..scene.wall import StaticWallScene
+from ..sim.emission import FootprintImager, footprint_box, image_leds, scene_floor_lux
+from ..sim.noise import NoiseModel
+from ..sim.protocol import Transmitter, TransmitterBank
+from ..sim.readout import Readout
+from ..sim.sensor import LedInput, SensorModel, check_sensor_config
+from .config import SequenceConfig
 
 #: Longest time (us) between two updates of the scene illuminance that the noise rates follow.
 NOISE_MAP_US = 10_000
-
-
-def resolve_config(
-    scenario: str | None = None, sensitivity: str | None = None, lux: float | None = None,
-    duration_s: float | None = None, seed: int | None = None, config_file: str | Path | None = None,
-    overrides: list[str] | None = None,
-) -> SequenceConfig:
-    """Layer presets and user settings into one :class:`SequenceConfig`.
-
-    Order (later wins): defaults, ``configs/scenarios/<scenario>.yaml``,
-    ``configs/sensitivity/<sensitivity>.yaml``, ``config_file``, the explicit arguments, ``overrides``
-    (``key.sub=value`` strings).
-    """
-    user = load_yaml(config_file) if config_file else {}
-    scen = scenario or user.get("scenario") or "static"
-    sens = sensitivity or user.get("sensitivity") or "medium"
-    layers: list[dict[str, Any]] = [preset("scenarios", scen)]
-    if sens != "custom":
-        layers.append(preset("sensitivity", sens))
-    layers.append(user)
-    cli: dict[str, Any] = {"scenario": scen, "sensitivity": sens}
-    for k, v in (("lux", lux), ("duration_s", duration_s), ("seed", seed)):
-        if v is not None:
-            cli[k] = v
-    layers.append(cli)
-    for o in overrides or []:
-        layers.append(parse_override(o))
-    return from_dict(SequenceConfig, merge({}, *layers))
 
 
 @dataclass
@@ -189,9 +71,13 @@ class SequenceGenerator:
 
     Args:
         cfg: the resolved config.
+        trajectory: the recorder's motion (world-from-body poses and twists); default: made from
+            ``cfg`` (the tripod of the static scenario, else ``cfg.trajectory``). A given trajectory is
+            used from t = 0 on, for every pose the sequence needs (for example a moving camera in front of
+            the analytic wall, or one extended as a live environment's actions arrive).
     """
 
-    def __init__(self, cfg: SequenceConfig) -> None:
+    def __init__(self, cfg: SequenceConfig, trajectory: Trajectory | None = None) -> None:
         check_sensor_config(cfg.sensor)
         self.cfg = cfg
         # Children are indexed, so adding one keeps the draws of the earlier ones.
@@ -209,7 +95,7 @@ class SequenceGenerator:
         self._pose_cache: dict[float, np.ndarray] = {}
         self._floor_cache: tuple[np.ndarray, float] | None = None
         self.scene = build_scene(cfg.scenario, cfg.scene, cfg.static, cfg.lux, cfg.protocol.num_bits)
-        self.trajectory = self._make_trajectory(rng_traj)
+        self.trajectory = trajectory if trajectory is not None else self._make_trajectory(rng_traj)
         if not self.scene.leds:
             raise EvlcError(f"scene {getattr(self.scene, 'name', '')} has no LED sites (led_m<mcu>_c<ch>)")
         # The LED sites, once (the scene builds these arrays on every access).
@@ -582,189 +468,3 @@ def _joined(evs: list, srcs: list) -> tuple[np.ndarray, np.ndarray]:
     if not evs:
         return np.zeros(0, EVENT_DTYPE), np.zeros(0, np.int32)
     return np.concatenate(evs), np.concatenate(srcs)
-
-
-class _InOrderWorker:
-    """Calls ``fn`` on every item :meth:`put`, in order, in one worker thread (a bounded queue between).
-
-    Used as a context manager: leaving it waits for the items put so far; an exception of ``fn`` is raised
-    in the caller (at the next :meth:`put` or on leaving), and after one no further item is processed.
-    """
-
-    def __init__(self, fn, maxsize: int = 4) -> None:
-        import queue
-        import threading
-
-        self._fn = fn
-        self._q: queue.Queue = queue.Queue(maxsize)
-        self._error: Exception | None = None  # raised once in the caller
-        self._failed = False  # stays set: no item is processed after an error
-        self._thread = threading.Thread(target=self._run, name="evlc-writer", daemon=True)
-        self._thread.start()
-
-    def _run(self) -> None:
-        while True:
-            item = self._q.get()
-            if item is _STOP:
-                return
-            if not self._failed:
-                try:
-                    self._fn(item)
-                except Exception as exc:  # noqa: BLE001 (raised in the caller)
-                    self._error = exc
-                    self._failed = True
-
-    def _raise(self) -> None:
-        if self._error is not None:
-            err, self._error = self._error, None
-            raise err
-
-    def put(self, item) -> None:
-        self._raise()
-        self._q.put(item)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, exc_type, *exc) -> None:
-        self._q.put(_STOP)
-        self._thread.join()
-        if exc_type is None:
-            self._raise()
-
-
-_STOP = object()
-
-
-def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = False,
-                   progress: bool = False, raw: bool = False) -> dict[str, Any]:
-    """Generate ``cfg`` into the folder ``out`` (built under a temporary name, renamed when complete).
-
-    With ``raw``, the events and triggers are also written as Prophesee EVT 3.0 (``prophesee0/events.raw``).
-
-    Returns:
-        Summary statistics (also stored in ``sequence.yaml``).
-    """
-    with SequenceGenerator(cfg) as gen:
-        return _write(gen, cfg, Path(out), overwrite, progress, raw)
-
-
-def _write(gen: SequenceGenerator, cfg: SequenceConfig, out: Path, overwrite: bool, progress: bool,
-           raw: bool) -> dict[str, Any]:
-    cam = gen.calibration.event
-    wall0 = time.perf_counter()
-    stats = {"events": 0, "events_on": 0, "events_by_source": {}}
-    with atomic_dir(out, overwrite=overwrite) as tmp:
-        for sub in ("prophesee0", "basler0", "references", "gt"):
-            (tmp / sub).mkdir()
-        src_path = tmp / layout.GT_EVENT_SOURCE
-        with EventsWriter(tmp / layout.EVENTS, cam.width, cam.height, writer=f"evlc-sim {__version__}",
-                          allow_unsorted=cfg.readout.misstamps) as w, \
-                h5py.File(src_path, "w") as fs:
-            src_ds = fs.create_dataset("source", shape=(0,), maxshape=(None,), dtype=np.int32,
-                                       chunks=(1 << 16,), compression="gzip", shuffle=True)
-            fs.attrs["meaning"] = "per event of /raw_events: LED id (>= 0), -1 scene edge, -2 noise, -3 hot pixel"
-            bar = Progress(gen.t_end_us, enabled=progress)
-            video = None
-            if gen.frame_cam is not None:
-                video = FrameVideoWriter(tmp / layout.FRAMES_MP4, gen.calibration.frame.width,
-                                         gen.calibration.frame.height,
-                                         cfg.trigger_rate_hz / cfg.frame_every_n_triggers,
-                                         cfg.frame_camera.video_quality)
-
-            def store(win: WindowOutput) -> None:
-                for _, _, img in win.frames:
-                    video.write(img)
-                w.append(win.events)
-                n0 = src_ds.shape[0]
-                src_ds.resize((n0 + len(win.source),))
-                src_ds[n0:] = win.source
-                stats["events_on"] += int(np.sum(win.events["p"]))
-                ids, counts = np.unique(win.source, return_counts=True)
-                for i, c in zip(ids.tolist(), counts.tolist()):
-                    stats["events_by_source"][i] = stats["events_by_source"].get(i, 0) + c
-
-            # The windows are stored (compressed HDF5, video) in a writer thread, in order, while the next
-            # ones are synthesised: the files are the same as when stored here.
-            with _InOrderWorker(store) as writer:
-                while not gen.done:
-                    win = gen.step()
-                    writer.put(win)
-                    stats["events"] += len(win.events)
-                    bar.update(win.t1_us, stats["events"])
-            bar.close()
-            if video is not None:
-                video.close()
-            trig_t, trig_k = gen.trigger_edges()
-            w.append_triggers(trig_t, trig_k)
-            w.close(gen.t_end_us)
-        on = trig_t[trig_k == 1]
-        frames = on[:: cfg.frame_every_n_triggers]
-        atomic_write_text(tmp / layout.FRAME_TIMES, "".join(f"{int(t)}\n" for t in frames))
-        ann = gen.annotations()
-        write_cvat(tmp / layout.ANNOTATION, ann, n_frames=len(on), width=cam.width, height=cam.height,
-                   name=out.name)
-        t_pose, T_pose = gen.gt_poses()
-        write_poses(tmp / layout.GT_POSE, t_pose, T_pose, gen.calibration)
-        write_led_map(tmp / layout.LEDS, {l.led_id: np.asarray(l.position) for l in gen.scene.leds})
-        write_yaml(tmp / layout.CALIBRATION, gen.calibration.to_dict())
-        _write_transmitter_gt(tmp, gen)
-        atomic_write_text(tmp / layout.GT_READOUT, json.dumps(gen.readout.stats.to_dict(), indent=1) + "\n")
-        atomic_write_text(tmp / layout.GT_NOISE, json.dumps(gen.noise.ground_truth(), indent=1) + "\n")
-        scene_gt = gen.scene_ground_truth()
-        atomic_write_text(tmp / layout.GT_SCENE, json.dumps(scene_gt, indent=1) + "\n")
-        if "aruco_board" in scene_gt["boards"]:
-            b = scene_gt["boards"]["aruco_board"]
-            atomic_write_text(tmp / layout.ARUCO_BOARD, json.dumps(
-                {"T_world_board": b["T_world_gridboard"], "frame": "OpenCV GridBoard object-point frame",
-                 "dictionary": b["dictionary"], "grid": [b["cols"], b["rows"]], "marker_m": b["marker_m"],
-                 "gap_m": b["gap_m"]}, indent=1) + "\n")
-        wall = time.perf_counter() - wall0
-        summary = {
-            "duration_s": cfg.duration_s,
-            "events": stats["events"],
-            "events_on": stats["events_on"],
-            "event_rate_mev_s": stats["events"] / cfg.duration_s / 1e6,
-            "events_by_source": {str(k): v for k, v in sorted(stats["events_by_source"].items())},
-            "triggers_on": int(len(on)),
-            "frames": int(len(frames)),
-            "annotation_boxes": len(ann),
-            "sensor_model": cfg.sensor.summary(),
-            "readout": {k: v for k, v in gen.readout.stats.to_dict().items()
-                        if k not in ("drop_spans_us", "misstamp_spans_us")},
-            "noise": {k: v for k, v in gen.noise.ground_truth().items()
-                      if k in ("background_events_on", "background_events_off", "hot_pixel_events")},
-            "scene": scene_gt["scene"],
-            "scene_sampling": scene_gt.get("sampling", {}),
-            "timing_s": {k: round(v, 3) for k, v in scene_gt["timing"].items()},
-            "wall_time_s": round(wall, 3),
-        }
-        if raw:
-            from ..io.convert import hdf5_to_raw
-
-            hdf5_to_raw(tmp / layout.EVENTS, tmp / layout.EVENTS_RAW, cam.width, cam.height)
-        write_yaml(tmp / layout.SEQUENCE, {
-            "format": "evlc-sim sequence", "format_version": layout.FORMAT_VERSION,
-            "evlc_sim_version": __version__, "seed": cfg.seed, "config": to_dict(cfg), "summary": summary,
-        })
-    return summary
-
-
-def _write_transmitter_gt(tmp: Path, gen: SequenceGenerator) -> None:
-    """``gt/transmitters.json`` (timing of every LED) and ``gt/symbols.hdf5`` (symbol timeline per LED)."""
-    cfg = gen.cfg
-    tx_info = [
-        {"led_id": tx.led_id, "mcu": tx.mcu, "phase_us": tx.phase_us, "drift_ppm": tx.drift_ppm,
-         "jitter_us": tx.jitter_us}
-        for tx in gen.transmitters
-    ]
-    atomic_write_text(tmp / layout.GT_TRANSMITTERS, json.dumps(
-        {"base_period_us": cfg.protocol.base_period_us, "num_bits": cfg.protocol.num_bits,
-         "transmitters": tx_info}, indent=1) + "\n")
-    with h5py.File(tmp / layout.GT_SYMBOLS, "w") as f:
-        f.attrs["meaning"] = "per LED: rising-edge times (us) and symbols (0, 1, 2 = start) sent in the sequence"
-        for tx in gen.transmitters:
-            t, sym = tx.symbol_timeline(cfg.protocol, 0.0, float(gen.t_end_us))
-            g = f.create_group(f"LED-{tx.led_id}")
-            g.create_dataset("t_rise_us", data=t, compression="gzip")
-            g.create_dataset("symbol", data=sym, compression="gzip")
