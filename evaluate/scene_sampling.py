@@ -30,7 +30,8 @@ import numpy as np
 
 from evlc_sim.calibration import CameraCalibration
 from evlc_sim.geometry import exp_so3, look_at, make_transform
-from evlc_sim.scene.sampling import SceneEventsConfig, SceneSampler, camera_twist
+from evlc_sim.scene.sampling import SceneEventsConfig, SceneSampler
+from evlc_sim.scene.trajectory import twist_in_camera
 from evlc_sim.sim.sensor import Biases, LedInput, SensorConfig, SensorModel
 
 
@@ -49,7 +50,7 @@ class ScrewMotion:
 
     def cam_twist(self, t_us: float) -> np.ndarray:
         T = self.pose(t_us)
-        return camera_twist(T, np.concatenate([self.w, self.v]), T)
+        return twist_in_camera(T, np.concatenate([self.w, self.v]))
 
 
 def small_camera(width: int = 160) -> CameraCalibration:

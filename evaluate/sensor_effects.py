@@ -96,7 +96,7 @@ def glare_case(distance_m: float, streaks: bool, seed: int = 0, duration_s: floa
         over.append("optics.streak_count=0")
     g = SequenceGenerator(resolve_config("static", "high", 20.0, duration_s, seed, overrides=over))
     ev = np.concatenate([g.step().events for _ in range(int(duration_s * 1e6) // g.cfg.window_us)])
-    (pix, led, _), _, imgs = g._footprints(0.0, cutoff_log=g.cfg.optics.box_cutoff_log)
+    (pix, led, _), _, imgs = g.led_footprints(0.0, cutoff_log=g.cfg.optics.box_cutoff_log)
     box = footprint_box(pix[led == 0], g.cfg.sensor.width)
     u, v = imgs.uv[0]
     r = 200

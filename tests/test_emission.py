@@ -89,7 +89,7 @@ def test_streak_pixels_fire_events():
     g = SequenceGenerator(resolve_config("static", "high", 20.0, 0.03, 0, overrides=over))
     ev = np.concatenate([g.step().events for _ in range(3)])
     cfg = g.cfg.optics
-    _, scene_lux, imgs = g._footprints(0.0)
+    _, scene_lux, imgs = g.led_footprints(0.0)
     cut = 2.5 * g.cfg.sensor.theta_on_log
     # Pixels the LED changes by well over a threshold only because of the spikes.
     with_streaks, _ = footprint(imgs.uv[0], imgs.total_lux[0], scene_lux, W, H, cfg, cut)

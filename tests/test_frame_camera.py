@@ -11,7 +11,7 @@ from evlc_sim.calibration import default_calibration
 from evlc_sim.scene.frame_camera import FrameCamera, FrameCameraConfig, expose
 from evlc_sim.geometry import look_at
 from evlc_sim.scene.mujoco import MujocoScene
-from evlc_sim.scene.sampling import camera_twist
+from evlc_sim.scene.trajectory import twist_in_camera
 
 
 def test_photon_transfer_mean_and_variance():
@@ -47,7 +47,7 @@ def _camera(wall, lux, moving):
     T0 = look_at(c + np.array([-3.0, 0.2, 0.1]), c)
     w = np.array([0.0, 0.0, 0.8]) if moving else np.zeros(3)   # a hand-held turn, rad/s
     v = np.array([0.3, 1.2, 0.0]) if moving else np.zeros(3)   # walking, m/s
-    twist = lambda t: camera_twist(T0, np.concatenate([w, v]), T0)  # noqa: E731
+    twist = lambda t: twist_in_camera(T0, np.concatenate([w, v]))  # noqa: E731
     return FrameCamera(r, lux, lambda t: T0, twist, FrameCameraConfig(), np.random.SeedSequence(1), not moving)
 
 
@@ -75,7 +75,7 @@ def test_frame_worker_makes_the_frames_of_the_camera_in_the_callers_thread():
         times = g.frame_times_us
         ahead = [g.frame_cam.frame(k) for k in range(len(times))]
         fr = g.scene.renderer(g.calibration.frame, "frame_cam")
-        here = FrameCamera(fr, g.cfg.lux, g.frame_camera_pose, g._frame_twist, g.cfg.frame_camera,
+        here = FrameCamera(fr, g.cfg.lux, g.rig.frame_camera_pose, g.rig.frame_twist, g.cfg.frame_camera,
                            np.random.SeedSequence(g.cfg.seed).spawn(7)[6], False)
         for k, t in enumerate(times):
             assert np.array_equal(ahead[k], here.frame(k, float(t)))

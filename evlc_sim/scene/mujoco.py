@@ -35,7 +35,8 @@ import numpy as np
 from ..calibration import CameraCalibration
 from ..errors import EvlcError
 from ..kernels.render import decode_readout
-from .wall import LEDS_PER_MCU, LedSpec, led_id_table
+from ..geometry import look_at
+from .base import LEDS_PER_MCU, LedSpec, led_id_table
 
 #: Sites that are LEDs: ``led_m<mcu>_c<channel>``.
 LED_SITE = re.compile(r"^led_m(\d+)_c(\d+)$")
@@ -130,12 +131,15 @@ def unnamed_objects(model) -> list[str]:
 
 
 class MujocoScene:
-    """One loaded scene: LEDs from its sites, object poses, and renderers for cameras.
+    """One loaded scene: LEDs from its sites, object poses, and renderers for cameras
+    (a :class:`evlc_sim.scene.base.Scene`).
 
     Args:
         name: a shipped scene name (``scene_names()``) or a path to an MJCF file.
         num_bits: LED word length (selects the ID table).
     """
+
+    rendered = True
 
     def __init__(self, name: str, num_bits: int) -> None:
         self.path = scene_path(name)
@@ -197,6 +201,40 @@ class MujocoScene:
     def has_body(self, name: str) -> bool:
         mujoco = _mujoco()
         return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0
+
+    def tripod_pose(self, static) -> np.ndarray:
+        """(4, 4) world-from-event-camera pose of the static scenario's tripod.
+
+        The camera looks at the site ``static.target_site`` from ``distance_m`` along the site's normal
+        (its z axis) turned by ``azimuth_deg`` about the world vertical and raised by ``elevation_deg``.
+        """
+        T = self.site_pose(static.target_site)
+        c, n = T[:3, 3], T[:3, 2]
+        az, el = np.radians(static.azimuth_deg), np.radians(static.elevation_deg)
+        Rz = np.array([[np.cos(az), -np.sin(az), 0.0], [np.sin(az), np.cos(az), 0.0], [0.0, 0.0, 1.0]])
+        h = Rz @ n
+        h[2] = 0.0
+        if np.linalg.norm(h) < 1e-9:
+            raise EvlcError(f"static: the target site {static.target_site!r} faces up or down; use a wall target")
+        h /= np.linalg.norm(h)
+        eye = c + static.distance_m * (np.cos(el) * h + np.sin(el) * np.array([0.0, 0.0, 1.0]))
+        return look_at(eye, c)
+
+    def boards(self) -> dict[str, dict]:
+        """The printed boards in the scene (ArUco A1, AprilGrid) with their poses, by body name."""
+        from .markers import APRILGRID, ARUCO_A1, board_to_sheet
+
+        out = {}
+        for body, spec in (("aruco_board", ARUCO_A1), ("aprilgrid", APRILGRID)):
+            if self.has_body(body):
+                T = self.body_pose(body)
+                out[body] = {
+                    "dictionary": spec.dictionary, "cols": spec.cols, "rows": spec.rows,
+                    "marker_m": spec.marker_m, "gap_m": spec.gap_m,
+                    "T_world_board": T.tolist(),
+                    "T_world_gridboard": (T @ board_to_sheet(spec)).tolist(),
+                }
+        return out
 
     def renderer(self, calib: CameraCalibration, camera: str = "event_cam",
                  msaa_samples: int | None = None) -> "CameraRenderer":

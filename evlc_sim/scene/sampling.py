@@ -128,21 +128,6 @@ class SceneEventsConfig:
             raise ValueError("need 0 < min_keyframe_interval_us <= max_keyframe_interval_us")
 
 
-def camera_twist(T_world_cam: np.ndarray, twist_body: np.ndarray, T_world_body: np.ndarray) -> np.ndarray:
-    """Camera-frame twist (6,) = [w (rad/s), v (m/s)] of a camera rigidly mounted on a moving body.
-
-    Args:
-        T_world_cam: (4, 4) camera pose.
-        twist_body: (6,) [angular velocity of the body in world (rad/s), linear velocity of the body
-            origin in world (m/s)].
-        T_world_body: (4, 4) body pose.
-    """
-    w = twist_body[:3]
-    v_cam_w = twist_body[3:] + np.cross(w, T_world_cam[:3, 3] - T_world_body[:3, 3])
-    R = T_world_cam[:3, :3]
-    return np.concatenate([R.T @ w, R.T @ v_cam_w])
-
-
 def _grid_flow(depth_m: np.ndarray, twist_cam: np.ndarray, calib: CameraCalibration, g: int,
                conservative: bool) -> tuple[np.ndarray, np.ndarray]:
     """Image velocity (pixels/s) on a grid of ``g``-pixel cells: ``(du, dv)`` of shape (Hc, Wc).
@@ -397,12 +382,20 @@ class SceneSampler:
             return self._kb.lux
         return self._ka.lux
 
-    def depth_view(self, t_us: float) -> tuple[np.ndarray, np.ndarray]:
-        """``(T_world_cam, depth)`` of the rendered keyframe nearest to ``t_us`` (for occlusion tests)."""
+    def depth_view(self, t_us: float) -> tuple[int, np.ndarray, np.ndarray]:
+        """``(t_key_us, T_world_cam, depth)`` of the rendered keyframe nearest to ``t_us`` (for occlusion
+        tests): its time (which names it: keyframes have distinct times), pose and (H, W) depth in metres.
+        A keyframe's arrays are never rewritten."""
         k = self._ka
         if self._kb is not None and abs(self._kb.t_us - t_us) < abs(k.t_us - t_us):
             k = self._kb
-        return k.T_world_cam, k.view.depth_m
+        return int(k.t_us), k.T_world_cam, k.view.depth_m
+
+    @property
+    def sample_index(self) -> int:
+        """Index of the current sample in the current pair (``pair.t_us[sample_index]`` is ``t_us``): the
+        sample interval that has just ended is ``sample_index - 1``."""
+        return self._j
 
     # -- internals ----------------------------------------------------------------------------------------
     def _keyframe(self, t_us: int) -> _Keyframe:

@@ -464,14 +464,27 @@ def camera_pose(traj: Trajectory, t_us: np.ndarray, body_from_cam: np.ndarray) -
     return traj.pose(t_us) @ np.asarray(body_from_cam, np.float64)
 
 
-def camera_twist(traj: Trajectory, t_us: np.ndarray, body_from_cam: np.ndarray) -> np.ndarray:
-    """(N, 6) twist of a camera at ``body_from_cam``: world angular velocity and camera-centre velocity."""
-    T = traj.pose(t_us)
-    tw = traj.twist(t_us)
-    r = T[:, :3, :3] @ np.asarray(body_from_cam, np.float64)[:3, 3]
-    out = tw.copy()
-    out[:, 3:] += np.cross(tw[:, :3], r)
-    return out
+def camera_twist(traj: Trajectory, t_us: np.ndarray, body_from_cam: np.ndarray,
+                 frame: Literal["world", "camera"] = "world") -> np.ndarray:
+    """(N, 6) twist ``[w, v]`` of a camera at ``body_from_cam`` on ``traj``'s body: the angular velocity (rad/s)
+    and the camera centre's velocity (m/s), in world axes or, with ``frame="camera"``, in the camera's axes
+    (what the optical-flow formula of the scene sampler and the frame camera's blur take)."""
+    t = np.atleast_1d(np.asarray(t_us, np.float64))
+    T_b = traj.pose(t)
+    tw = np.array(traj.twist(t), dtype=np.float64)
+    T_c = T_b @ np.asarray(body_from_cam, np.float64)
+    tw[:, 3:] += np.cross(tw[:, :3], T_c[:, :3, 3] - T_b[:, :3, 3])
+    if frame == "camera":
+        Rt = T_c[:, :3, :3].transpose(0, 2, 1)
+        tw = np.concatenate([(Rt @ tw[:, :3, None])[:, :, 0], (Rt @ tw[:, 3:, None])[:, :, 0]], axis=1)
+    return tw
+
+
+def twist_in_camera(T_world_cam: np.ndarray, twist_world: np.ndarray) -> np.ndarray:
+    """(6,) camera-frame twist of a camera at ``T_world_cam`` moving with the world-axes twist (6,) ``[w, v]``
+    of its own centre."""
+    R = np.asarray(T_world_cam, np.float64)[:3, :3]
+    return np.concatenate([R.T @ twist_world[:3], R.T @ twist_world[3:]])
 
 
 def sample_poses(traj: Trajectory, duration_s: float, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:

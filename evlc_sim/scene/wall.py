@@ -1,9 +1,7 @@
-"""Scenes: where the LEDs are and how bright the rest of the world looks to each pixel.
+"""The analytic scene: a flat wall with a board and 4 corner LEDs, evenly lit at ``lux`` (no rendering).
 
-A scene gives the LED set (ID, microcontroller, position, emission axis), the scene-referred
-illuminance seen by every event-camera pixel from a camera pose, and an occlusion test. The static wall
-scene here is analytic (a flat wall with a board, evenly lit at ``lux``); MuJoCo scenes implement the same
-interface with rendering and depth tests.
+It implements :class:`evlc_sim.scene.base.Scene` and computes the scene-referred illuminance of every
+event-camera pixel and the (empty) occlusion test itself; fast LED-only studies use it.
 """
 
 from __future__ import annotations
@@ -13,27 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry import look_at
-
-N_MCUS = 8
-LEDS_PER_MCU = 5
-
-
-def led_id_table(num_bits: int, n: int = N_MCUS * LEDS_PER_MCU) -> np.ndarray:
-    """The project's fixed table of ``n`` distinct LED IDs for a word length (an odd-multiplier bijection)."""
-    mask = (1 << num_bits) - 1
-    k = np.arange(n, dtype=np.int64)
-    return ((k * 0x9E37 + 0x1235) & mask).astype(np.int64)
-
-
-@dataclass(frozen=True)
-class LedSpec:
-    """One LED marker: ``led_id``, microcontroller ``mcu``, world ``position`` (m) and emission ``normal``."""
-
-    led_id: int
-    mcu: int
-    position: tuple[float, float, float]
-    normal: tuple[float, float, float]
-
+from .base import LedSpec, led_id_table
 
 @dataclass(frozen=True)
 class StaticSceneConfig:
@@ -62,6 +40,9 @@ class StaticSceneConfig:
 class StaticWallScene:
     """Analytic scene of :class:`StaticSceneConfig`; LEDs on MCU 0 with IDs from :func:`led_id_table`."""
 
+    name = "analytic_wall"
+    rendered = False
+
     def __init__(self, cfg: StaticSceneConfig, lux: float, num_bits: int) -> None:
         self.cfg = cfg
         self.lux = lux
@@ -78,6 +59,14 @@ class StaticWallScene:
         d = self.cfg.distance_m
         eye = c + d * np.array([np.sin(az) * np.cos(el), np.cos(az) * np.cos(el), np.sin(el)])
         return look_at(eye, c)
+
+    def tripod_pose(self, static: StaticSceneConfig | None = None) -> np.ndarray:
+        """(4, 4) world-from-event-camera pose of the tripod (this scene's own ``StaticSceneConfig``)."""
+        return self.camera_pose()
+
+    def boards(self) -> dict[str, dict]:
+        """No printed boards are modelled on the analytic wall."""
+        return {}
 
     def scene_lux(self, T_world_cam: np.ndarray, width: int, height: int) -> np.ndarray:
         """(H*W,) scene-referred illuminance per pixel: the evenly lit wall."""

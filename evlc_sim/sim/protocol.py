@@ -178,6 +178,23 @@ class Transmitter:
         return rise, sym_all[np.argmin(k, axis=1)]
 
 
+def make_transmitters(leds, cfg: TransmitterConfig, rng: np.random.Generator) -> list[Transmitter]:
+    """One :class:`Transmitter` per LED, with the MCU timing of ``cfg`` drawn from ``rng``.
+
+    Args:
+        leds: the scene's LEDs (``led_id`` and ``mcu`` of each; LEDs of one MCU share its phase and drift).
+        cfg: the spread of MCU phases and clock rates and the per-edge jitter.
+        rng: the transmitters' generator: draws the phases, then the drifts (ppm), then the jitter key.
+    """
+    leds = list(leds)
+    n_mcu = max(l.mcu for l in leds) + 1
+    phase = rng.uniform(0.0, cfg.phase_spread_us, n_mcu)
+    drift = rng.normal(0.0, cfg.drift_ppm_sigma, n_mcu)
+    jitter_key = krng.derive_key(rng)
+    return [Transmitter(l.led_id, l.mcu, float(phase[l.mcu]), float(drift[l.mcu]), cfg.jitter_us, jitter_key)
+            for l in leds]
+
+
 class TransmitterBank:
     """All transmitters of a scene, with their edges for a window computed in one kernel call.
 

@@ -1,0 +1,154 @@
+"""The LEDs' side of the synthesis: their waveforms window by window, and where they light the sensor.
+
+:class:`LedDriver` gives every LED's edges over an interval with the level each starts from;
+:class:`LedGeometry` projects the LEDs from a camera pose (occlusion included) into footprints (the
+pixels each LED lights and the illuminance it adds) and annotation boxes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from ..calibration import CameraCalibration
+from ..scene.base import Scene
+from ..sim.emission import FootprintImager, LedOpticsConfig, footprint_box, image_leds, scene_floor_lux
+from ..sim.protocol import ProtocolConfig, Transmitter, TransmitterBank
+from .rig import CameraRig
+
+#: ``(pix, cptr, led, w)``: (P,) int64 lit pixels (sorted), (P+1,) int64 CSR offsets into the
+#: (M,) int64 LED indices and (M,) float64 added illuminance (lux) of the LEDs lighting each pixel.
+LedPixels = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+#: Occlusion test: ``(T_world_cam, t_us) -> (N,) bool`` per LED.
+Occlusion = Callable[[np.ndarray, float], np.ndarray]
+
+
+class LedDriver:
+    """Every LED's waveform, interval after interval, with the level it starts each interval from.
+
+    Args:
+        transmitters: one per LED, in the scene's LED order.
+        cfg: the protocol.
+    """
+
+    def __init__(self, transmitters: list[Transmitter], cfg: ProtocolConfig) -> None:
+        self.transmitters = transmitters
+        self.led_ids = np.array([tx.led_id for tx in transmitters], dtype=np.int32)
+        self._bank = TransmitterBank(transmitters, cfg)
+        self._level = np.array([tx.level_at(cfg, -1e-6) for tx in transmitters], np.uint8)
+
+    def edges(self, t0_us: float, t1_us: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The edges in ``[t0_us, t1_us)`` (call with consecutive intervals).
+
+        Returns:
+            ``(eptr, t_us, level, level0)``: (J+1,) int64 CSR offsets per LED, (M,) float64 edge times,
+            (M,) uint8 levels after each edge, (J,) uint8 level of each LED at ``t0_us``.
+        """
+        eptr, et, elev = self._bank.edges(t0_us, t1_us)
+        level0 = self._level.copy()
+        has = eptr[1:] > eptr[:-1]
+        self._level[has] = elev[eptr[1:][has] - 1]
+        return eptr, et, elev, level0
+
+
+class KeyframeOcclusion:
+    """LED occlusion by a depth test against the rendered keyframe nearest in time (one test per keyframe,
+    however many intervals ask).
+
+    Args:
+        renderer: the event camera's renderer (``occluded(points_w, T_world_cam, depth_m)``).
+        depth_view: ``t_us -> (t_key_us, T_world_cam, depth_m)`` of the nearest keyframe.
+        positions_w: (N, 3) LED positions in world metres.
+    """
+
+    def __init__(self, renderer, depth_view: Callable[[float], tuple], positions_w: np.ndarray) -> None:
+        self._renderer = renderer
+        self._depth_view = depth_view
+        self._pos = positions_w
+        self._cache: dict[int, np.ndarray] = {}
+
+    def __call__(self, T_world_cam: np.ndarray, t_us: float) -> np.ndarray:
+        t_key, T_k, depth = self._depth_view(t_us)
+        occ = self._cache.get(t_key)
+        if occ is None:
+            if len(self._cache) >= 4:
+                self._cache.pop(next(iter(self._cache)))
+            occ = self._renderer.occluded(self._pos, T_k, depth)
+            occ.flags.writeable = False
+            self._cache[t_key] = occ
+        return occ
+
+
+class LedGeometry:
+    """Where the LEDs light the event sensor, from the camera pose at a time.
+
+    Args:
+        scene: the LEDs' positions and emission axes.
+        rig: the camera poses.
+        cam: the event camera.
+        optics: the LED optics (PSF, glare, streaks, cut-offs).
+        occluded: the occlusion test (``scene.occluded`` for the analytic wall, a :class:`KeyframeOcclusion`
+            for a rendered scene).
+    """
+
+    def __init__(self, scene: Scene, rig: CameraRig, cam: CameraCalibration, optics: LedOpticsConfig,
+                 occluded: Occlusion) -> None:
+        # The LED sites, once (a scene builds these arrays on every access).
+        self._pos, self._nrm = scene.positions, scene.normals
+        self._pos.flags.writeable = self._nrm.flags.writeable = False
+        self.led_ids = [l.led_id for l in scene.leds]
+        self._rig = rig
+        self._cam = cam
+        self._optics = optics
+        self._occluded = occluded
+        self._imager = FootprintImager(cam.width, cam.height, optics)
+        self._floor: tuple[np.ndarray, float] | None = None
+        self._static_pixels: LedPixels | None = None
+        #: The darkest scene illuminance of the current keyframe interval (lux), which bounds the reach of
+        #: every LED's rays in it; None: computed from the scene image given (a still or analytic scene).
+        self.interval_floor_lux: float | None = None
+
+    def footprints(self, t_us: float, scene_lux: np.ndarray, cutoff_log: float | None = None):
+        """The LED footprints at ``t_us`` over the (H*W,) scene illuminance ``scene_lux``.
+
+        Returns:
+            ``((pix, led, w), imgs)``: the lit pixels, their LED index and added lux (sorted by LED), and
+            the LED images (:func:`evlc_sim.sim.emission.image_leds`).
+        """
+        T = self._rig.camera_pose(t_us)
+        imgs = image_leds(self._pos, self._nrm, T, self._cam, self._optics, self._occluded(T, t_us))
+        e_floor = self.interval_floor_lux
+        if e_floor is None:
+            # The same scene array is seen by several calls (an interval start, annotations): its floor once.
+            if self._floor is None or self._floor[0] is not scene_lux:
+                self._floor = (scene_lux, scene_floor_lux(scene_lux))
+            e_floor = self._floor[1]
+        return self._imager.footprints(imgs.uv, imgs.total_lux, scene_lux, cutoff_log, e_floor), imgs
+
+    def pixels(self, t_us: float, scene_lux: np.ndarray) -> LedPixels:
+        """The lit pixels at ``t_us`` in CSR form (:data:`LedPixels`); made once for a still camera."""
+        if self._rig.is_static and self._static_pixels is not None:
+            return self._static_pixels
+        (pix_all, led_all, w_all), _ = self.footprints(t_us, scene_lux)
+        order = np.lexsort((led_all, pix_all))
+        pix_all, led_all, w_all = pix_all[order], led_all[order], w_all[order]
+        upix, start = np.unique(pix_all, return_index=True)
+        cptr = np.append(start, len(pix_all)).astype(np.int64)
+        out = (upix.astype(np.int64), cptr, led_all, w_all)
+        if self._rig.is_static:
+            self._static_pixels = out
+        return out
+
+    def boxes(self, t_us: float, scene_lux: np.ndarray) -> list[tuple[int, np.ndarray]]:
+        """``(led_id, box)`` of every visible LED at ``t_us``: the box around the pixels it changes by
+        ``optics.box_cutoff_log`` (CVAT pixel-edge coordinates)."""
+        (pix, led, _), imgs = self.footprints(t_us, scene_lux, self._optics.box_cutoff_log)
+        found = []
+        cuts = np.searchsorted(led, np.arange(len(self.led_ids) + 1))
+        for j, led_id in enumerate(self.led_ids):
+            box = footprint_box(pix[cuts[j]:cuts[j + 1]], self._cam.width)
+            if box is not None and imgs.visible[j]:
+                found.append((led_id, box))
+        return found
