@@ -20,11 +20,6 @@ SOURCE_NOISE = -2
 SOURCE_HOT_PIXEL = -3
 
 
-def empty_events(n: int = 0) -> np.ndarray:
-    """Return a zeroed event array of length ``n`` with :data:`EVENT_DTYPE`."""
-    return np.zeros(n, dtype=EVENT_DTYPE)
-
-
 def make_events(x: np.ndarray, y: np.ndarray, t_us: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Pack four 1-D arrays of equal length into an :data:`EVENT_DTYPE` array.
 

@@ -5,6 +5,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.special import erf
+
+from evlc_sim.sim.emission import FootprintImager, LedOpticsConfig, scene_floor_lux
 
 
 def prophesee_decode(events, width, num_bits, base_us=200, tolerance=0.1, gate="prophesee"):
@@ -245,3 +248,170 @@ def emit_sorted_reference(t, pix, p, src, t1, width):
                for i in rows if t[i] < t1]
     pending = [(int(t[i]), int(pix[i]), int(p[i]), int(src[i])) for i in rows if t[i] >= t1]
     return records, pending
+
+
+# -- LED footprints: the NumPy definition of what kernels/emission.footprints_kernel computes -------------
+def psf_weights(du: np.ndarray, dv: np.ndarray, cfg: LedOpticsConfig) -> np.ndarray:
+    """Share of an LED's flux landing on pixels at offsets (du, dv) from the LED centre.
+
+    Args:
+        du, dv: pixel-centre offsets from the sub-pixel LED centre, in pixels (any equal shapes).
+
+    Returns:
+        Array of the same shape: Gaussian core integrated over the pixel area plus the halo and the
+        diffraction spikes sampled at the pixel centre (each part integrates to its share of 1 over the
+        plane).
+    """
+    s = cfg.psf_sigma_px * math.sqrt(2.0)
+    gx = 0.5 * (erf((du + 0.5) / s) - erf((du - 0.5) / s))
+    gy = 0.5 * (erf((dv + 0.5) / s) - erf((dv - 0.5) / s))
+    a = cfg.halo_radius_px
+    beta = 1.5
+    halo = (beta - 1) / (math.pi * a * a) * (1 + (du * du + dv * dv) / (a * a)) ** (-beta)
+    core = (1 - cfg.halo_fraction - cfg.streak_share) * gx * gy
+    return core + cfg.halo_fraction * halo + cfg.streak_share * streak_weights(du, dv, cfg)
+
+
+def streak_weights(du: np.ndarray, dv: np.ndarray, cfg: LedOpticsConfig) -> np.ndarray:
+    """Density of the diffraction spikes at offsets (du, dv), normalised to 1 over the plane.
+
+    Each of the ``streak_count`` rays carries ``1 / streak_count`` of it: linear density
+    ``(falloff - 1) / s0 * (1 + s / s0) ** -falloff`` along the ray (``s >= 0``), times a unit Gaussian
+    across it.
+
+    Args:
+        du, dv: pixel-centre offsets from the LED centre in pixels (equal shapes).
+
+    Returns:
+        Array of the same shape (per pixel, i.e. per unit area).
+    """
+    du = np.asarray(du, np.float64)
+    dv = np.asarray(dv, np.float64)
+    out = np.zeros(np.broadcast(du, dv).shape)
+    n = cfg.streak_count
+    if n == 0:
+        return out
+    s0, fall, sig = cfg.streak_scale_px, cfg.streak_falloff, cfg.streak_width_px
+    norm = (fall - 1) / s0 / (math.sqrt(2 * math.pi) * sig) / n
+    for phi in cfg.streak_angles_rad:
+        c, sn = math.cos(phi), math.sin(phi)
+        along = du * c + dv * sn
+        across = dv * c - du * sn
+        w = norm * (1 + np.maximum(along, 0.0) / s0) ** (-fall) * np.exp(-0.5 * (across / sig) ** 2)
+        out += np.where(along >= 0, w, 0.0)
+    return out
+
+
+def streak_length_px(total_lux: float, need_lux: float, cfg: LedOpticsConfig) -> float:
+    """Distance along a ray at which the spike's peak illuminance falls to ``need_lux`` (0 if never)."""
+    n = cfg.streak_count
+    if n == 0 or cfg.streak_fraction <= 0 or total_lux <= 0:
+        return 0.0
+    s0, fall, sig = cfg.streak_scale_px, cfg.streak_falloff, cfg.streak_width_px
+    peak = total_lux * cfg.streak_fraction * (fall - 1) / s0 / (math.sqrt(2 * math.pi) * sig) / n
+    if peak <= need_lux:
+        return 0.0
+    return min(s0 * ((peak / need_lux) ** (1 / fall) - 1), float(cfg.streak_max_length_px))
+
+
+def _ray_pixels(u: float, v: float, phi: float, s_from: float, s_to: float, half_width: float,
+                width: int, height: int) -> np.ndarray:
+    """Flat indices of the pixels within ``half_width`` of a ray between distances ``s_from`` and ``s_to``."""
+    c, sn = math.cos(phi), math.sin(phi)
+    x_major = abs(c) >= abs(sn)
+    # Walk the major axis one pixel at a time; cover the band across it on the minor axis.
+    cm, cn = (c, sn) if x_major else (sn, c)
+    p_m, p_n = (u, v) if x_major else (v, u)
+    a, b = p_m + s_from * cm, p_m + s_to * cm
+    major = np.arange(math.floor(min(a, b)), math.ceil(max(a, b)) + 1)
+    centre = p_n + (major - p_m) * cn / cm
+    hw = int(math.ceil(half_width / abs(cm))) + 1
+    minor = np.round(centre)[:, None].astype(np.int64) + np.arange(-hw, hw + 1)[None, :]
+    major = np.broadcast_to(major[:, None], minor.shape)
+    xs, ys = (major, minor) if x_major else (minor, major)
+    ok = (xs >= 0) & (xs < width) & (ys >= 0) & (ys < height)
+    return (ys[ok] * width + xs[ok]).astype(np.int64)
+
+
+def footprint(
+    uv: np.ndarray, total_lux: float, scene_lux: np.ndarray, width: int, height: int,
+    cfg: LedOpticsConfig, cutoff_log: float | None = None, e_floor_lux: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels one LED lights and the illuminance it adds to each.
+
+    Args:
+        uv: (2,) sub-pixel LED centre (x column, y row).
+        total_lux: scene-referred illuminance summed over all pixels (from :func:`evlc_sim.sim.emission.image_leds`).
+        scene_lux: (H*W,) scene illuminance per pixel (for the log-change cut-off).
+        width, height: image size.
+        cfg: optics parameters.
+        cutoff_log: smallest kept log change (default ``cfg.cutoff_log``).
+        e_floor_lux: darkest scene illuminance, which sizes the search square (default: the minimum of
+            ``scene_lux``; pass it when imaging many LEDs on one scene to compute it once).
+
+    Returns:
+        ``(pix, lux)``: (K,) int64 flat pixel indices and (K,) float64 added illuminance, K may be 0.
+    """
+    cut = cfg.cutoff_log if cutoff_log is None else cutoff_log
+    if total_lux <= 0 or not np.all(np.isfinite(uv)):
+        return np.zeros(0, np.int64), np.zeros(0)
+    (x0, x1, y0, y1), rays = _footprint_extent(uv, total_lux, scene_lux, width, height, cfg, cut, e_floor_lux)
+    u, v = float(uv[0]), float(uv[1])
+    parts = []
+    if x1 >= x0 and y1 >= y0:
+        XX, YY = np.meshgrid(np.arange(x0, x1 + 1), np.arange(y0, y1 + 1))
+        parts.append((YY * width + XX).ravel().astype(np.int64))
+    parts += rays
+    if not parts:
+        return np.zeros(0, np.int64), np.zeros(0)
+    pix = np.unique(np.concatenate(parts)) if len(parts) > 1 else parts[0]
+    if len(pix) == 0:
+        return np.zeros(0, np.int64), np.zeros(0)
+    w = total_lux * psf_weights((pix % width) - u, (pix // width) - v, cfg)
+    keep = np.log1p(w / scene_lux[pix]) >= cut
+    return pix[keep].astype(np.int64), w[keep]
+
+
+def _footprint_extent(uv: np.ndarray, total_lux: float, scene_lux: np.ndarray, width: int, height: int,
+                      cfg: LedOpticsConfig, cut: float, e_floor_lux: float | None
+                      ) -> tuple[tuple[int, int, int, int], list[np.ndarray]]:
+    """Where one LED's footprint can reach: the square ``(x0, x1, y0, y1)`` and the ray pixels beyond it.
+
+    The square's radius is where the halo alone still exceeds the cut-off against the darkest scene
+    illuminance within ``max_radius_px`` of the LED (the square never reaches farther); each diffraction
+    spike reaching beyond it is rasterised as far as it can pass the cut-off against ``e_floor_lux`` (the
+    darkest scene of the image, as the spikes are not bounded by the radius).
+    """
+    if e_floor_lux is None:
+        e_floor_lux = scene_floor_lux(scene_lux)
+    need = (math.exp(cut) - 1.0) * e_floor_lux
+    u, v = float(uv[0]), float(uv[1])
+    R = int(cfg.max_radius_px)
+    cu, cv = int(math.floor(u)), int(math.floor(v))
+    xs0, xs1, ys0, ys1 = max(cu - R, 0), min(cu + R + 1, width - 1), max(cv - R, 0), min(cv + R + 1, height - 1)
+    need_sq = need
+    if xs1 >= xs0 and ys1 >= ys0:
+        local = float(scene_lux.reshape(height, width)[ys0:ys1 + 1, xs0:xs1 + 1].min())
+        need_sq = (math.exp(cut) - 1.0) * max(local, e_floor_lux)
+    a = cfg.halo_radius_px
+    peak_halo = cfg.halo_fraction * total_lux * 0.5 / (math.pi * a * a)
+    r_halo = a * math.sqrt(max((peak_halo / need_sq) ** (2 / 3) - 1, 0.0)) if peak_halo > need_sq else 0.0
+    r = int(min(cfg.max_radius_px, max(4.0 * cfg.psf_sigma_px + 2, r_halo + 1)))
+    x0, x1 = max(int(math.floor(u)) - r, 0), min(int(math.floor(u)) + r + 1, width - 1)
+    y0, y1 = max(int(math.floor(v)) - r, 0), min(int(math.floor(v)) + r + 1, height - 1)
+    length = streak_length_px(total_lux, need, cfg)
+    rays = []
+    if length > r:
+        rays = [_ray_pixels(u, v, float(phi), r - 1.0, length + 1.0, 3.0 * cfg.streak_width_px, width, height)
+                for phi in cfg.streak_angles_rad]
+    return (x0, x1, y0, y1), rays
+
+
+def footprint_fast(
+    uv: np.ndarray, total_lux: float, scene_lux: np.ndarray, width: int, height: int,
+    cfg: LedOpticsConfig, cutoff_log: float | None = None, e_floor_lux: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`footprint` of one LED computed by the numba kernel (:class:`evlc_sim.sim.emission.FootprintImager`)."""
+    pix, _, w = FootprintImager(width, height, cfg).footprints(
+        np.asarray(uv, np.float64)[None, :], np.array([float(total_lux)]), scene_lux, cutoff_log, e_floor_lux)
+    return pix, w

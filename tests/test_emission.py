@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from evlc_sim.sim.emission import LedOpticsConfig, footprint, footprint_box, psf_weights, streak_weights
+from evlc_sim.sim.emission import LedOpticsConfig, footprint_box
+from reference import footprint, footprint_fast, psf_weights, streak_weights
 from evlc_sim import SequenceGenerator, resolve_config
 
 W, H = 1280, 720
@@ -109,7 +110,6 @@ def test_streak_pixels_fire_events():
 )
 def test_footprint_kernel_equals_numpy_reference(u, v, log_total, lux, streaks, seed):
     """footprint_fast (numba) gives footprint's pixels and weights (to rounding) on any LED image."""
-    from evlc_sim.sim.emission import footprint_fast
 
     cfg = dataclasses.replace(LedOpticsConfig(), streak_count=streaks)
     rng = np.random.default_rng(seed)

@@ -40,12 +40,6 @@ def atomic_write_text(path: str | Path, text: str) -> None:
         tmp.write_text(text)
 
 
-def atomic_write_bytes(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically."""
-    with atomic_path(path) as tmp:
-        tmp.write_bytes(data)
-
-
 @contextmanager
 def atomic_dir(path: str | Path, *, overwrite: bool = False, marker: str = "sequence.yaml") -> Iterator[Path]:
     """Build a folder under a temporary name and move it to ``path`` when the block succeeds.

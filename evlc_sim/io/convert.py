@@ -26,16 +26,6 @@ def _progress(done: int, total: int, enabled: bool) -> None:
         sys.stderr.flush()
 
 
-def open_events(path: str | Path, width: int = 1280, height: int = 720, *, evt: str | None = None):
-    """Open an event file by its suffix: ``.raw`` as :class:`RawFile`, ``.hdf5``/``.h5`` as :class:`EventsFile`."""
-    path = Path(path)
-    if path.suffix.lower() == ".raw":
-        return RawFile(path, width, height, evt=evt)
-    if path.suffix.lower() in H5_SUFFIXES:
-        return EventsFile(path, width, height)
-    raise EvlcError(f"{path}: unknown event file type {path.suffix!r}; expected .raw, .hdf5 or .h5")
-
-
 def raw_to_hdf5(src: str | Path, dst: str | Path, width: int = 1280, height: int = 720, *,
                 evt: str | None = None, progress: bool = False) -> dict:
     """Convert a RAW file to ``events.hdf5`` (E-VLC layout with ``/ms_to_idx``).

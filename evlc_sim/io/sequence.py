@@ -15,9 +15,8 @@ from ..calibration import Calibration, default_calibration
 from ..errors import EvlcError
 from . import layout
 from .cvat import Annotations, read_cvat
-from .events_h5 import EventsFile
 from .raw import RawFile
-from .source import EventSource
+from .source import EventSource, open_events
 
 
 def read_led_maps(folder: Path) -> dict[int, np.ndarray]:
@@ -171,10 +170,7 @@ class Sequence:
         """The event file (``events.hdf5`` or ``.raw``), opened on first use."""
         if self._events is None:
             cam = self.calibration.event
-            if self.events_path.suffix.lower() == ".raw":
-                self._events = RawFile(self.events_path, cam.width, cam.height)
-            else:
-                self._events = EventsFile(self.events_path, cam.width, cam.height)
+            self._events = open_events(self.events_path, cam.width, cam.height)
             self.notes.extend(self._events.notes)
         return self._events
 

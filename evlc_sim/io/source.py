@@ -192,3 +192,16 @@ class EventSource:
             yield a, b, self.read(i0, i1)
             i0, a = i1, b
 
+
+def open_events(path: str | Path, width: int = 1280, height: int = 720, *, evt: str | None = None) -> EventSource:
+    """Open an event file by its suffix: ``.raw`` as a :class:`~evlc_sim.io.raw.RawFile`, ``.hdf5`` or
+    ``.h5`` as an :class:`~evlc_sim.io.events_h5.EventsFile`."""
+    from .events_h5 import EventsFile
+    from .raw import RawFile
+
+    path = Path(path)
+    if path.suffix.lower() == ".raw":
+        return RawFile(path, width, height, evt=evt)
+    if path.suffix.lower() in (".hdf5", ".h5"):
+        return EventsFile(path, width, height)
+    raise EvlcError(f"{path}: unknown event file type {path.suffix!r}; expected .raw, .hdf5 or .h5")

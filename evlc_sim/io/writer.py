@@ -111,92 +111,12 @@ def _write(gen: SequenceGenerator, cfg: SequenceConfig, out: Path, overwrite: bo
            raw: bool) -> dict[str, Any]:
     cam = gen.calibration.event
     wall0 = time.perf_counter()
-    stats = {"events": 0, "events_on": 0, "events_by_source": {}}
     with atomic_dir(out, overwrite=overwrite) as tmp:
         for sub in ("prophesee0", "basler0", "references", "gt"):
             (tmp / sub).mkdir()
-        src_path = tmp / layout.GT_EVENT_SOURCE
-        with EventsWriter(tmp / layout.EVENTS, cam.width, cam.height, writer=f"evlc-sim {__version__}",
-                          allow_unsorted=cfg.readout.misstamps) as w, \
-                h5py.File(src_path, "w") as fs:
-            src_ds = fs.create_dataset("source", shape=(0,), maxshape=(None,), dtype=np.int32,
-                                       chunks=(1 << 16,), compression="gzip", shuffle=True)
-            fs.attrs["meaning"] = "per event of /raw_events: LED id (>= 0), -1 scene edge, -2 noise, -3 hot pixel"
-            bar = Progress(gen.t_end_us, enabled=progress)
-            video = None
-            if gen.frame_cam is not None:
-                video = FrameVideoWriter(tmp / layout.FRAMES_MP4, gen.calibration.frame.width,
-                                         gen.calibration.frame.height,
-                                         cfg.trigger_rate_hz / cfg.frame_every_n_triggers,
-                                         cfg.frame_camera.video_quality)
-
-            def store(win: WindowOutput) -> None:
-                for _, _, img in win.frames:
-                    video.write(img)
-                w.append(win.events)
-                n0 = src_ds.shape[0]
-                src_ds.resize((n0 + len(win.source),))
-                src_ds[n0:] = win.source
-                stats["events_on"] += int(np.sum(win.events["p"]))
-                ids, counts = np.unique(win.source, return_counts=True)
-                for i, c in zip(ids.tolist(), counts.tolist()):
-                    stats["events_by_source"][i] = stats["events_by_source"].get(i, 0) + c
-
-            # The windows are stored (compressed HDF5, video) in a writer thread, in order, while the next
-            # ones are synthesised: the files are the same as when stored here.
-            with InOrderWorker(store) as writer:
-                while not gen.done:
-                    win = gen.step()
-                    writer.put(win)
-                    stats["events"] += len(win.events)
-                    bar.update(win.t1_us, stats["events"])
-            bar.close()
-            if video is not None:
-                video.close()
-            trig_t, trig_k = gen.trigger_edges()
-            w.append_triggers(trig_t, trig_k)
-            w.close(gen.t_end_us)
-        on = trig_t[trig_k == 1]
-        frames = on[:: cfg.frame_every_n_triggers]
-        atomic_write_text(tmp / layout.FRAME_TIMES, "".join(f"{int(t)}\n" for t in frames))
-        ann = gen.annotations()
-        write_cvat(tmp / layout.ANNOTATION, ann, n_frames=len(on), width=cam.width, height=cam.height,
-                   name=out.name)
-        t_pose, T_pose = gen.gt_poses()
-        write_poses(tmp / layout.GT_POSE, t_pose, T_pose, gen.calibration)
-        write_led_map(tmp / layout.LEDS, {l.led_id: np.asarray(l.position) for l in gen.scene.leds})
-        write_yaml(tmp / layout.CALIBRATION, gen.calibration.to_dict())
-        _write_transmitter_gt(tmp, gen)
-        atomic_write_text(tmp / layout.GT_READOUT, json.dumps(gen.readout.stats.to_dict(), indent=1) + "\n")
-        atomic_write_text(tmp / layout.GT_NOISE, json.dumps(gen.noise.ground_truth(), indent=1) + "\n")
-        scene_gt = gen.scene_ground_truth()
-        atomic_write_text(tmp / layout.GT_SCENE, json.dumps(scene_gt, indent=1) + "\n")
-        if "aruco_board" in scene_gt["boards"]:
-            b = scene_gt["boards"]["aruco_board"]
-            atomic_write_text(tmp / layout.ARUCO_BOARD, json.dumps(
-                {"T_world_board": b["T_world_gridboard"], "frame": "OpenCV GridBoard object-point frame",
-                 "dictionary": b["dictionary"], "grid": [b["cols"], b["rows"]], "marker_m": b["marker_m"],
-                 "gap_m": b["gap_m"]}, indent=1) + "\n")
-        wall = time.perf_counter() - wall0
-        summary = {
-            "duration_s": cfg.duration_s,
-            "events": stats["events"],
-            "events_on": stats["events_on"],
-            "event_rate_mev_s": stats["events"] / cfg.duration_s / 1e6,
-            "events_by_source": {str(k): v for k, v in sorted(stats["events_by_source"].items())},
-            "triggers_on": int(len(on)),
-            "frames": int(len(frames)),
-            "annotation_boxes": len(ann),
-            "sensor_model": cfg.sensor.summary(),
-            "readout": {k: v for k, v in gen.readout.stats.to_dict().items()
-                        if k not in ("drop_spans_us", "misstamp_spans_us")},
-            "noise": {k: v for k, v in gen.noise.ground_truth().items()
-                      if k in ("background_events_on", "background_events_off", "hot_pixel_events")},
-            "scene": scene_gt["scene"],
-            "scene_sampling": scene_gt.get("sampling", {}),
-            "timing_s": {k: round(v, 3) for k, v in scene_gt["timing"].items()},
-            "wall_time_s": round(wall, 3),
-        }
+        stats = _write_events(gen, cfg, tmp, progress)
+        scene_gt = _write_ground_truth(gen, tmp, out.name)
+        summary = _summary(gen, cfg, stats, scene_gt, time.perf_counter() - wall0)
         if raw:
             from .convert import hdf5_to_raw
 
@@ -206,6 +126,123 @@ def _write(gen: SequenceGenerator, cfg: SequenceConfig, out: Path, overwrite: bo
             "evlc_sim_version": __version__, "seed": cfg.seed, "config": to_dict(cfg), "summary": summary,
         })
     return summary
+
+
+class _WindowStore:
+    """Stores windows in the sequence's files: events and triggers (``events.hdf5``), their sources
+    (``gt/event_source.hdf5``) and the frames (``basler0/frames.mp4``), counting what it stores."""
+
+    def __init__(self, gen: SequenceGenerator, cfg: SequenceConfig, tmp: Path) -> None:
+        cam = gen.calibration.event
+        self.events = EventsWriter(tmp / layout.EVENTS, cam.width, cam.height, writer=f"evlc-sim {__version__}",
+                                   allow_unsorted=cfg.readout.misstamps)
+        self._fs = h5py.File(tmp / layout.GT_EVENT_SOURCE, "w")
+        self._src = self._fs.create_dataset("source", shape=(0,), maxshape=(None,), dtype=np.int32,
+                                            chunks=(1 << 16,), compression="gzip", shuffle=True)
+        self._fs.attrs["meaning"] = "per event of /raw_events: LED id (>= 0), -1 scene edge, -2 noise, -3 hot pixel"
+        self.video = None
+        if gen.frame_cam is not None:
+            fr = gen.calibration.frame
+            self.video = FrameVideoWriter(tmp / layout.FRAMES_MP4, fr.width, fr.height,
+                                          cfg.trigger_rate_hz / cfg.frame_every_n_triggers,
+                                          cfg.frame_camera.video_quality)
+        self.events_on = 0
+        self.by_source: dict[int, int] = {}
+
+    def store(self, win: WindowOutput) -> None:
+        for _, _, img in win.frames:
+            self.video.write(img)
+        self.events.append(win.events)
+        n0 = self._src.shape[0]
+        self._src.resize((n0 + len(win.source),))
+        self._src[n0:] = win.source
+        self.events_on += int(np.sum(win.events["p"]))
+        ids, counts = np.unique(win.source, return_counts=True)
+        for i, c in zip(ids.tolist(), counts.tolist()):
+            self.by_source[i] = self.by_source.get(i, 0) + c
+
+    def finish(self, triggers: tuple[np.ndarray, np.ndarray], t_end_us: int) -> None:
+        """Close the video, append the triggers and the index: the files are complete."""
+        if self.video is not None:
+            self.video.close()
+        self.events.append_triggers(*triggers)
+        self.events.close(t_end_us)
+        self._fs.close()
+
+    def abandon(self) -> None:
+        """Close the files as they are (after an error: their folder is dropped)."""
+        self.events.__exit__(None, None, None)
+        self._fs.close()
+
+
+def _write_events(gen: SequenceGenerator, cfg: SequenceConfig, tmp: Path, progress: bool) -> dict[str, Any]:
+    """Run the generator to the end, storing every window; returns the event counts."""
+    store = _WindowStore(gen, cfg, tmp)
+    n = 0
+    try:
+        bar = Progress(gen.t_end_us, enabled=progress)
+        # The windows are stored (compressed HDF5, video) in a writer thread, in order, while the next
+        # ones are synthesised: the files are the same as when stored here.
+        with InOrderWorker(store.store) as writer:
+            while not gen.done:
+                win = gen.step()
+                writer.put(win)
+                n += len(win.events)
+                bar.update(win.t1_us, n)
+        bar.close()
+    except BaseException:
+        store.abandon()
+        raise
+    store.finish(gen.trigger_edges(), gen.t_end_us)
+    return {"events": n, "events_on": store.events_on, "events_by_source": store.by_source}
+
+
+def _write_ground_truth(gen: SequenceGenerator, tmp: Path, name: str) -> dict[str, Any]:
+    """Frame times, annotations, poses, LED map, calibration and ``gt/``; returns ``gt/scene.json``'s content."""
+    cam = gen.calibration.event
+    atomic_write_text(tmp / layout.FRAME_TIMES, "".join(f"{int(t)}\n" for t in gen.frame_times_us))
+    write_cvat(tmp / layout.ANNOTATION, gen.annotations(), n_frames=len(gen.on_triggers_us), width=cam.width,
+               height=cam.height, name=name)
+    t_pose, T_pose = gen.gt_poses()
+    write_poses(tmp / layout.GT_POSE, t_pose, T_pose, gen.calibration)
+    write_led_map(tmp / layout.LEDS, {l.led_id: np.asarray(l.position) for l in gen.scene.leds})
+    write_yaml(tmp / layout.CALIBRATION, gen.calibration.to_dict())
+    _write_transmitter_gt(tmp, gen)
+    atomic_write_text(tmp / layout.GT_READOUT, json.dumps(gen.readout.stats.to_dict(), indent=1) + "\n")
+    atomic_write_text(tmp / layout.GT_NOISE, json.dumps(gen.noise.ground_truth(), indent=1) + "\n")
+    scene_gt = gen.scene_ground_truth()
+    atomic_write_text(tmp / layout.GT_SCENE, json.dumps(scene_gt, indent=1) + "\n")
+    if "aruco_board" in scene_gt["boards"]:
+        b = scene_gt["boards"]["aruco_board"]
+        atomic_write_text(tmp / layout.ARUCO_BOARD, json.dumps(
+            {"T_world_board": b["T_world_gridboard"], "frame": "OpenCV GridBoard object-point frame",
+             "dictionary": b["dictionary"], "grid": [b["cols"], b["rows"]], "marker_m": b["marker_m"],
+             "gap_m": b["gap_m"]}, indent=1) + "\n")
+    return scene_gt
+
+
+def _summary(gen: SequenceGenerator, cfg: SequenceConfig, stats: dict[str, Any], scene_gt: dict[str, Any],
+             wall_s: float) -> dict[str, Any]:
+    """The summary statistics of ``sequence.yaml``."""
+    return {
+        "duration_s": cfg.duration_s,
+        "events": stats["events"],
+        "events_on": stats["events_on"],
+        "event_rate_mev_s": stats["events"] / cfg.duration_s / 1e6,
+        "events_by_source": {str(k): v for k, v in sorted(stats["events_by_source"].items())},
+        "triggers_on": int(len(gen.on_triggers_us)),
+        "frames": int(len(gen.frame_times_us)),
+        "annotation_boxes": len(gen.annotations()),
+        "sensor_model": cfg.sensor.summary(),
+        "readout": {k: v for k, v in gen.readout.stats.to_dict().items()
+                    if k not in ("drop_spans_us", "misstamp_spans_us")},
+        "noise": {k: v for k, v in gen.noise.ground_truth().items()
+                  if k in ("background_events_on", "background_events_off", "hot_pixel_events")},
+        "scene": scene_gt["scene"],
+        "scene_sampling": scene_gt.get("sampling", {}),
+        "timing_s": {k: round(v, 3) for k, v in scene_gt["timing"].items()},
+        "wall_time_s": round(wall_s, 3),
+    }
 
 
 def _write_transmitter_gt(tmp: Path, gen: SequenceGenerator) -> None:

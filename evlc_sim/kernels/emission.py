@@ -1,6 +1,6 @@
 """Kernel of the LED footprint: the pixels one LED lights and the illuminance it adds (PSF + halo + rays).
 
-It computes what :func:`evlc_sim.sim.emission.footprint` defines with :func:`evlc_sim.sim.emission.psf_weights`
+It computes what ``footprint`` of ``tests/reference.py`` defines with its ``psf_weights``
 (the NumPy reference the tests compare it with): the Gaussian core integrated over each pixel (separable,
 so one erf pair per column and per row), the Moffat halo (beta = 1.5) and the diffraction spikes sampled
 at pixel centres, over a square around the LED plus the rays rasterised beyond it.
@@ -63,7 +63,7 @@ def _gauss_cell(d, s):
 
 @njit
 def _ray_band(u, v, c, sn, s_from, s_to, half_width, width, height, mark, stamp, out_pix, n):
-    """Append the unmarked pixels within ``half_width`` of a ray (as ``emission._ray_pixels`` walks it)."""
+    """Append the unmarked pixels within ``half_width`` of a ray (as ``_ray_pixels`` of ``tests/reference.py`` walks it)."""
     x_major = abs(c) >= abs(sn)
     cm = c if x_major else sn
     cn = sn if x_major else c
@@ -95,7 +95,7 @@ def footprints_kernel(uv, total, scene, width, height, cut, need_rays, op, cos_a
     Per LED: the search square is sized by the halo against the darkest scene within ``max_radius`` of the
     LED, each diffraction ray is rasterised beyond it as far as its peak passes the cut-off against
     ``need_rays``, and a pixel is kept where ``log1p(w / scene) >= cut`` (what
-    :func:`evlc_sim.sim.emission.footprint`, the NumPy reference, computes LED by LED).
+    ``footprint`` in ``tests/reference.py``, the NumPy reference, computes LED by LED).
 
     Args:
         uv: (N, 2) sub-pixel LED centres (NaN: not visible); total: (N,) total illuminance (lux, 0: off).

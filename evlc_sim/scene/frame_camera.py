@@ -186,6 +186,19 @@ class FrameWorker:
         self.lookahead = int(lookahead)
         self._futures: dict = {}
         self._submitted = 0
+        self._next = 0  # the first frame not yet passed by frames_in
+
+    def frames_in(self, t0_us: int, t1_us: int) -> list[tuple[int, int, np.ndarray]]:
+        """``(index, t_us, frame)`` of the frames whose exposure starts in ``[t0_us, t1_us)`` (intervals in
+        order; frames before ``t0_us`` not yet passed are skipped)."""
+        out = []
+        ft = self.times_us
+        while self._next < len(ft) and ft[self._next] < t1_us:
+            k = self._next
+            self._next += 1
+            if ft[k] >= t0_us:
+                out.append((k, int(ft[k]), self.frame(k)))
+        return out
 
     @property
     def render_s(self) -> float:

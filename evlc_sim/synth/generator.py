@@ -133,7 +133,6 @@ class SequenceGenerator:
         self._pair: list[LedPixels] = []  # the LED pixels of each sample interval of the open pair
         trig_t, trig_k = trigger_edges(cfg.trigger_rate_hz, cfg.trigger_offset_us, self.t_end_us)
         self.annotator = TriggerAnnotator(self.geometry, trig_t[trig_k == 1], self.rig.is_static)
-        self.frame_times_us = trig_t[trig_k == 1][:: cfg.frame_every_n_triggers]
         self.frame_cam: FrameWorker | None = None
         if self.scene.rendered and cfg.frame_camera.enabled:
             from ..scene.mujoco import RenderThread
@@ -142,7 +141,6 @@ class SequenceGenerator:
             fcam = FrameCamera(rt.renderer, cfg.lux, self.rig.frame_camera_pose, self.rig.frame_twist,
                                cfg.frame_camera, seeds[6], self.rig.is_static)
             self.frame_cam = FrameWorker(rt, fcam, self.frame_times_us)
-        self._next_frame = 0
         self.t_us = 0
         self.timing = {"led_geometry_s": 0.0, "sensor_s": 0.0, "frames_s": 0.0}
 
@@ -190,6 +188,12 @@ class SequenceGenerator:
         """(K,) int64 ON-trigger times of the sequence (annotation frame numbers index it)."""
         return self.annotator.on_triggers_us
 
+    @property
+    def frame_times_us(self) -> np.ndarray:
+        """(F,) int64 exposure starts of the frame camera: the first of every ``frame_every_n_triggers`` ON
+        triggers."""
+        return self.on_triggers_us[:: self.cfg.frame_every_n_triggers]
+
     def camera_pose(self, t_us: float) -> np.ndarray:
         """(4, 4) world-from-event-camera pose at ``t_us`` (read-only)."""
         return self.rig.camera_pose(t_us)
@@ -226,7 +230,7 @@ class SequenceGenerator:
                 self._begin_pair()
             self._interval(a, b, j)
             w0 = time.perf_counter()
-            frames += self._frames(a, b)
+            frames += self.frame_cam.frames_in(a, b) if self.frame_cam is not None else []
             self.timing["frames_s"] += time.perf_counter() - w0
             self.t_us = b
             if b % g == 0 or b >= self.t_end_us:
@@ -284,16 +288,6 @@ class SequenceGenerator:
         self.sensor.begin_scene_pair(pair.t_us, pair.pix, pair.lux, led_pix, sp.view0, pair.use, pair.pat)
         self.timing["led_geometry_s"] += w1 - w0
         self.timing["sensor_s"] += time.perf_counter() - w1
-
-    def _frames(self, a: int, b: int) -> list:
-        out = []
-        ft = self.frame_times_us
-        while self._next_frame < len(ft) and ft[self._next_frame] < b:
-            k = self._next_frame
-            self._next_frame += 1
-            if self.frame_cam is not None and ft[k] >= a:
-                out.append((k, int(ft[k]), self.frame_cam.frame(k)))
-        return out
 
     def close(self) -> None:
         """Stop the frame camera's and the renderer's worker threads (frames made ahead are dropped)."""
