@@ -53,6 +53,7 @@ def test_analytic_gradient_matches_finite_differences(warp):
         assert np.allclose(g, fd, rtol=1e-4, atol=1e-4 * np.abs(g).max()), (th, g, fd)
 
 
+@pytest.mark.kernel_reference
 @pytest.mark.parametrize("truncate", [2.5, 3.5])
 def test_iwe_matches_a_direct_gaussian_sum(truncate):
     rng = np.random.default_rng(4)
@@ -138,6 +139,7 @@ def test_compensator_round_trip_and_reanchor(warp):
     assert comp.drift_px() < (1.0 if warp == "flow" else 0.05)  # rotation: 25 us time bins
 
 
+@pytest.mark.kernel_reference
 @pytest.mark.parametrize("warp", ["flow", "rotation"])
 def test_warp_events_kernel_matches_to_canvas(warp):
     from evlc_sim.events import make_events

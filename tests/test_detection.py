@@ -1,6 +1,7 @@
 """LED detection on synthetic decode sets: blobs, glare streaks, reflections, neighbours, bit errors."""
 
 import numpy as np
+import pytest
 
 from evlc_sim.pipeline.detection import DetectionConfig, detect_leds
 
@@ -72,6 +73,7 @@ def test_min_decodes_rejects_single_spurious_decodes():
     assert len(detect_leds(x, y, ids)) == 2
 
 
+@pytest.mark.kernel_reference
 def test_clusters_match_a_brute_force_reference():
     from evlc_sim.pipeline.detection import _clusters
 

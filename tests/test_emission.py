@@ -108,6 +108,7 @@ def test_streak_pixels_fire_events():
     lux=st.sampled_from([10.0, 600.0, 1200.0, 30000.0]), streaks=st.sampled_from([0, 4, 6]),
     seed=st.integers(0, 2**31 - 1),
 )
+@pytest.mark.kernel_reference
 def test_footprint_kernel_equals_numpy_reference(u, v, log_total, lux, streaks, seed):
     """footprint_fast (numba) gives footprint's pixels and weights (to rounding) on any LED image."""
 
@@ -121,6 +122,7 @@ def test_footprint_kernel_equals_numpy_reference(u, v, log_total, lux, streaks, 
     assert np.allclose(a[1], b[1], rtol=1e-10, atol=0.0)
 
 
+@pytest.mark.kernel_reference
 @settings(max_examples=25, deadline=None)
 @given(n=st.integers(1, 6), seed=st.integers(0, 2**31 - 1), streaks=st.sampled_from([0, 6]))
 def test_footprint_imager_many_leds_equals_the_reference_led_by_led(n, seed, streaks):

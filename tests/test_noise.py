@@ -131,6 +131,7 @@ def _tiled_lux_map():
     return np.ascontiguousarray(e.ravel())
 
 
+@pytest.mark.kernel_reference
 @pytest.mark.parametrize("lux_map", [lambda: _lux_map(0.05, 3000), _tiled_lux_map])
 def test_kernel_matches_reference(lux_map):
     m = _model(5, hot_pixel_fraction=2e-3)
@@ -213,6 +214,7 @@ def test_noise_ground_truth_matches_the_written_sequence(static_sequence):
     assert int(bg.sum()) == gt["background_events_on"] + gt["background_events_off"] > 0
 
 
+@pytest.mark.kernel_reference
 def test_tile_extrema_match_numpy():
     """The tile extrema kernel against NumPy's per-tile minimum and maximum (edge tiles cut, NaN skipped)."""
     rng = np.random.default_rng(2)

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -79,6 +80,7 @@ def _noisy_stream(seed, n_pix=6, dur=60_000):
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10_000), gate=st.sampled_from(["paper", "prophesee"]),
        tol=st.sampled_from([0.05, 0.1, 0.2]))
+@pytest.mark.kernel_reference
 def test_kernel_matches_reference_event_for_event(seed, gate, tol):
     ev = _noisy_stream(seed)
     ref = prophesee_decode(ev, 1280, 12, tolerance=tol, gate=gate)
@@ -139,6 +141,7 @@ def test_word_length_is_detected_on_unknown_data():
     jitter=st.sampled_from([0.0, 0.7, 3.0]),
     seed=st.integers(0, 2**31 - 1),
 )
+@pytest.mark.kernel_reference
 def test_transmitter_bank_equals_each_transmitter(ids, t0, span, jitter, seed):
     from evlc_sim.sim.protocol import TransmitterBank
 

@@ -107,6 +107,7 @@ def test_independent_reader_evt2(tmp_path):
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(0, 400), span=st.sampled_from([50, 5000, 3 * WRAP_US]),
        evt=st.sampled_from(["3.0", "2.0"]), back=st.booleans())
+@pytest.mark.kernel_reference
 def test_round_trip_property(tmp_path_factory, seed, n, span, evt, back):
     rng = np.random.default_rng(seed)
     ev = led_like_events(rng, n, span)
@@ -164,6 +165,7 @@ def test_writer_refuses_bad_events(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.kernel_reference
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data(), evt=st.sampled_from(["3.0", "2.0"]))
 def test_arbitrary_word_streams_match_the_reference(tmp_path_factory, data, evt):

@@ -1,6 +1,7 @@
 import json
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -27,6 +28,7 @@ def fifo_reference(t, service, capacity, resume):
     return out
 
 
+@pytest.mark.kernel_reference
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 1000), bw=st.floats(0.5, 50), cap=st.integers(1, 64), split=st.integers(1, 400))
 def test_fifo_matches_reference_and_windows(seed, bw, cap, split):
@@ -102,6 +104,7 @@ def misstamp_reference(t, service, capacity, resume, prob, periods, key):
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 1000), bw=st.floats(0.2, 2), cap=st.integers(2, 64), split=st.integers(1, 1500),
        prob=st.sampled_from([0.3, 1.0]), periods=st.integers(1, 2))
+@pytest.mark.kernel_reference
 def test_misstamps_match_reference_and_windows(seed, bw, cap, split, prob, periods):
     rng = np.random.default_rng(seed)
     n = 1500

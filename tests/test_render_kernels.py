@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from evlc_sim.kernels.render import blur_taps, decode_readout
 
 
+@pytest.mark.kernel_reference
 def test_decode_readout_matches_the_numpy_formula():
     rng = np.random.default_rng(1)
     H, W = 7, 11
@@ -27,6 +29,7 @@ def test_decode_readout_matches_the_numpy_formula():
     assert np.isinf(depth[H - 1 - 2, 3])
 
 
+@pytest.mark.kernel_reference
 def test_blur_taps_is_the_mean_of_bilinear_remaps():
     import cv2
 

@@ -7,6 +7,7 @@ resampling is exact); the camera slides along x. Every sample value has a closed
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from evlc_sim.kernels.warp import (
     cell_min,
@@ -126,6 +127,7 @@ def test_backward_warp_matches_the_plane_at_the_sample_pose():
     np.testing.assert_allclose(out1[0, 1:-1], (1 - a) * val_a[one[0]] + a * val_b[one[0]], rtol=1e-15)
 
 
+@pytest.mark.kernel_reference
 def test_square_union_is_the_union_of_dilations():
     import cv2
 
@@ -147,6 +149,7 @@ def test_square_union_is_the_union_of_dilations():
     assert not out.any()
 
 
+@pytest.mark.kernel_reference
 def test_pixel_cells_match_numpy():
     rng = np.random.default_rng(7)
     w, h, g = 45, 33, 16
@@ -157,6 +160,7 @@ def test_pixel_cells_match_numpy():
     np.testing.assert_array_equal(out, (pix // w) // g * wc + (pix % w) // g)
 
 
+@pytest.mark.kernel_reference
 def test_sample_matrix_helpers_match_numpy():
     rng = np.random.default_rng(5)
     first, last = rng.random(200), rng.random(200)
@@ -197,6 +201,7 @@ def _depth_scene(w=53, h=31):
     return d
 
 
+@pytest.mark.kernel_reference
 def test_cell_min_matches_numpy():
     d = _depth_scene()
     h, w = d.shape
@@ -210,6 +215,7 @@ def test_cell_min_matches_numpy():
         np.testing.assert_array_equal(out, expect)
 
 
+@pytest.mark.kernel_reference
 def test_depth_jumps_match_opencv():
     import cv2
 

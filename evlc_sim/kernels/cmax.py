@@ -363,14 +363,14 @@ def canvas_events_kernel(ev, on_only, rotation, lut, sensor_w, t0_us, window_us,
     m = 0
     for k in range(ev.shape[0]):
         e = ev[k]
-        if on_only and e.p == 0:
+        if on_only and e["p"] == 0:
             continue
-        s = (e.t - t0_us) / window_us
+        s = (e["t"] - t0_us) / window_us
         if not rotation:
-            u = e.x - (off_x + s * th0) + margin
-            v = e.y - (off_y + s * th1) + margin
+            u = e["x"] - (off_x + s * th0) + margin
+            v = e["y"] - (off_y + s * th1) + margin
         else:
-            bn = (e.t - t0_us) // bin_us
+            bn = (e["t"] - t0_us) // bin_us
             if bn != cur_bin:
                 cur_bin = bn
                 sb = ((bn + 0.5) * bin_us) / window_us
@@ -378,7 +378,7 @@ def canvas_events_kernel(ev, on_only, rotation, lut, sensor_w, t0_us, window_us,
                 for i in range(3):
                     for j in range(3):
                         R[i, j] = R_anchor[i, 0] * E[0, j] + R_anchor[i, 1] * E[1, j] + R_anchor[i, 2] * E[2, j]
-            li = np.int64(e.y) * sensor_w + np.int64(e.x)
+            li = np.int64(e["y"]) * sensor_w + np.int64(e["x"])
             bx = np.float64(lut[li, 0])
             by = np.float64(lut[li, 1])
             X = R[0, 0] * bx + R[0, 1] * by + R[0, 2]
@@ -393,10 +393,10 @@ def canvas_events_kernel(ev, on_only, rotation, lut, sensor_w, t0_us, window_us,
         if ui < 0 or vi < 0 or ui >= canvas_w or vi >= canvas_h:
             continue
         o = out[m]
-        o.x = np.uint16(ui)
-        o.y = np.uint16(vi)
-        o.t = e.t
-        o.p = e.p
+        o["x"] = np.uint16(ui)
+        o["y"] = np.uint16(vi)
+        o["t"] = e["t"]
+        o["p"] = e["p"]
         m += 1
     return m
 

@@ -55,14 +55,14 @@ def timemap_decode_kernel(ev, width, state, base_us, tol_us, gate_us, num_bits, 
     n_pix = state.shape[0]
     for k in range(ev.shape[0]):
         e = ev[k]
-        if e.p == 0:
+        if e["p"] == 0:
             continue
-        if e.x >= width:
+        if e["x"] >= width:
             continue
-        i = np.int64(e.y) * width + np.int64(e.x)
+        i = np.int64(e["y"]) * width + np.int64(e["x"])
         if i >= n_pix:
             continue
-        t = e.t
+        t = e["t"]
         dt = t - state[i, 0]
         if dt <= gate_us:
             continue

@@ -43,7 +43,8 @@ def bank_edges(offsets, periods, phases, rates, led_ids, jitter_us, jitter_key, 
                 tau = w * period + offsets[j, e]
                 t = phases[j] + tau * rate
                 if jitter_us > 0.0:
-                    g = normal(jitter_key, np.uint64(led_ids[j]), np.uint64(w * n_per + e))
+                    # (through int64: a word before the phase has a negative index, wrapped as in numba)
+                    g = normal(jitter_key, np.uint64(led_ids[j]), np.uint64(np.int64(w * n_per + e)))
                     t += min(max(g, -lim), lim) * jitter_us
                 if t0 <= t < t1:
                     if n >= cap:
