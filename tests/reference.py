@@ -415,3 +415,46 @@ def footprint_fast(
     pix, _, w = FootprintImager(width, height, cfg).footprints(
         np.asarray(uv, np.float64)[None, :], np.array([float(total_lux)]), scene_lux, cutoff_log, e_floor_lux)
     return pix, w
+
+
+def brute_force_pixel_hpf(edges_t, edges_L, L0, t_end, theta_on, theta_off, k1_of_L, k2, refractory_us=0.0,
+                          reset_mode=True, dt=0.02):
+    """One pixel stepped every ``dt`` us: exact photoreceptor updates, the high-pass leak of the reference,
+    the change detector's reset (reference to the photoreceptor level at each event) and its refractory
+    period; no noise, no latency.
+
+    Args:
+        edges_t: increasing times (us) of the input changes; edges_L: log input after each.
+        L0: log input before the first change (the pixel starts settled there).
+        k1_of_L: photoreceptor rate (1/us) for a log input; k2: high-pass rate (1/us).
+        reset_mode: hold the detector in reset for the refractory period (the reference follows the
+            photoreceptor), as the IMX636 pixel; otherwise crossings inside the period are dropped.
+
+    Returns:
+        (event times (us), polarities) as lists.
+    """
+    times, pols = [], []
+    v = r = L = L0
+    t = 0.0
+    e = 0
+    last = -1e300
+    leak = 1.0 - math.exp(-k2 * dt)
+    while t < t_end:
+        while e < len(edges_t) and edges_t[e] <= t:
+            L = edges_L[e]
+            e += 1
+        v_new = L + (v - L) * math.exp(-dt * k1_of_L(L))
+        r += (0.5 * (v + v_new) - r) * leak
+        v = v_new
+        t += dt
+        if reset_mode and t < last + refractory_us:
+            r = v
+            continue
+        d = v - r
+        if d >= theta_on or d <= -theta_off:
+            if t - last >= refractory_us:
+                times.append(t)
+                pols.append(1 if d > 0 else 0)
+                last = t
+            r = v
+    return times, pols

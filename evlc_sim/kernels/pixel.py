@@ -112,6 +112,9 @@ def _exp_neg_small(x):
 def first_crossing(v0, r0, L, k1, k2, th_on, th_off):
     """First u > 0 at which d(u) reaches +th_on (polarity 1) or -th_off (polarity 0).
 
+    Exact in either ordering of the photoreceptor and high-pass rates (and at their equality, through the
+    nudge of :func:`d_coeffs`): the crossing's direction is the sign of the slower term.
+
     Returns:
         (u, polarity); u = -1.0 when the segment never crosses.
     """
@@ -123,6 +126,11 @@ def first_crossing(v0, r0, L, k1, k2, th_on, th_off):
         if b <= -th_off and d0 > -th_off and a != 0.0:
             return -math.log((-th_off - b) / a) / k1, 0
         return _NO_CROSSING, 0
+    if k2 > k1:
+        # The photoreceptor is the slower one (a dim pixel under a strong high-pass): name the terms by
+        # speed, so that below ``a, k1`` is the faster term and ``b, k2`` the slower one, whose sign d keeps
+        # in the end (d is symmetric in the two terms).
+        a, b, k1, k2 = b, a, k2, k1
     # With a and b of one sign d decays monotonically to 0: no crossing. Otherwise d has one extremum
     # u* > 0 or none, is monotone on [0, u*]: rising towards its maximum (ON, a < 0 < b, concave) or
     # falling towards its minimum (OFF, b < 0 < a, convex).
