@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from evaluate._report import write_json
+from evaluate._report import add_results_args, markdown_table, write_json, write_results_if_asked
 
 # Mean event rates of the paper's dataset table (events / duration), Mev/s.
 PROFILES_MEV_S = {
@@ -85,14 +85,68 @@ def print_decoder_rows(d: dict, width: int) -> None:
         print(f"{'  x real time, ' + k:<{width}}{v:>12.1f} x")
 
 
+def decoder_rows(d: dict) -> list[list[str]]:
+    """Rows (figure, value, baseline in the same run) of the decoder figures for ``docs/results.md``."""
+    xrt = ", ".join(f"{k} {v:.0f}x" for k, v in d["x_real_time"].items())
+    return [[f"time-map decoder, 1 core ({d['events'] / 1e6:.0f} M events)",
+             f"{d['decoder_mev_s']:.0f} M events/s",
+             f"plain NumPy pass over the same four arrays: {d['plain_numpy_pass_mev_s']:.0f} M/s "
+             f"(ratio {d['decoder_vs_plain_pass']:.2f})"],
+            ["decoder, multiple of real time per profile", xrt, "the profiles' mean event rates"]]
+
+
+def results_markdown(results: dict) -> str:
+    """The ``docs/results.md`` table of a full run (decoder, LED synthesis, HDF5)."""
+    rows = decoder_rows(results["decoder"])
+    for sens, r in results["synthesis"].items():
+        rows.append([f"LED synthesis, static {sens}, 1 core", f"{r['mev_s']:.2f} M events/s",
+                     f"{r['sim_s_per_wall_s']:.2f} sim s per wall s; "
+                     f"{r['x_real_time_busiest_profile']:.2f}x the 8 Mev/s profile; "
+                     f"{r['mev_s_with_setup']:.2f} M/s with the {r['setup_s'] * 1e3:.0f} ms set-up"])
+        rows.append([f"LED synthesis, static {sens}, {r['threads']} threads",
+                     f"{r['mev_s_all_threads']:.2f} M events/s",
+                     f"{r['mev_s_all_threads'] / r['mev_s']:.2f}x the one-core figure"])
+    h = results["hdf5"]
+    rows.append([f"HDF5 windowed read (25 ms, {h['events'] / 1e6:.0f} M events)",
+                 f"{h['read_windows_mev_s']:.1f} M events/s",
+                 f"plain h5py read: {h['plain_h5py_read_mev_s']:.1f} M/s (ratio {h['read_vs_plain_h5py']:.2f})"])
+    rows.append(["HDF5 write", f"{h['write_mev_s']:.1f} M events/s", f"{h['bytes_per_event']:.2f} bytes/event"])
+    return markdown_table(["figure", "value", "baseline in the same run"], rows)
+
+
+def results_markdown_io(res: dict) -> str:
+    """The ``docs/results.md`` table of an ``--only io`` run (HDF5, real-layout HDF5, RAW EVT 3.0)."""
+    h, f, r = res["hdf5"], res["hdf5_real_layout"], res["raw_evt3"]
+    if "evt3_package_decode_mev_s" in r:
+        evt3 = (f"the `evt3` package decoding the same file: {r['evt3_package_decode_mev_s']:.1f} M/s "
+                f"(ratio {r['read_vs_evt3_package']:.2f} for the windowed read)")
+    else:
+        evt3 = "the `evt3` package is not installed"
+    rows = [
+        ["HDF5 windowed read (25 ms), evlc-sim file", f"{h['read_windows_mev_s']:.1f} M events/s",
+         f"plain h5py read of the same datasets: {h['plain_h5py_read_mev_s']:.1f} M/s "
+         f"(ratio {h['read_vs_plain_h5py']:.2f}; goal >= 0.67, i.e. within 1.5x)"],
+        ["HDF5 write (shuffle + gzip 4)", f"{h['write_mev_s']:.1f} M events/s",
+         f"{h['bytes_per_event']:.2f} bytes/event"],
+        ["HDF5 windowed read, real-layout file (float64 t, int32 x/y, bool p)",
+         f"{f['read_windows_mev_s']:.1f} M events/s",
+         f"plain h5py: {f['plain_h5py_read_mev_s']:.1f} M/s (ratio {f['read_vs_plain_h5py']:.2f}); "
+         f"first-use scan + index {f['first_use_scan_mev_s']:.1f} M/s, once"],
+        ["RAW EVT 3.0 write", f"{r['write_mev_s']:.1f} M events/s", f"{r['bytes_per_event']:.2f} bytes/event"],
+        ["RAW EVT 3.0 decode (first-use index) / windowed read",
+         f"{r['index_decode_mev_s']:.1f} / {r['read_windows_mev_s']:.1f} M events/s", evt3],
+    ]
+    head = [f"figure ({h['events'] / 1e6:.0f} M events)", "value", "baseline in the same run"]
+    return markdown_table(head, rows)
+
+
 def bench_synthesis(duration_s: float, repeat: int) -> dict:
     """LED synthesis on the analytic wall (no rendering, no frame camera): LEDs + noise + readout.
 
     ``mev_s`` is the throughput of the synthesis steps on one core (numba limited to one thread: the
     sensor issue's figure); ``mev_s_all_threads`` the same with all of numba's threads (a window's LED
     pixels run in parallel chunks, same bytes). The generator's one-off set-up (mostly drawing the
-    fixed-pattern thresholds of all 0.92 M pixels, about 20-30 ms) is timed apart, ``mev_s_with_setup``
-    includes it (what this benchmark reported before 2026-12-13).
+    fixed-pattern thresholds of all 0.92 M pixels) is timed apart, ``mev_s_with_setup`` includes it.
     """
     import numba
 
@@ -241,13 +295,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="bench_results", metavar="DIR", help="folder for bench.json")
     ap.add_argument("--only", choices=["all", "io"], default="all",
                     help="io: only the HDF5 / RAW figures (written to bench_io.json)")
+    add_results_args(ap, "bench, or bench-io with --only io")
     args = ap.parse_args(argv)
     n = 2_000_000 if args.quick else 20_000_000
     repeat = 2 if args.quick else 3
     print(f"building a {n / 1e6:.0f} M-event stream ...", flush=True)
     ev = make_stream(n)
     if args.only == "io":
-        return _main_io(ev, 1 if args.quick else 2, Path(args.out))
+        res = _main_io(ev, 1 if args.quick else 2, Path(args.out))
+        write_results_if_asked(args, ap.prog, argv, "bench-io", results_markdown_io(res))
+        return 0
     results = {
         "machine": {"python": platform.python_version(), "cpu_count": os.cpu_count(), "platform": platform.platform()},
         "decoder": bench_decoder(ev, repeat),
@@ -266,10 +323,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'HDF5 write':<44}{h['write_mev_s']:>10.1f} M/s  {h['bytes_per_event']:.2f} bytes/event on disk")
     print()
     write_json(args.out, "bench.json", results)
+    write_results_if_asked(args, ap.prog, argv, "bench", results_markdown(results))
     return 0
 
 
-def _main_io(ev: np.ndarray, repeat: int, out: Path) -> int:
+def _main_io(ev: np.ndarray, repeat: int, out: Path) -> dict:
     res = {"machine": {"python": platform.python_version(), "cpu_count": os.cpu_count()},
            "hdf5": bench_hdf5(ev, repeat), "hdf5_real_layout": bench_foreign_hdf5(ev, repeat),
            "raw_evt3": bench_raw(ev, repeat)}
@@ -288,7 +346,7 @@ def _main_io(ev: np.ndarray, repeat: int, out: Path) -> int:
     print(f"{'RAW EVT 3.0 windowed read':<44}{r['read_windows_mev_s']:>10.1f} M/s  {extra}")
     print()
     write_json(out, "bench_io.json", res)
-    return 0
+    return res
 
 
 if __name__ == "__main__":

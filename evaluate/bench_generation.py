@@ -29,7 +29,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from evaluate._report import write_json
+from evaluate._report import add_results_args, markdown_table, write_json, write_results_if_asked
 
 
 def run(scenario: str, sensitivity: str, lux: float, duration_s: float, seed: int = 0) -> dict:
@@ -63,6 +63,25 @@ def run(scenario: str, sensitivity: str, lux: float, duration_s: float, seed: in
     }
 
 
+def results_markdown(res: dict, base: dict) -> str:
+    """The ``docs/results.md`` table of a run: speed, CPU, what was made, the main thread's shares."""
+    name = f"{res['scenario']}-{res['sensitivity']}, {res['lux']:g} lux, {res['duration_s']:g} s"
+    rows = [
+        [f"generation, {name}",
+         f"{res['sim_s_per_wall_s']:.3f} sim s per wall s ({res['wall_s']:.1f} s wall)",
+         f"static-{base['sensitivity']}, same length: {base['sim_s_per_wall_s']:.3f} "
+         f"(ratio {res['sim_s_per_wall_s'] / base['sim_s_per_wall_s']:.3f}); goal >= 0.2"],
+        ["CPU of all threads", f"{res['cpu_s_all_threads']:.1f} s "
+         f"({res['cpu_s_all_threads'] / res['wall_s']:.2f} cores busy)", ""],
+        ["made", f"{res['keyframes']} keyframes, {res['samples']} scene samples, {res['frames']} frames, "
+         f"{res['events'] / 1e6:.2f} M events ({res['event_rate_mev_s']:.2f} Mev/s)", ""],
+        ["frame-camera worker (render, blur, noise; in parallel)", f"{res['frame_worker_s']:.2f} s", ""],
+    ]
+    for k, v in res["stages_s"].items():
+        rows.append([f"main thread: {k}", f"{v:.2f} s ({100 * res['stage_share'][k]:.0f} % of the wall time)", ""])
+    return markdown_table(["figure", "value", "baseline in the same run"], rows)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m evaluate.bench_generation", description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="dynamic")
@@ -70,6 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--lux", type=float, default=1200.0)
     ap.add_argument("--duration", type=float, default=0.25, metavar="S")
     ap.add_argument("--out", default="bench_results")
+    add_results_args(ap, "bench-generation")
     args = ap.parse_args(argv)
     # Warm-up (numba compilation, GL context) on a very short sequence, not timed.
     run(args.scenario, args.sensitivity, args.lux, 0.005)
@@ -88,6 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     for k, v in res["stages_s"].items():
         print(f"  {k:<19} {v:>8.2f} {100 * res['stage_share'][k]:>6.1f}%")
     write_json(args.out, "bench_generation.json", {"run": res, "baseline_static": base})
+    write_results_if_asked(args, ap.prog, argv, "bench-generation", results_markdown(res, base))
     return 0
 
 

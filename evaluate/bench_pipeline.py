@@ -29,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from evaluate._report import write_json
-from evaluate.bench import PROFILES_MEV_S, _best, bench_decoder, make_stream, print_decoder_rows
+from evaluate._report import add_results_args, fmt, markdown_table, write_json, write_results_if_asked
+from evaluate.bench import PROFILES_MEV_S, _best, bench_decoder, decoder_rows, make_stream, print_decoder_rows
 
 WINDOW_US = 25_000
 
@@ -184,10 +184,31 @@ def bench_pipeline(duration_s: float, repeat: int) -> dict:
     return res
 
 
+def results_markdown(results: dict) -> str:
+    """The ``docs/results.md`` table of a run: decoder, CMax per window and profile, the whole pipeline."""
+    rows = decoder_rows(results["decoder"])
+    for warp, profs in results["cmax"].items():
+        for prof, r in profs.items():
+            rows.append([f"CMax {warp}, 25 ms window of {prof} ({r['events_per_window']:,} events, "
+                         f"{r['events_used']:,} used)", f"{r['ms_per_window_median']:.1f} ms",
+                         f"{r['x_real_time']:.1f}x real time; "
+                         f"error {r['max_abs_error_median']:.2g} {r['error_unit']}"])
+    p = results["pipeline"]
+    q = p["sequence"]
+    for m in ("baseline", "cmax"):
+        r = p[m]
+        rows.append([f"whole pipeline, {m}, busy rotation sequence ({q['rate_mev_s']:.2f} Mev/s)",
+                     f"{r['x_real_time']:.2f}x real time ({r['x_real_time_cpu']:.2f}x by CPU time)",
+                     f"DR {fmt(r['detection_rate'], '.2f')}, median position error "
+                     f"{fmt(r['error_m_median'])} m"])
+    return markdown_table(["figure", "value", "baseline in the same run"], rows)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m evaluate.bench_pipeline", description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="small sizes")
     ap.add_argument("--out", default="bench_results", metavar="DIR", help="folder for bench_pipeline.json")
+    add_results_args(ap, "bench-pipeline")
     args = ap.parse_args(argv)
     n = 2_000_000 if args.quick else 20_000_000
     repeat = 2 if args.quick else 3
@@ -217,6 +238,7 @@ def main(argv: list[str] | None = None) -> int:
               f"DR {r['detection_rate']:.3f}, median error {r['error_m_median']}")
     print()
     write_json(args.out, "bench_pipeline.json", results)
+    write_results_if_asked(args, ap.prog, argv, "bench-pipeline", results_markdown(results))
     return 0
 
 

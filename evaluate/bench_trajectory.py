@@ -12,8 +12,17 @@ import argparse
 
 import numpy as np
 
-from evaluate._report import write_json
+from evaluate._report import add_results_args, markdown_table, write_json, write_results_if_asked
 from evaluate.bench import _best
+
+
+def results_markdown(rows: dict) -> str:
+    """The ``docs/results.md`` table of a run: pose / twist time per kind against the SciPy baseline."""
+    head = [f"kind ({rows['n']:,} times)", "pose [ms]", "twist [ms]", "pose_twist [ms]",
+            f"pose_twist / baseline ({rows['baseline_rotvec_s'] * 1e3:.1f} ms)"]
+    return markdown_table(head, [(k, f"{r['pose_s'] * 1e3:.1f}", f"{r['twist_s'] * 1e3:.1f}",
+                                  f"{r['pose_twist_s'] * 1e3:.1f}", f"{r['ratio_to_baseline']:.0f}x")
+                                 for k, r in rows["kinds"].items()])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -26,6 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--n", type=int, default=100_000, help="number of times per call (default: 1e5)")
     ap.add_argument("--repeat", type=int, default=5, help="best of this many runs (default: 5)")
     ap.add_argument("--out", default="bench_results", metavar="DIR", help="folder for bench_trajectory.json")
+    add_results_args(ap, "bench-trajectory")
     args = ap.parse_args(argv)
     n, repeat = args.n, args.repeat
     bfc = default_calibration().event.body_from_cam
@@ -50,6 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         rows["kinds"][kind] = {"pose_s": tp, "twist_s": tt, "pose_twist_s": tboth, "ratio_to_baseline": tboth / tb}
         print(f"{kind:<18}{tp * 1e3:>10.1f}{tt * 1e3:>10.1f}{tboth * 1e3:>10.1f}{tboth / tb:>18.1f}")
     write_json(args.out, "bench_trajectory.json", rows)
+    write_results_if_asked(args, ap.prog, argv, "bench-trajectory", results_markdown(rows))
     return 0
 
 

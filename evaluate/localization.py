@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from evaluate._report import add_results_args, write_results_if_asked
+
 METHODS = ("baseline", "cmax")
 
 
@@ -136,8 +138,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="bench_results/localization", metavar="DIR")
     ap.add_argument("--warp", choices=["auto", "flow", "rotation"], default="auto")
     ap.add_argument("--quiet", action="store_true")
+    add_results_args(ap, "localization")
     a = ap.parse_args(argv)
-    evaluate(a.sequences, Path(a.out), a.warp, progress=not a.quiet)
+    res = evaluate(a.sequences, Path(a.out), a.warp, progress=not a.quiet)
+    write_results_if_asked(a, ap.prog, argv, "localization", _table(res["rows"]))
     return 0
 
 

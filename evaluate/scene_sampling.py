@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from evaluate._report import add_results_args, markdown_table, write_results_if_asked
 from evlc_sim.calibration import CameraCalibration
 from evlc_sim.geometry import exp_so3, look_at, make_transform
 from evlc_sim.scene.sampling import SceneEventsConfig, SceneSampler
@@ -154,11 +155,28 @@ def compare(width: int = 160, duration_us: int = 60000, seed: int = 0) -> dict:
     return out
 
 
+def results_markdown(res: dict) -> str:
+    """The ``docs/results.md`` table of a run: each sampler against the brute-force reference."""
+    ref = res["reference"]
+    rows = [("reference (every sample rendered, 0.05 px)", ref["events"], "1", "1", "0", "0", ref["samples"],
+             ref["samples"])]
+    for name in ("warp", "interpolate"):
+        m = res[name]
+        rows.append((name, m["events"], f"{m['count_ratio']:.2f}", f"{m['paired_fraction']:.2f}",
+                     f"{m['dt_median_us'] / 1000:.2f}", f"{m['dt_p90_us'] / 1000:.2f}", m["samples"],
+                     m["keyframes"]))
+    head = [f"sampler ({res['width']}x{res['height']}, {res['duration_us'] / 1000:g} ms)", "events",
+            "count ratio", "paired", "dt p50 [ms]", "dt p90 [ms]", "samples", "renders"]
+    return markdown_table(head, rows)
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m evaluate.scene_sampling",
+                                 description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="bench_results/scene_sampling")
     ap.add_argument("--width", type=int, default=160)
     ap.add_argument("--duration-ms", type=float, default=60.0)
+    add_results_args(ap, "scene-sampling-<width>")
     args = ap.parse_args(argv)
     res = compare(args.width, int(args.duration_ms * 1000))
     out = Path(args.out)
@@ -193,6 +211,7 @@ def main(argv: list[str] | None = None) -> int:
         res[name].pop("dt")
     (out / "scene_sampling.json").write_text(json.dumps(res, indent=1) + "\n")
     print(f"wrote {out / 'scene_sampling.json'} and {out / 'scene_sampling.png'}")
+    write_results_if_asked(args, ap.prog, argv, f"scene-sampling-{args.width}", results_markdown(res))
     return 0
 
 

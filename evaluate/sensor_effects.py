@@ -29,6 +29,8 @@ from evlc_sim import SequenceGenerator, resolve_config
 from evlc_sim.sim.noise import NoiseConfig, NoiseModel, background_rates_hz
 from evlc_sim.sim.sensor import SensorConfig
 
+from evaluate._report import add_results_args, markdown_table, write_results_if_asked
+
 from .tail import PRESET_BIASES
 
 #: Illuminance range of the measurement frame (lux) and its size.
@@ -178,6 +180,31 @@ def _figures(noise: dict, glare: list, ms: dict, out: Path) -> None:
     plt.close(fig)
 
 
+def results_markdown(noise: dict, cost: list, glare: list, ms: dict) -> str:
+    """The ``docs/results.md`` tables of a run: noise vs lux, noise cost, glare boxes, mis-stamps."""
+    nl = markdown_table(
+        ["preset", "lux", "model ON [Hz/px]", "kernel ON", "model OFF", "kernel OFF"],
+        [(s, f"{r['lux'][i]:.3g}", f"{r['model_on_hz'][i]:.3g}", f"{r['measured_on_hz'][i]:.3g}",
+          f"{r['model_off_hz'][i]:.3g}", f"{r['measured_off_hz'][i]:.3g}")
+         for s, r in noise.items() for i in range(0, N_BANDS, 2)])
+    nc = markdown_table(
+        ["lux (full 1280x720 frame, medium biases)", "noise events per sim s", "kept per candidate",
+         "events per wall s", "sim s per wall s"],
+        [(f"{c['lux']:g}", f"{c['events_per_sim_s'] / 1e3:,.0f} k", f"{c['kept_per_candidate']:.3f}",
+          f"{c['events_per_wall_s'] / 1e6:.1f} M", f"{c['sim_s_per_wall_s']:.0f}") for c in cost])
+    rows = []
+    for gc in glare:
+        b = gc["box"]
+        rows.append((f"{gc['distance_m']:g} m", "on" if gc["streaks"] else "off",
+                     f"{b[2] - b[0]:g}x{b[3] - b[1]:g}" if b else "-", gc["pixels_with_events"]))
+    head = ["LED distance (20 lux, high biases)", "streaks", "box w x h [px]", "pixels with events"]
+    gl = markdown_table(head, rows)
+    mis = (f"Mis-stamps (1 Mev/s readout, FIFO 256, `misstamp_prob` {ms['prob']}): {ms['misstamped']:,} of "
+           f"{ms['events']:,} events in {len(ms['spans'])} spans after {ms['bursts']} overload bursts; "
+           f"{ms['n_backwards']:,} below the running maximum.")
+    return f"{nl}\n{nc}\n{gl}\n{mis}\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point: measure, print the tables, write the JSON and the figures."""
     ap = argparse.ArgumentParser(
@@ -187,6 +214,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="output directory (default: bench_results/sensor_effects)")
     ap.add_argument("--seed", type=int, default=0, help="seed (default: 0)")
     ap.add_argument("--quick", action="store_true", help="shorter runs (for a smoke test)")
+    add_results_args(ap, "sensor-effects")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     dur = 2.0 if args.quick else 20.0
@@ -225,6 +253,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     (args.out / "sensor_effects.json").write_text(json.dumps(result, indent=1, default=float) + "\n")
     print(f"\nwrote {args.out}/sensor_effects.json, noise_vs_lux.png, glare.png, misstamps.png")
+    write_results_if_asked(args, ap.prog, argv, "sensor-effects", results_markdown(noise, cost, glare, ms))
     return 0
 
 

@@ -29,6 +29,8 @@ import sys
 import time
 from pathlib import Path
 
+from evaluate._report import add_results_args, markdown_table, write_results_if_asked
+
 LIMIT_GB = 3.0
 
 _WRITE = r"""
@@ -101,6 +103,13 @@ def _measure(cmd: list[str]) -> tuple[float, float, str]:
     return int(lines[0].split()[1]) / 1024 ** 2, wall, lines[1]
 
 
+def results_markdown(rows: list[tuple[str, float, float, str]], n_events: float) -> str:
+    """The ``docs/results.md`` table of a run: peak RSS and wall time of each step against the limit."""
+    head = [f"step ({n_events / 1e6:.0f} M events)", "peak RSS", "wall", f"limit {LIMIT_GB:g} GB"]
+    return markdown_table(head, [(name, f"{rss:.2f} GB", f"{wall:.0f} s", "ok" if rss < LIMIT_GB else "OVER")
+                                 for name, rss, wall, _ in rows])
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m evaluate.stream", description=__doc__.split("\n\n")[0])
     ap.add_argument("--events", type=float, default=200e6, help="events in the sequence (default: 200e6)")
@@ -110,6 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--generate-s", type=float, default=0.0, metavar="S",
                     help="also run the real generator (static, high sensitivity) for S seconds (default: off)")
     ap.add_argument("--out", default="bench_results", metavar="DIR", help="folder for stream.json")
+    add_results_args(ap, "stream-<events>M")
     args = ap.parse_args(argv)
     scratch = Path(args.dir)
     if scratch.exists():
@@ -156,6 +166,8 @@ def main(argv: list[str] | None = None) -> int:
         "events": args.events, "limit_gb": LIMIT_GB, "cpu_count": os.cpu_count(),
         "steps": [{"step": n, "peak_rss_gb": r, "wall_s": w, "output": l} for n, r, w, l in rows]}, indent=1) + "\n")
     print(f"\nwrote {out / 'stream.json'}")
+    write_results_if_asked(args, ap.prog, argv, f"stream-{args.events / 1e6:.0f}M",
+                           results_markdown(rows, args.events))
     return 0 if all(r < LIMIT_GB for _, r, _, _ in rows) else 1
 
 

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from evaluate._report import add_results_args, markdown_table, write_results_if_asked
 from evlc_sim.sim.protocol import ProtocolConfig, Transmitter
 from evlc_sim.sim.sensor import Biases, SensorConfig, SensorModel
 
@@ -253,6 +254,15 @@ COLS = ("on_p50_us", "on_p95_us", "off_p50_us", "off_p95_us", "first_on_p50_us",
         "first_off_p50_us", "first_off_p95_us", "n_on", "n_off")
 
 
+def results_markdown(results: dict) -> str:
+    """The ``docs/results.md`` table of a run: ON / OFF latency percentiles per waveform, preset and lux."""
+    head = ["waveform", "biases", "lux", "ON p50 / p95 [us]", "OFF p50 / p95 [us]", "ON / OFF events"]
+    rows = [(w, s, lux, f"{st['on_p50_us']:.0f} / {st['on_p95_us']:.0f}",
+             f"{st['off_p50_us']:.0f} / {st['off_p95_us']:.0f}", f"{st['n_on']} / {st['n_off']}")
+            for w, by_s in results.items() for s, by_lux in by_s.items() for lux, st in by_lux.items()]
+    return markdown_table(head, rows)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point: simulate, print the table, write ``tail.json`` and ``tail.png``."""
     ap = argparse.ArgumentParser(
@@ -270,6 +280,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="bias presets to run (default: medium low)")
     ap.add_argument("--waveform", nargs="+", default=list(WAVEFORMS), choices=WAVEFORMS,
                     help="LED waveforms to run (default: square protocol)")
+    add_results_args(ap, "tail")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
 
@@ -302,6 +313,7 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "tail.json").write_text(json.dumps({"meta": meta, "results": results}, indent=2))
     _figure(all_lat, args.out / "tail.png")
     print(f"wrote {args.out / 'tail.json'} and {args.out / 'tail.png'}")
+    write_results_if_asked(args, ap.prog, argv, "tail", results_markdown(results))
     return 0
 
 
