@@ -91,7 +91,7 @@ def test_warped_samples_match_renders_better_than_interpolation(objects):
 
 
 def test_event_timing_against_brute_force_reference():
-    """Warp sampling vs every sample rendered at 0.05 px: the stated error (README, scene_events docs).
+    """Warp sampling vs every sample rendered at 0.05 px: the stated error (docs/results.md, scene sampling).
 
     On 320x180 in the objects scene with 8x MSAA: the warp keeps >= 80 % of the reference's events with a
     median pairing error under 2 ms (about half a pixel of image motion at the scene's ~360 px/s), and

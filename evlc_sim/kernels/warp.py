@@ -18,7 +18,7 @@ neither accepted the pixel keeps the time blend of the two keyframes at ``p``.
 Threads: :func:`warp_pixels` (tens of milliseconds per keyframe interval at 1280x720) runs in parallel; the
 shorter kernels (a few milliseconds: the changed mask, the correspondences, the interpolated samples) run
 serially: beside the generator's renderer and frame-camera threads on a 2-core machine, waking a worker
-for them costs more than it saves (measured in-process: 2-4x their serial time).
+for them costs more than it saves (measured in-process; the figure is in ``docs/results.md``).
 """
 
 from __future__ import annotations

@@ -264,7 +264,8 @@ class CameraRenderer:
         camera: name of the MJCF camera it drives (its world pose is set per render).
         msaa_samples: multisample anti-aliasing samples per pixel (None: the scene's
             ``<quality offsamples>``, 0 in the shipped scenes). Without it edges are aliased: their
-            rendered position moves in whole pixels. 4 samples cost about 7x with software OpenGL.
+            rendered position moves in whole pixels. MSAA costs several times the render time with
+            software OpenGL (the measured figure is in ``docs/results.md``).
 
     Raises:
         EvlcError: if the image is larger than the scene's offscreen framebuffer (the message gives the

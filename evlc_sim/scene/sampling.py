@@ -49,15 +49,10 @@ The sensor then computes the changed pixels that no LED lights in one pixel-majo
 sample, tested) and the LED pixels sample interval by sample interval.
 
 ``evaluate.scene_sampling`` and ``tests/test_scene_events.py`` measure the event-timing error of
-``"warp"`` against ``"render"`` at 0.05 px per sample on a small image. Stated error (320x180, objects
-scene, 1 m/s and 0.3 rad/s, Medium biases, 8x MSAA, 30 ms): the warp keeps 0.86 of the reference's
-events, the paired events are off by 1.3 ms median and 5.1 ms at the 90th percentile (about half a pixel
-of image motion: bilinear resampling softens high-contrast edges), against 0.72, 6.0 ms and 14 ms for
-``"interpolate"``; the test bounds are >= 0.8 of the events and a median under 2 ms. At 1280x720 (20 ms,
-``python -m evaluate.scene_sampling --width 1280 --duration-ms 20``) the warp keeps 1.03 of the events,
-0.34 ms median and 1.2 ms p90 (every pixel at every sample: 1.02, 0.34 ms, 1.2 ms, with 1.3x the warped
-pixel samples; at 320x180 over 60 ms 6x); a larger ``keyframe_px`` (9, 12) costs a few percent of the
-events at 320x180, hence 6 px.
+``"warp"`` against ``"render"`` at 0.05 px per sample on a small image (8x MSAA): the warp's error is the
+resampling of high-contrast edges (bilinear resampling softens them), ``"interpolate"``'s is several times
+larger; the test bounds are >= 0.8 of the events and a median under 2 ms at 320x180. The measured figures,
+and why ``keyframe_px`` is 6, are in ``docs/results.md`` (scene sampling).
 
 Limits: the flow bound uses the twist at the keyframe (not its maximum over the interval; the hand-held
 twists change little in a few milliseconds); renders are aliased unless ``msaa_samples`` is set on the
