@@ -136,7 +136,7 @@ def write_results_section(name: str, table: str, command: str, *, note: str = ""
         The path written (atomically).
     """
     p = RESULTS_MD if path is None else Path(path)
-    day = date or datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d")
+    day = date or datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d")
     text = p.read_text() if p.is_file() else ""
     new = replace_section(text, name, section_body(table, command, day, note=note))
     p.parent.mkdir(parents=True, exist_ok=True)

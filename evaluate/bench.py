@@ -90,8 +90,8 @@ def decoder_rows(d: dict) -> list[list[str]]:
     xrt = ", ".join(f"{k} {v:.0f}x" for k, v in d["x_real_time"].items())
     return [[f"time-map decoder, 1 core ({d['events'] / 1e6:.0f} M events)",
              f"{d['decoder_mev_s']:.0f} M events/s",
-             f"plain NumPy pass over the same four arrays: {d['plain_numpy_pass_mev_s']:.0f} M/s "
-             f"(ratio {d['decoder_vs_plain_pass']:.2f})"],
+             (f"plain NumPy pass over the same four arrays: {d['plain_numpy_pass_mev_s']:.0f} M/s "
+              f"(ratio {d['decoder_vs_plain_pass']:.2f})")],
             ["decoder, multiple of real time per profile", xrt, "the profiles' mean event rates"]]
 
 
@@ -100,9 +100,9 @@ def results_markdown(results: dict) -> str:
     rows = decoder_rows(results["decoder"])
     for sens, r in results["synthesis"].items():
         rows.append([f"LED synthesis, static {sens}, 1 core", f"{r['mev_s']:.2f} M events/s",
-                     f"{r['sim_s_per_wall_s']:.2f} sim s per wall s; "
-                     f"{r['x_real_time_busiest_profile']:.2f}x the 8 Mev/s profile; "
-                     f"{r['mev_s_with_setup']:.2f} M/s with the {r['setup_s'] * 1e3:.0f} ms set-up"])
+                     (f"{r['sim_s_per_wall_s']:.2f} sim s per wall s; "
+                      f"{r['x_real_time_busiest_profile']:.2f}x the 8 Mev/s profile; "
+                      f"{r['mev_s_with_setup']:.2f} M/s with the {r['setup_s'] * 1e3:.0f} ms set-up")])
         rows.append([f"LED synthesis, static {sens}, {r['threads']} threads",
                      f"{r['mev_s_all_threads']:.2f} M events/s",
                      f"{r['mev_s_all_threads'] / r['mev_s']:.2f}x the one-core figure"])
@@ -124,14 +124,14 @@ def results_markdown_io(res: dict) -> str:
         evt3 = "the `evt3` package is not installed"
     rows = [
         ["HDF5 windowed read (25 ms), evlc-sim file", f"{h['read_windows_mev_s']:.1f} M events/s",
-         f"plain h5py read of the same datasets: {h['plain_h5py_read_mev_s']:.1f} M/s "
-         f"(ratio {h['read_vs_plain_h5py']:.2f}; goal >= 0.67, i.e. within 1.5x)"],
+         (f"plain h5py read of the same datasets: {h['plain_h5py_read_mev_s']:.1f} M/s "
+          f"(ratio {h['read_vs_plain_h5py']:.2f}; goal >= 0.67, i.e. within 1.5x)")],
         ["HDF5 write (shuffle + gzip 4)", f"{h['write_mev_s']:.1f} M events/s",
          f"{h['bytes_per_event']:.2f} bytes/event"],
         ["HDF5 windowed read, real-layout file (float64 t, int32 x/y, bool p)",
          f"{f['read_windows_mev_s']:.1f} M events/s",
-         f"plain h5py: {f['plain_h5py_read_mev_s']:.1f} M/s (ratio {f['read_vs_plain_h5py']:.2f}); "
-         f"first-use scan + index {f['first_use_scan_mev_s']:.1f} M/s, once"],
+         (f"plain h5py: {f['plain_h5py_read_mev_s']:.1f} M/s (ratio {f['read_vs_plain_h5py']:.2f}); "
+          f"first-use scan + index {f['first_use_scan_mev_s']:.1f} M/s, once")],
         ["RAW EVT 3.0 write", f"{r['write_mev_s']:.1f} M events/s", f"{r['bytes_per_event']:.2f} bytes/event"],
         ["RAW EVT 3.0 decode (first-use index) / windowed read",
          f"{r['index_decode_mev_s']:.1f} / {r['read_windows_mev_s']:.1f} M events/s", evt3],

@@ -69,12 +69,12 @@ def results_markdown(res: dict, base: dict) -> str:
     rows = [
         [f"generation, {name}",
          f"{res['sim_s_per_wall_s']:.3f} sim s per wall s ({res['wall_s']:.1f} s wall)",
-         f"static-{base['sensitivity']}, same length: {base['sim_s_per_wall_s']:.3f} "
-         f"(ratio {res['sim_s_per_wall_s'] / base['sim_s_per_wall_s']:.3f}); goal >= 0.2"],
-        ["CPU of all threads", f"{res['cpu_s_all_threads']:.1f} s "
-         f"({res['cpu_s_all_threads'] / res['wall_s']:.2f} cores busy)", ""],
-        ["made", f"{res['keyframes']} keyframes, {res['samples']} scene samples, {res['frames']} frames, "
-         f"{res['events'] / 1e6:.2f} M events ({res['event_rate_mev_s']:.2f} Mev/s)", ""],
+         (f"static-{base['sensitivity']}, same length: {base['sim_s_per_wall_s']:.3f} "
+          f"(ratio {res['sim_s_per_wall_s'] / base['sim_s_per_wall_s']:.3f}); goal >= 0.2")],
+        ["CPU of all threads",
+         f"{res['cpu_s_all_threads']:.1f} s ({res['cpu_s_all_threads'] / res['wall_s']:.2f} cores busy)", ""],
+        ["made", (f"{res['keyframes']} keyframes, {res['samples']} scene samples, {res['frames']} frames, "
+                  f"{res['events'] / 1e6:.2f} M events ({res['event_rate_mev_s']:.2f} Mev/s)"), ""],
         ["frame-camera worker (render, blur, noise; in parallel)", f"{res['frame_worker_s']:.2f} s", ""],
     ]
     for k, v in res["stages_s"].items():

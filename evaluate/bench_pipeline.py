@@ -189,18 +189,18 @@ def results_markdown(results: dict) -> str:
     rows = decoder_rows(results["decoder"])
     for warp, profs in results["cmax"].items():
         for prof, r in profs.items():
-            rows.append([f"CMax {warp}, 25 ms window of {prof} ({r['events_per_window']:,} events, "
-                         f"{r['events_used']:,} used)", f"{r['ms_per_window_median']:.1f} ms",
-                         f"{r['x_real_time']:.1f}x real time; "
-                         f"error {r['max_abs_error_median']:.2g} {r['error_unit']}"])
+            rows.append([(f"CMax {warp}, 25 ms window of {prof} ({r['events_per_window']:,} events, "
+                          f"{r['events_used']:,} used)"), f"{r['ms_per_window_median']:.1f} ms",
+                         (f"{r['x_real_time']:.1f}x real time; "
+                          f"error {r['max_abs_error_median']:.2g} {r['error_unit']}")])
     p = results["pipeline"]
     q = p["sequence"]
     for m in ("baseline", "cmax"):
         r = p[m]
         rows.append([f"whole pipeline, {m}, busy rotation sequence ({q['rate_mev_s']:.2f} Mev/s)",
                      f"{r['x_real_time']:.2f}x real time ({r['x_real_time_cpu']:.2f}x by CPU time)",
-                     f"DR {fmt(r['detection_rate'], '.2f')}, median position error "
-                     f"{fmt(r['error_m_median'])} m"])
+                     (f"DR {fmt(r['detection_rate'], '.2f')}, median position error "
+                      f"{fmt(r['error_m_median'])} m")])
     return markdown_table(["figure", "value", "baseline in the same run"], rows)
 
 
