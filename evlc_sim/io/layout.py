@@ -19,4 +19,5 @@ GT_EVENT_SOURCE = "gt/event_source.hdf5"
 GT_READOUT = "gt/readout.json"
 GT_SCENE = "gt/scene.json"
 GT_NOISE = "gt/noise.json"
+GT_ERRORS = "gt/errors.json"
 FORMAT_VERSION = 1

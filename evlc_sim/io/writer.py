@@ -204,9 +204,12 @@ def _write_ground_truth(gen: SequenceGenerator, tmp: Path, name: str) -> dict[st
     write_cvat(tmp / layout.ANNOTATION, gen.annotations(), n_frames=len(gen.on_triggers_us), width=cam.width,
                height=cam.height, name=name)
     t_pose, T_pose = gen.gt_poses()
-    write_poses(tmp / layout.GT_POSE, t_pose, T_pose, gen.calibration)
-    write_led_map(tmp / layout.LEDS, {l.led_id: np.asarray(l.position) for l in gen.scene.leds})
-    write_yaml(tmp / layout.CALIBRATION, gen.calibration.to_dict())
+    reported = gen.errors.calibration  # (the true one when the error budget is ideal)
+    write_poses(tmp / layout.GT_POSE, t_pose, T_pose, reported)
+    write_led_map(tmp / layout.LEDS, gen.reported_led_map())
+    write_yaml(tmp / layout.CALIBRATION, reported.to_dict())
+    atomic_write_text(tmp / layout.GT_ERRORS, json.dumps(
+        gen.errors.to_dict(gen.calibration, [l.led_id for l in gen.scene.leds]), indent=1) + "\n")
     _write_transmitter_gt(tmp, gen)
     atomic_write_text(tmp / layout.GT_READOUT, json.dumps(gen.readout.stats.to_dict(), indent=1) + "\n")
     atomic_write_text(tmp / layout.GT_NOISE, json.dumps(gen.noise.ground_truth(), indent=1) + "\n")

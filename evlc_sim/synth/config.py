@@ -18,6 +18,7 @@ from ..sim.noise import NoiseConfig
 from ..sim.protocol import ProtocolConfig, TransmitterConfig
 from ..sim.readout import ReadoutConfig
 from ..sim.sensor import SensorConfig
+from .budget import ErrorBudgetConfig
 
 Sensitivity = Literal["low", "medium", "high", "custom"]
 
@@ -44,6 +45,8 @@ class SequenceConfig:
         scene: which MuJoCo scene (or the analytic wall) the sequence is rendered in.
         scene_events: adaptive sampling of the rendered scene for scene-edge events.
         frame_camera: the Basler frame camera.
+        errors: the error budget between the files and the world (:mod:`evlc_sim.synth.budget`; the
+            ``errors.profile`` preset of ``configs/errors/`` sets its sizes).
         trajectory: the recorder's motion for the moving scenarios (``kind`` must equal ``scenario``; the
             scenario presets set it with anchors from the scene geometry).
     """
@@ -72,6 +75,7 @@ class SequenceConfig:
     scene_events: SceneEventsConfig = field(default_factory=SceneEventsConfig)
     frame_camera: FrameCameraConfig = field(default_factory=FrameCameraConfig)
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
+    errors: ErrorBudgetConfig = field(default_factory=ErrorBudgetConfig)
 
     def __post_init__(self) -> None:
         if self.duration_s <= 0:
@@ -92,9 +96,10 @@ def resolve_config(
 ) -> SequenceConfig:
     """Layer presets and user settings into one :class:`SequenceConfig`.
 
-    Order (later wins): defaults, ``configs/scenarios/<scenario>.yaml``,
-    ``configs/sensitivity/<sensitivity>.yaml``, ``config_file``, the explicit arguments, ``overrides``
-    (``key.sub=value`` strings).
+    Order (later wins): defaults, ``configs/scenarios/<scenario>.yaml``, ``configs/errors/<profile>.yaml``
+    (the error budget named by ``errors.profile`` in any later layer, else the scenario's; ``custom``
+    loads none), ``configs/sensitivity/<sensitivity>.yaml``, ``config_file``, the explicit arguments,
+    ``overrides`` (``key.sub=value`` strings).
     """
     user = load_yaml(config_file) if config_file else {}
     scen = scenario or user.get("scenario") or "static"
@@ -110,4 +115,8 @@ def resolve_config(
     layers.append(cli)
     for o in overrides or []:
         layers.append(parse_override(o))
+    errors = merge({}, *layers).get("errors")
+    profile = errors.get("profile", "ideal") if isinstance(errors, dict) else "ideal"
+    if profile != "custom":
+        layers.insert(1, preset("errors", str(profile)))
     return from_dict(SequenceConfig, merge({}, *layers))

@@ -31,6 +31,7 @@ from ..sim.protocol import make_transmitters
 from ..sim.readout import Readout
 from ..sim.sensor import LedInput, SensorModel, check_sensor_config
 from .annotations import TriggerAnnotator
+from .budget import MotionCapture, draw_errors
 from .config import SequenceConfig
 from .flush import GridFlush, joined
 from .leds import KeyframeOcclusion, LedDriver, LedGeometry, LedPixels
@@ -100,9 +101,10 @@ class SequenceGenerator:
         check_sensor_config(cfg.sensor)
         self.cfg = cfg
         # Children are indexed, so adding one keeps the draws of the earlier ones.
-        seeds = np.random.SeedSequence(cfg.seed).spawn(7)
+        seeds = np.random.SeedSequence(cfg.seed).spawn(8)
         rng_sensor, rng_tx, rng_pose, rng_readout, rng_noise, rng_traj = (
             np.random.default_rng(s) for s in seeds[:6])
+        #: The true cameras (rendering, projection); ``errors.calibration`` is what ``calibration.yaml`` says.
         self.calibration: Calibration = default_calibration(cfg.calibration)
         cam = self.calibration.event
         if (cam.width, cam.height) != (cfg.sensor.width, cfg.sensor.height):
@@ -118,7 +120,10 @@ class SequenceGenerator:
         if not self.scene.leds:
             raise EvlcError(f"scene {self.scene.name} has no LED sites (led_m<mcu>_c<ch>)")
         self.leds = LedDriver(make_transmitters(self.scene.leds, cfg.transmitters, rng_tx), cfg.protocol)
-        self._rng_pose = rng_pose
+        rng_errors = np.random.default_rng(seeds[7])
+        #: What the files report against the world (calibration, LED map, motion-capture clock).
+        self.errors = draw_errors(cfg.errors, self.calibration, len(self.scene.leds), rng_errors)
+        self.mocap = MotionCapture(self.errors, cfg.pose_rate_hz, cfg.pose_noise_m, rng_pose, rng_errors)
         self.sensor = SensorModel(cfg.sensor, rng_sensor)
         noise = NoiseModel(cfg.noise, cfg.sensor.width, cfg.sensor.height, cfg.sensor.theta_on_log,
                            cfg.sensor.theta_off_log, cfg.footprint_update_us, rng_noise)
@@ -311,11 +316,13 @@ class SequenceGenerator:
         return trigger_edges(self.cfg.trigger_rate_hz, self.cfg.trigger_offset_us, self.t_end_us)
 
     def gt_poses(self) -> tuple[np.ndarray, np.ndarray]:
-        """Motion-capture poses at ``pose_rate_hz`` with position noise: (P,) t_us, (P, 4, 4)."""
-        t = np.arange(0, self.t_end_us, 1e6 / self.cfg.pose_rate_hz).round().astype(np.int64)
-        T = self.rig.body_poses(t.astype(np.float64)).copy()
-        T[:, :3, 3] += self._rng_pose.normal(0.0, self.cfg.pose_noise_m, (len(t), 3))
-        return t, T
+        """Motion-capture poses of the body at ``pose_rate_hz`` on the motion capture's clock, with its
+        noise (:class:`evlc_sim.synth.budget.MotionCapture`): (P,) t_us, (P, 4, 4)."""
+        return self.mocap.poses(self.rig.body_poses, self.t_end_us)
+
+    def reported_led_map(self) -> dict[int, np.ndarray]:
+        """The LED map the sequence reports (``references/leds.json``): true positions plus the survey error."""
+        return {l.led_id: np.asarray(l.position) + d for l, d in zip(self.scene.leds, self.errors.led_offsets_m)}
 
     def annotations(self) -> Annotations:
         """The boxes collected so far: one per visible LED per ON trigger passed by :meth:`step`."""
