@@ -6,7 +6,8 @@ Public API (everything else is internal):
 * :class:`Sequence` to read any sequence folder (synthetic or real E-VLC);
 * :class:`SequenceConfig`, :func:`resolve_config`, :class:`SequenceGenerator` and :func:`write_sequence` to
   synthesise one;
-* :class:`TimeMapDecoder` and :func:`localize_sequence` for the pipeline.
+* :class:`TimeMapDecoder`, :class:`Localizer` (the pipeline fed window by window) and
+  :func:`localize_sequence` (the pipeline over a sequence, scored) for the pipeline.
 """
 
 __version__ = "0.1.0"
@@ -24,6 +25,7 @@ def __getattr__(name: str):
         "resolve_config": ("evlc_sim.synth.config", "resolve_config"),
         "write_sequence": ("evlc_sim.io.writer", "write_sequence"),
         "TimeMapDecoder": ("evlc_sim.pipeline.decoder", "TimeMapDecoder"),
+        "Localizer": ("evlc_sim.pipeline.localizer", "Localizer"),
         "localize_sequence": ("evlc_sim.pipeline.localize", "localize_sequence"),
     }
     if name in lazy:
@@ -35,4 +37,4 @@ def __getattr__(name: str):
 
 
 __all__ = ["EVENT_DTYPE", "EvlcError", "Sequence", "SequenceConfig", "SequenceGenerator", "resolve_config",
-           "write_sequence", "TimeMapDecoder", "localize_sequence"]
+           "write_sequence", "TimeMapDecoder", "Localizer", "localize_sequence"]
