@@ -20,8 +20,6 @@ from typing import Any
 
 import numpy as np
 
-METHODS = ("baseline", "cmax")
-
 
 def _aruco(seq) -> dict[str, Any] | None | str:
     from evlc_sim.pipeline.aruco import iter_video_frames, localize_frames
@@ -42,7 +40,7 @@ def evaluate(paths: list[str], out: Path, warp: str = "auto", progress: bool = T
     """Run every method on every sequence; write the per-frame JSON, the table and the PNG."""
     from evlc_sim.io.atomic import atomic_write_text
     from evlc_sim.io.sequence import Sequence
-    from evlc_sim.pipeline.localize import LocalizeConfig, decoder_config_for, localize_sequence
+    from evlc_sim.pipeline.localize import METHODS, LocalizeConfig, decoder_config_for, localize_sequence
 
     out.mkdir(parents=True, exist_ok=True)
     rows: list[dict[str, Any]] = []

@@ -10,12 +10,11 @@ from evlc_sim.pipeline.localizer import LocalizerSetup, MotionWindows
 
 @pytest.fixture(scope="module")
 def rotating_sequence(tmp_path_factory):
-    """A short hand-held rotation: the CMax canvas drifts and is re-anchored several times."""
+    """A short hand-held rotation (the baseline finds no pose on it, CMax does)."""
     from evaluate.moving import write_moving_sequence
 
     out = tmp_path_factory.mktemp("loc") / "rot"
-    write_moving_sequence(out, "rotation", "low", 1200, 0.2, 3,
-                          overrides={"rotation_amplitude_deg": (10.0, 6.0, 10.0), "rotation_rate_hz": (0.9, 0.7, 1.1)})
+    write_moving_sequence(out, "rotation", "low", 1200, 0.2, 3)
     return out
 
 
@@ -62,15 +61,20 @@ def _drive_unevenly(seq, cfg, seed):
     return frames, hit, loc
 
 
-@pytest.mark.parametrize("method,warp", [("baseline", "auto"), ("cmax", "rotation"), ("cmax", "flow")])
-def test_uneven_windows_give_localize_sequence_frames(rotating_sequence, method, warp):
-    with Sequence.open(rotating_sequence) as seq:
-        cfg = LocalizeConfig(decoder=decoder_config_for(seq), method=method, warp=warp)
+@pytest.mark.parametrize("which,method,warp", [("static", "baseline", "auto"), ("rotating", "baseline", "auto"),
+                                              ("rotating", "cmax", "rotation"), ("rotating", "cmax", "flow")])
+def test_uneven_windows_give_localize_sequence_frames(static_sequence, rotating_sequence, which, method, warp):
+    path = static_sequence if which == "static" else rotating_sequence
+    with Sequence.open(path) as seq:
+        # a narrow canvas margin: CMax re-anchors the canvas (and moves the decodes) every few windows
+        cfg = LocalizeConfig(decoder=decoder_config_for(seq), method=method, warp=warp, canvas_margin_px=24)
         ref = localize_sequence(seq, cfg)
-        frames, hit, loc = _drive_unevenly(seq, cfg, seed=len(warp) + len(method))
-    assert ref["summary"]["frames_with_pose"] > 0 and len(frames) == ref["summary"]["frames"]
+        frames, hit, loc = _drive_unevenly(seq, cfg, seed=len(which) + len(warp))
+    s = ref["summary"]
+    assert len(frames) == s["frames"] > 0 and s["annotation_boxes_detected"] > 0
+    assert (s["frames_with_pose"] > 0) == (which == "static" or method == "cmax")
     assert [_without_timing(f) for f in frames] == [_without_timing(f) for f in ref["frames"]]
-    assert hit == ref["summary"]["annotation_boxes_detected"]
+    assert hit == s["annotation_boxes_detected"]
     if method == "cmax":
         assert loc.stats.windows >= len(frames) and all("motion" in f for f in frames)
 
@@ -78,7 +82,7 @@ def test_uneven_windows_give_localize_sequence_frames(rotating_sequence, method,
 def test_motion_windows_as_fed_match_explicit_ends(rotating_sequence):
     """One feed per frame interval with no window ends given is the same as the frame intervals given."""
     with Sequence.open(rotating_sequence) as seq:
-        cfg = LocalizeConfig(decoder=decoder_config_for(seq), method="cmax", warp="rotation")
+        cfg = LocalizeConfig(decoder=decoder_config_for(seq), method="cmax", warp="rotation", canvas_margin_px=24)
         ref = Localizer.for_sequence(seq, cfg)
         w = ref.setup.windows
         fed = Localizer(LocalizerSetup(seq.calibration.event, seq.led_map, MotionWindows(w.t_start_us), "rotation"),
@@ -103,13 +107,14 @@ def test_localizer_refuses_times_it_cannot_answer(static_sequence):
         cfg = LocalizeConfig(decoder=decoder_config_for(seq), method="cmax", warp="flow")
         loc = Localizer.for_sequence(seq, cfg)
         w = loc.setup.windows
-        ev = seq.events.read(seq.events.index_at(w.t_start_us), seq.events.index_at(w.ends_us[1] + 1))
-    first, second = ev[ev["t"] <= w.ends_us[0]], ev[ev["t"] > w.ends_us[0]]
-    loc.feed(first, w.ends_us[0])
+        ev = seq.events.read(seq.events.index_at(w.t_start_us), seq.events.index_at(w.ends_us[4] + 1))
+    t3, t4 = w.ends_us[3], w.ends_us[4]
+    first, second = ev[ev["t"] <= t3], ev[ev["t"] > t3]
+    loc.feed(first, t3)
     with pytest.raises(EvlcError, match="fed only through"):
-        loc.estimate(w.ends_us[0] + 1)
-    est = loc.estimate(w.ends_us[0])
-    assert est.t_us == w.ends_us[0] and len(est.leds) == 4 and est.motion is not None
+        loc.estimate(t3 + 1)
+    est = loc.estimate(t3)
+    assert est.t_us == t3 and len(est.leds) == 4 and est.ok and est.motion is not None
     with pytest.raises(EvlcError, match="sorted"):
         loc.feed(second[::-1].copy())
     half = second[: len(second) // 2]
@@ -118,10 +123,10 @@ def test_localizer_refuses_times_it_cannot_answer(static_sequence):
         loc.estimate(loc.t_fed_us)
     with pytest.raises(EvlcError, match="come after"):
         loc.feed(first[-5:])
-    loc.feed(second[len(half):], w.ends_us[1])
-    assert loc.estimate(w.ends_us[1]).ok
+    loc.feed(second[len(half):], t4)
+    assert loc.estimate(t4).ok
     with pytest.raises(EvlcError, match="go back"):
-        loc.estimate(w.ends_us[0])
+        loc.estimate(t3)
     with pytest.raises(EvlcError, match="dtype"):
         loc.feed(np.zeros(3, [("t", np.int64)]))
 

@@ -137,7 +137,7 @@ class CMaxCompensation:
         return [replace(o, u=float(a), v=float(b)) for o, a, b in zip(obs, su, sv)]
 
 
-def make_compensation(method: str, cam: CameraCalibration, warp: str, cmax: CMaxConfig, margin_px: int,
+def make_compensation(method: str, cam: CameraCalibration, warp: str, *, cmax: CMaxConfig, margin_px: int,
                       ) -> IdentityCompensation | CMaxCompensation:
     """The strategy of a localization method: "baseline" (identity) or "cmax" (with ``warp``)."""
     if method == "cmax":

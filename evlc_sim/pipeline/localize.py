@@ -40,7 +40,7 @@ from .localizer import (METHODS, REAL_ROTATION_SEQUENCES, WARP_CHOICES, Localiza
 from .metrics import location_errors, summarize_frames
 
 __all__ = ["METHODS", "REAL_ROTATION_SEQUENCES", "WARP_CHOICES", "LocalizeConfig", "Localizer", "choose_warp",
-           "decoder_config_for", "frame_record", "localize_sequence"]
+           "decoder_config_for", "frame_record", "localize_sequence", "SequenceScore"]
 
 
 class _BlockReader:
@@ -94,13 +94,58 @@ def frame_record(est: LocalizationEstimate, gt_position_m: np.ndarray | None = N
     return rec
 
 
+class SequenceScore:
+    """The scoring of ``evlc-sim localize``, fed by a :class:`Localizer` as its events come.
+
+    At every ON trigger the decodes of the look-back score that trigger's annotation boxes (DR: a box
+    counts when at least one of its pixels decoded its ID); at every ON trigger that is a frame time the
+    pose is estimated and compared with the interpolated GT camera pose (:func:`frame_record`).
+
+    Args:
+        seq: the sequence the localizer reads (triggers, frame times, annotations, GT poses).
+
+    Attributes:
+        frames: the frame records so far.
+        boxes_total, boxes_hit: annotation boxes scored so far, and those with a decode of their ID.
+    """
+
+    def __init__(self, seq: Sequence) -> None:
+        self.seq = seq
+        self.on = seq.on_triggers_us
+        self.frame_set = set(int(t) for t in seq.frame_times_us)
+        self.ann = seq.annotations
+        self.has_gt = seq.gt_poses is not None
+        self.k_on = 0
+        self.frames: list[dict[str, Any]] = []
+        self.boxes_total = self.boxes_hit = 0
+
+    def score_through(self, loc: Localizer, t_us: int) -> list[dict[str, Any]]:
+        """Score every ON trigger up to ``t_us`` not scored yet, in order; returns the new frame records.
+
+        ``loc`` must have been fed through ``t_us`` (with CMax: through the end of its motion window).
+        """
+        on, ann = self.on, self.ann
+        n0 = len(self.frames)
+        while self.k_on < len(on) and int(on[self.k_on]) <= t_us:
+            t_k = int(on[self.k_on])
+            decodes = loc.decodes_at(t_k)  # at every trigger: the look-back is trimmed there
+            sel = np.flatnonzero(ann.frame == self.k_on) if len(ann) else ()
+            if len(sel):
+                self.boxes_total += len(sel)
+                self.boxes_hit += int(decodes.box_hits(ann.box[sel], ann.led_id[sel]).sum())
+            if t_k in self.frame_set:
+                gt = self.seq.gt_camera_pose(np.array([t_k]))[0][:3, 3] if self.has_gt else None
+                self.frames.append(frame_record(loc.estimate(t_k), gt))
+            self.k_on += 1
+        return self.frames[n0:]
+
+
 def localize_sequence(seq: Sequence, cfg: LocalizeConfig | None = None, *, progress: bool = False,
                       ) -> dict[str, Any]:
     """Run the pipeline over a sequence.
 
-    A :class:`Localizer` is fed the sequence one frame interval at a time; at every ON trigger the
-    decodes of the look-back score that trigger's annotation boxes, and at every ON trigger that is a
-    frame time the pose is estimated and compared with the interpolated GT camera pose.
+    A :class:`Localizer` is fed the sequence one frame interval at a time and scored by a
+    :class:`SequenceScore` at the ON triggers of each interval.
 
     Args:
         seq: an open sequence (real or synthetic).
@@ -116,16 +161,11 @@ def localize_sequence(seq: Sequence, cfg: LocalizeConfig | None = None, *, progr
 
     if cfg is None:
         cfg = LocalizeConfig(decoder=decoder_config_for(seq))
-    on = seq.on_triggers_us
-    if len(on) == 0:
+    if len(seq.on_triggers_us) == 0:
         raise EvlcError(f"{seq.path}: no ON triggers in {seq.events.path.name}, so no evaluation times")
     loc = Localizer.for_sequence(seq, cfg)
-    frame_set = set(int(t) for t in seq.frame_times_us)
-    ann = seq.annotations
-    has_gt = seq.gt_poses is not None
-    frames: list[dict[str, Any]] = []
-    boxes = [0, 0]  # total, hit
-    n_events = k_on = 0
+    score = SequenceScore(seq)
+    n_events = 0
     wall0 = time.perf_counter()
     t_start = loc.setup.windows.t_start_us
     total_us = max(loc.setup.windows.ends_us[-1] - t_start, 1)
@@ -133,27 +173,18 @@ def localize_sequence(seq: Sequence, cfg: LocalizeConfig | None = None, *, progr
     for t_b, ev in _intervals(seq, loc, cfg.read_block_events):
         loc.feed(ev, t_b)
         n_events += len(ev)
-        while k_on < len(on) and int(on[k_on]) <= t_b:
-            t_k = int(on[k_on])
-            decodes = loc.decodes_at(t_k)  # at every trigger: the look-back is trimmed as in the paper's loop
-            sel = np.flatnonzero(ann.frame == k_on) if len(ann) else ()
-            if len(sel):
-                boxes[0] += len(sel)
-                boxes[1] += int(decodes.box_hits(ann.box[sel], ann.led_id[sel]).sum())
-            if t_k in frame_set:
-                gt = seq.gt_camera_pose(np.array([t_k]))[0][:3, 3] if has_gt else None
-                frames.append(frame_record(loc.estimate(t_k), gt))
-            k_on += 1
+        score.score_through(loc, t_b)
         loc.advance(t_b)
         bar.update(t_b - t_start, n_events)
     bar.close()
-    summary = _summary(seq, loc, frames, boxes, n_events, total_us, time.perf_counter() - wall0)
-    return {"config": to_dict(cfg), "frames": frames, "summary": summary}
+    summary = _summary(seq, loc, score, n_events=n_events, total_us=total_us, wall_s=time.perf_counter() - wall0)
+    return {"config": to_dict(cfg), "frames": score.frames, "summary": summary}
 
 
-def _summary(seq: Sequence, loc: Localizer, frames: list[dict[str, Any]], boxes: list[int], n_events: int,
-             total_us: int, wall_s: float) -> dict[str, Any]:
+def _summary(seq: Sequence, loc: Localizer, score: SequenceScore, *, n_events: int, total_us: int,
+             wall_s: float) -> dict[str, Any]:
     st = loc.stats
+    frames = score.frames
     summary = {
         "sequence": str(seq.path),
         "method": loc.method,
@@ -163,7 +194,7 @@ def _summary(seq: Sequence, loc: Localizer, frames: list[dict[str, Any]], boxes:
         "duration_s": total_us / 1e6,
         "leds_in_map": sorted(loc.setup.led_map),
         "leds_decoded": sorted({i for f in frames for i in f["leds"]}),
-        **summarize_frames(frames, boxes[0], boxes[1]),
+        **summarize_frames(frames, score.boxes_total, score.boxes_hit),
         "wall_time_s": wall_s,
         "x_real_time": (total_us / 1e6) / wall_s if wall_s > 0 else None,
         "cmax_ms_per_window": st.compensation_ms / st.windows if loc.method == "cmax" and st.windows else None,

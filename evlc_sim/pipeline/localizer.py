@@ -299,7 +299,7 @@ class _EventQueue:
             if np.any(t[1:] < t[:-1]):
                 raise EvlcError("events of a window are not sorted by time; sort them before feeding")
         end = (int(t[-1]) - 1 if len(ev) else self.t_fed_us) if t_end_us is None else int(t_end_us)
-        if len(ev) and int(t[-1]) > end:
+        if t_end_us is not None and len(ev) and int(t[-1]) > end:
             raise EvlcError(f"an event at t = {int(t[-1])} us is after the window's end t_end_us = {end}")
         if end < self.t_fed_us:
             raise EvlcError(f"t_end_us = {end} goes back before {self.t_fed_us} us, the end of the previous feed")
@@ -363,7 +363,7 @@ class Localizer:
         self.cfg, self.setup = cfg, setup
         self._known = set(setup.led_map)
         cam = setup.camera
-        self._comp = make_compensation(cfg.method, cam, warp, cfg.cmax, cfg.canvas_margin_px)
+        self._comp = make_compensation(cfg.method, cam, warp, cmax=cfg.cmax, margin_px=cfg.canvas_margin_px)
         self._dec = TimeMapDecoder(self._comp.width, self._comp.height, cfg.decoder)
         self._buf = _Decodes()
         self._queue = _EventQueue(setup.windows.t_start_us)
