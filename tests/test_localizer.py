@@ -30,7 +30,7 @@ def _drive_unevenly(seq, cfg, seed):
     loc = Localizer.for_sequence(seq, cfg)
     ends = np.array(loc.setup.windows.ends_us)
     on = seq.on_triggers_us
-    frame_set = set(int(t) for t in seq.frame_times_us)
+    frame_set = {int(t) for t in seq.frame_times_us}
     ann = seq.annotations
     ev_file = seq.events
     rng = np.random.default_rng(seed)

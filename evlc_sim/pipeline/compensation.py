@@ -66,7 +66,7 @@ class Compensation(Protocol):
         ...
 
     def observations_to_sensor(self, obs: list[LedObservation], t_us: int) -> list[LedObservation]:
-        """LED observations with centres on the decoder grid, their centres moved to the sensor at ``t_us``."""
+        """LED observations centred on the decoder grid, their centres moved to the sensor at ``t_us``."""
         ...
 
 

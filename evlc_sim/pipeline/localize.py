@@ -35,12 +35,30 @@ import numpy as np
 from ..config import to_dict
 from ..errors import EvlcError
 from ..io.sequence import Sequence
-from .localizer import (METHODS, REAL_ROTATION_SEQUENCES, WARP_CHOICES, LocalizationEstimate, LocalizeConfig,
-                        Localizer, choose_warp, decoder_config_for)
+from .localizer import (
+    METHODS,
+    REAL_ROTATION_SEQUENCES,
+    WARP_CHOICES,
+    LocalizationEstimate,
+    LocalizeConfig,
+    Localizer,
+    choose_warp,
+    decoder_config_for,
+)
 from .metrics import location_errors, summarize_frames
 
-__all__ = ["METHODS", "REAL_ROTATION_SEQUENCES", "WARP_CHOICES", "LocalizeConfig", "Localizer", "choose_warp",
-           "decoder_config_for", "frame_record", "localize_sequence", "SequenceScore"]
+__all__ = [
+    "METHODS",
+    "REAL_ROTATION_SEQUENCES",
+    "WARP_CHOICES",
+    "LocalizeConfig",
+    "Localizer",
+    "SequenceScore",
+    "choose_warp",
+    "decoder_config_for",
+    "frame_record",
+    "localize_sequence",
+]
 
 
 class _BlockReader:
@@ -75,7 +93,7 @@ def _intervals(seq: Sequence, loc: Localizer, block: int) -> Iterator[tuple[int,
 
 
 def frame_record(est: LocalizationEstimate, gt_position_m: np.ndarray | None = None) -> dict[str, Any]:
-    """The JSON record of one estimate (``evlc-sim localize --out``), with its errors against a (3,) GT position.
+    """The JSON record of one estimate (``evlc-sim localize --out``), with errors against a (3,) GT position.
 
     Keys: ``t_us``, ``leds``, ``ok``, ``centres_px`` and, with a pose, ``position_m``, ``reproj_error_px``
     (and ``error_l1_m`` / ``error_m`` with GT), else ``reason``; ``motion`` with CMax.
@@ -112,7 +130,7 @@ class SequenceScore:
     def __init__(self, seq: Sequence) -> None:
         self.seq = seq
         self.on = seq.on_triggers_us
-        self.frame_set = set(int(t) for t in seq.frame_times_us)
+        self.frame_set = {int(t) for t in seq.frame_times_us}
         self.ann = seq.annotations
         self.has_gt = seq.gt_poses is not None
         self.k_on = 0
@@ -177,7 +195,8 @@ def localize_sequence(seq: Sequence, cfg: LocalizeConfig | None = None, *, progr
         loc.advance(t_b)
         bar.update(t_b - t_start, n_events)
     bar.close()
-    summary = _summary(seq, loc, score, n_events=n_events, total_us=total_us, wall_s=time.perf_counter() - wall0)
+    wall_s = time.perf_counter() - wall0
+    summary = _summary(seq, loc, score, n_events=n_events, total_us=total_us, wall_s=wall_s)
     return {"config": to_dict(cfg), "frames": score.frames, "summary": summary}
 
 
@@ -197,7 +216,8 @@ def _summary(seq: Sequence, loc: Localizer, score: SequenceScore, *, n_events: i
         **summarize_frames(frames, score.boxes_total, score.boxes_hit),
         "wall_time_s": wall_s,
         "x_real_time": (total_us / 1e6) / wall_s if wall_s > 0 else None,
-        "cmax_ms_per_window": st.compensation_ms / st.windows if loc.method == "cmax" and st.windows else None,
+        "cmax_ms_per_window": (st.compensation_ms / st.windows if loc.method == "cmax" and st.windows
+                               else None),
         "notes": list(seq.notes),
     }
     # flat aliases kept for the demo report

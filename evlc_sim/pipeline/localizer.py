@@ -23,6 +23,7 @@ Time model:
 from __future__ import annotations
 
 import bisect
+import itertools
 import time
 from collections import deque
 from collections.abc import Mapping
@@ -153,7 +154,7 @@ class MotionWindows:
 
     def __post_init__(self) -> None:
         e = self.ends_us
-        if any(b <= a for a, b in zip(e, e[1:])) or (e and e[0] < self.t_start_us):
+        if any(b <= a for a, b in itertools.pairwise(e)) or (e and e[0] < self.t_start_us):
             raise EvlcError(f"motion window ends must increase strictly from t_start_us = {self.t_start_us}")
         if self.period_us is not None and self.period_us <= 0:
             raise EvlcError(f"motion window period_us must be positive, got {self.period_us}")
@@ -294,15 +295,16 @@ class _EventQueue:
         t = ev["t"]
         if len(ev):
             if int(t[0]) <= self.t_fed_us:
-                raise EvlcError(f"events at t = {int(t[0])} us come after events through t = {self.t_fed_us} us "
-                                "were fed; feed windows in time order")
+                raise EvlcError(f"events at t = {int(t[0])} us come after events through t = "
+                                f"{self.t_fed_us} us were fed; feed windows in time order")
             if np.any(t[1:] < t[:-1]):
                 raise EvlcError("events of a window are not sorted by time; sort them before feeding")
         end = (int(t[-1]) - 1 if len(ev) else self.t_fed_us) if t_end_us is None else int(t_end_us)
         if t_end_us is not None and len(ev) and int(t[-1]) > end:
             raise EvlcError(f"an event at t = {int(t[-1])} us is after the window's end t_end_us = {end}")
         if end < self.t_fed_us:
-            raise EvlcError(f"t_end_us = {end} goes back before {self.t_fed_us} us, the end of the previous feed")
+            raise EvlcError(f"t_end_us = {end} goes back before {self.t_fed_us} us, the end of the "
+                            "previous feed")
         if len(ev):
             self.parts.append(ev.copy())
         if end > self.t_fed_us:
@@ -348,11 +350,15 @@ class Localizer:
         cfg: pipeline parameters (``decoder.num_bits`` and ``decoder.base_period_us`` must be the
             transmitters'; :func:`decoder_config_for` reads them from a sequence).
 
-    Example:
-        >>> loc = Localizer.for_sequence(seq, cfg)           # doctest: +SKIP
-        >>> for t0, t1, ev in seq.iter_events(25_000):       # doctest: +SKIP
-        ...     loc.feed(ev, t1 - 1)
-        ...     est = loc.estimate(t1 - 1)
+    Example (one feed and one estimate per frame interval, as ``evlc-sim localize`` does)::
+
+        loc = Localizer.for_sequence(seq, cfg)
+        i0 = seq.events.index_at(loc.setup.windows.t_start_us)
+        for t_end in loc.setup.windows.ends_us:
+            i1 = seq.events.index_at(t_end + 1)
+            loc.feed(seq.events.read(i0, i1), t_end)
+            est = loc.estimate(t_end)  # est.T_world_cam, est.leds, est.motion
+            i0 = i1
     """
 
     def __init__(self, setup: LocalizerSetup, cfg: LocalizeConfig) -> None:
@@ -383,17 +389,11 @@ class Localizer:
         if cfg is None:
             cfg = LocalizeConfig(decoder=decoder_config_for(seq))
         cam = seq.calibration.event
-        on = seq.on_triggers_us
-        frames_t = np.asarray(seq.frame_times_us, np.int64)
+        windows = _frame_windows(seq)
         if not seq.led_map:
             raise EvlcError(f"{seq.path}: no LED map in references/*.json, so no pose can be estimated")
-        ev_file = seq.events
-        t_first = ev_file.t_first_us if ev_file.n_events else None
-        t_start = min(int(on[0]), int(t_first) if t_first is not None else int(on[0])) if len(on) else int(t_first or 0)
-        ends = set(int(t) for t in frames_t if t >= t_start) | ({int(on[-1])} if len(on) else set())
         warp, why = choose_warp(seq, cfg.warp) if cfg.method == "cmax" else ("none", "baseline")
-        setup = LocalizerSetup(cam, seq.led_map, MotionWindows(t_start, tuple(sorted(ends))),
-                               warp if cfg.method == "cmax" else None, why)
+        setup = LocalizerSetup(cam, seq.led_map, windows, warp if cfg.method == "cmax" else None, why)
         return cls(setup, cfg)
 
     # -- state ---------------------------------------------------------------------------------------
@@ -415,10 +415,6 @@ class Localizer:
     def stats(self) -> LocalizerStats:
         return self._stats
 
-    def reset_prior(self) -> None:
-        """Forget the previous pose (the SQPnP candidate choice then uses the reprojection error only)."""
-        self._prev_T = None
-
     # -- input ---------------------------------------------------------------------------------------
     def feed(self, events: np.ndarray, t_end_us: int | None = None) -> None:
         """Queue the events of the next window (processed when a time is asked for).
@@ -438,8 +434,8 @@ class Localizer:
         if self._t_now_us is not None and t_us < self._t_now_us:
             raise EvlcError(f"asked for t = {t_us} us after t = {self._t_now_us} us; times must not go back")
         if t_us > self._queue.t_fed_us:
-            raise EvlcError(f"asked for t = {t_us} us but events are fed only through {self._queue.t_fed_us} us; "
-                            "feed the window holding it first")
+            raise EvlcError(f"asked for t = {t_us} us but events are fed only through "
+                            f"{self._queue.t_fed_us} us; feed the window holding it first")
         while t_us > self._win.t_end_us:
             self._next_window(t_us)
         self._decode_to(t_us)
@@ -461,12 +457,14 @@ class Localizer:
         obs = detect_leds(np.floor(b.u + 0.5).astype(np.int64), np.floor(b.v + 0.5).astype(np.int64), b.id,
                           known_ids=self._known, cfg=cfg.detection)
         obs = self._comp.observations_to_sensor(obs, t_us)
-        res = estimate_pose(obs, self.setup.led_map, self.setup.camera, self._prev_T,  # type: ignore[arg-type]
-                            cfg.continuity_weight_px_per_m, ransac=cfg.ransac, ransac_min_leds=cfg.ransac_min_leds)
+        res = estimate_pose(obs, self.setup.led_map, self.setup.camera,  # type: ignore[arg-type]
+                            self._prev_T, cfg.continuity_weight_px_per_m, ransac=cfg.ransac,
+                            ransac_min_leds=cfg.ransac_min_leds)
         if res.ok:
             self._prev_T = res.T_world_cam
-        return LocalizationEstimate(t_us, res.T_world_cam if res.ok else None, res.reason, res.reproj_error_px,
-                                    tuple(obs), res.n_leds, self._win.motion, (time.perf_counter() - tic) * 1e3)
+        return LocalizationEstimate(t_us, res.T_world_cam if res.ok else None, res.reason,
+                                    res.reproj_error_px, tuple(obs), res.n_leds, self._win.motion,
+                                    (time.perf_counter() - tic) * 1e3)
 
     # -- internals -----------------------------------------------------------------------------------
     def _look_back(self, t_us: int) -> None:
@@ -474,14 +472,17 @@ class Localizer:
         self._buf.keep_after(int(t_us) - self.cfg.lookback_us)
 
     def _next_window(self, t_us: int) -> None:
-        """Finish the current window and open the next (CMax: the motion window after it; baseline: to ``t_us``)."""
+        """Finish the current window and open the next.
+
+        CMax: the motion window after the current one; baseline: the events up to ``t_us``.
+        """
         w, comp, q = self._win, self._comp, self._queue
         end = self.setup.windows.end_after(w.t_end_us) if comp.needs_whole_window else t_us
         if end is None:
             end = q.feed_ends[0] if q.feed_ends else q.t_fed_us + 1
         if end > q.t_fed_us:
-            raise EvlcError(f"t = {t_us} us is in the motion window ending at {end} us, but events are fed only "
-                            f"through {q.t_fed_us} us; CMax needs the whole window: feed it first")
+            raise EvlcError(f"t = {t_us} us is in the motion window ending at {end} us, but events are fed "
+                            f"only through {q.t_fed_us} us; CMax needs the whole window: feed it first")
         self._decode_to(w.t_end_us)
         if w.opened:
             comp.close_window()
@@ -506,6 +507,20 @@ class Localizer:
         if len(idx):
             e = ev[idx]
             self._buf.add(e["x"].astype(np.float64), e["y"].astype(np.float64), e["t"], ids.copy())
+
+
+def _frame_windows(seq: Sequence) -> MotionWindows:
+    """A sequence's frame intervals, closed by its last ON trigger, from its first ON trigger or event on."""
+    on = seq.on_triggers_us
+    frames_t = np.asarray(seq.frame_times_us, np.int64)
+    ev_file = seq.events
+    t_first = int(ev_file.t_first_us) if ev_file.n_events else None
+    if len(on):
+        t_start = min(int(on[0]), t_first if t_first is not None else int(on[0]))
+    else:
+        t_start = t_first or 0
+    ends = {int(t) for t in frames_t if t >= t_start} | ({int(on[-1])} if len(on) else set())
+    return MotionWindows(t_start, tuple(sorted(ends)))
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
