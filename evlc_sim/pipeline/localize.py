@@ -189,7 +189,7 @@ def localize_sequence(seq: Sequence, cfg: LocalizeConfig | None = None, *, progr
     total_us = max(loc.setup.windows.ends_us[-1] - t_start, 1)
     bar = Progress(total_us, enabled=progress)
     for t_b, ev in _intervals(seq, loc, cfg.read_block_events):
-        loc.feed(ev, t_b)
+        loc.feed(ev, t_b, copy=False)  # the block reader never writes to what it handed out
         n_events += len(ev)
         score.score_through(loc, t_b)
         loc.advance(t_b)

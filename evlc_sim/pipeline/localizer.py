@@ -289,7 +289,7 @@ class _EventQueue:
         self.t_fed_us = t_start_us - 1
         self.feed_ends: deque[int] = deque()
 
-    def put(self, ev: np.ndarray, t_end_us: int | None) -> None:
+    def put(self, ev: np.ndarray, t_end_us: int | None, copy: bool) -> None:
         if ev.dtype != EVENT_DTYPE:
             raise EvlcError(f"localizer input has dtype {ev.dtype}, expected the event dtype {EVENT_DTYPE}")
         t = ev["t"]
@@ -306,7 +306,7 @@ class _EventQueue:
             raise EvlcError(f"t_end_us = {end} goes back before {self.t_fed_us} us, the end of the "
                             "previous feed")
         if len(ev):
-            self.parts.append(ev.copy())
+            self.parts.append(ev.copy() if copy else ev)
         if end > self.t_fed_us:
             self.feed_ends.append(end)
         self.t_fed_us = end
@@ -416,16 +416,18 @@ class Localizer:
         return self._stats
 
     # -- input ---------------------------------------------------------------------------------------
-    def feed(self, events: np.ndarray, t_end_us: int | None = None) -> None:
+    def feed(self, events: np.ndarray, t_end_us: int | None = None, *, copy: bool = True) -> None:
         """Queue the events of the next window (processed when a time is asked for).
 
         Args:
             events: (N,) :data:`~evlc_sim.events.EVENT_DTYPE`, time-sorted, all later than the previous
-                window's end and not before ``setup.windows.t_start_us``; copied.
+                window's end and not before ``setup.windows.t_start_us``.
             t_end_us: the window's last microsecond (all events up to it are in this or earlier windows);
                 default: one before the last event's time (more events at that time may follow).
+            copy: copy ``events``; False when the caller never writes to the array afterwards (it is
+                kept until processed).
         """
-        self._queue.put(events, t_end_us)
+        self._queue.put(events, t_end_us, copy)
 
     # -- queries -------------------------------------------------------------------------------------
     def advance(self, t_us: int) -> None:
@@ -498,7 +500,10 @@ class Localizer:
     def _decode_to(self, t_us: int) -> None:
         """Decode the current window's events up to ``t_us`` into the look-back buffer."""
         w = self._win
-        j1 = int(np.searchsorted(w.events["t"], t_us, side="right"))
+        n = len(w.events)
+        if w.n_decoded == n:
+            return
+        j1 = n if w.events["t"][-1] <= t_us else int(np.searchsorted(w.events["t"], t_us, side="right"))
         ev = w.events[w.n_decoded:j1]
         w.n_decoded = j1
         if len(ev) == 0:
