@@ -136,12 +136,17 @@ def test_localizer_results_are_frozen_and_read_only(static_sequence):
         loc = Localizer.for_sequence(seq)
         t = int(seq.frame_times_us[2])
         loc.feed(seq.events.read(0, seq.events.index_at(t + 1)), t)
+        gt = seq.gt_camera_pose(np.array([t]))[0][:3, 3]
+        led_ids = set(seq.led_map)
     dec = loc.decodes_at(t)
-    assert len(dec.led_id) > 0 and set(dec.led_id.tolist()) <= set(seq.led_map)
+    assert len(dec.led_id) > 0 and set(dec.led_id.tolist()) <= led_ids
     with pytest.raises(ValueError):
         dec.x_px[0] = 0.0
     est = loc.estimate(t)
     assert est.ok and est.motion is None and est.n_leds_used == 4 and est.wall_ms >= 0
+    assert est.T_world_cam.shape == (4, 4) and np.allclose(est.position, gt, atol=0.05)
+    with pytest.raises(ValueError):
+        est.T_world_cam[0, 3] = 1.0  # the pose prior is not writable through the result
     with pytest.raises(AttributeError):
         est.t_us = 0  # type: ignore[misc]
 

@@ -464,7 +464,8 @@ class Localizer:
                             ransac_min_leds=cfg.ransac_min_leds)
         if res.ok:
             self._prev_T = res.T_world_cam
-        return LocalizationEstimate(t_us, res.T_world_cam if res.ok else None, res.reason,
+        T = _frozen(res.T_world_cam) if res.ok and res.T_world_cam is not None else None
+        return LocalizationEstimate(t_us, T, res.reason,
                                     res.reproj_error_px, tuple(obs), res.n_leds, self._win.motion,
                                     (time.perf_counter() - tic) * 1e3)
 
