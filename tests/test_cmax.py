@@ -103,6 +103,33 @@ def test_recovers_known_angular_velocity():
     assert np.abs(res.rate_per_s - w_rad_s).max() < 0.03  # rad/s
 
 
+@pytest.mark.parametrize("warp, truth", [("rotation", (0.1, 0.05, 0.4)), ("flow", (-160.0, 95.0))])
+def test_large_motion_from_a_cold_start_reaches_the_right_optimum(warp, truth):
+    """A large motion per window (0.4 rad of roll; 185 px of flow), from zero motion: the plain solve stops
+    at a wrong local optimum near zero; coarse to fine reaches the truth, and success says so."""
+    rng = np.random.default_rng(11)
+    truth = np.asarray(truth)
+    ev = rotation_events(rng, 20_000, truth) if warp == "rotation" else flow_events(rng, 20_000, truth)
+    res = ContrastMaximizer(CAM, CMaxConfig(warp)).estimate(*ev, 0, T_US)
+    tol = 0.01 if warp == "rotation" else 0.5
+    assert np.abs(res.theta - truth).max() < tol, (res.theta, res.message)
+    assert res.success and res.variance > 2 * res.variance_zero
+    plain = ContrastMaximizer(CAM, CMaxConfig(warp, coarse_sigmas_px=())).estimate(*ev, 0, T_US)
+    assert np.abs(plain.theta - truth).max() > tol  # what the test guards against
+
+
+def test_a_wrong_optimum_is_not_reported_as_success():
+    """Pure noise (no motion to find): whatever the solver returns, it is not a converged optimum above
+    zero motion's variance unless it truly is one."""
+    rng = np.random.default_rng(12)
+    n = 5000
+    x = rng.integers(0, CAM.width, n).astype(np.uint16)
+    y = rng.integers(0, CAM.height, n).astype(np.uint16)
+    t = np.sort(rng.integers(0, T_US, n))
+    res = ContrastMaximizer(CAM, CMaxConfig("rotation")).estimate(x, y, t, 0, T_US)
+    assert (not res.success) or res.variance > res.variance_zero
+
+
 def test_warm_start_keeps_the_estimate_and_too_few_events_give_none():
     rng = np.random.default_rng(7)
     v = np.array([4.0, 9.0])

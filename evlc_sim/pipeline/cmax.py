@@ -63,6 +63,9 @@ class CMaxConfig:
             works on parameters scaled so that a unit step moves the events by one pixel RMS).
         hessp_step: step of the finite-difference Hessian-vector product, in the same scaled units.
         min_events: fewer events than this give no estimate (zero motion, ``success`` False).
+        coarse_sigmas_px: a cold start (no warm start better than zero motion) first solves on IWEs blurred
+            by these sigmas in turn, coarse to fine, widening the basin of the right optimum for large
+            motions (tens of pixels per window); the result competes with a plain solve from zero.
     """
 
     warp: Warp = "flow"
@@ -73,10 +76,15 @@ class CMaxConfig:
     xtol: float = 0.1
     hessp_step: float = 0.05
     min_events: int = 50
+    coarse_sigmas_px: tuple[float, ...] = (16.0, 8.0, 4.0)
 
     @property
     def footprint_radius_px(self) -> int:
-        return max(1, int(round(self.truncate_sigmas * self.sigma_px - 0.5)))
+        return self.radius_px(self.sigma_px)
+
+    def radius_px(self, sigma_px: float) -> int:
+        """Footprint half-width of the IWE Gaussian with ``sigma_px``."""
+        return max(1, int(round(self.truncate_sigmas * sigma_px - 0.5)))
 
     def __post_init__(self) -> None:
         if not 1.5 <= self.truncate_sigmas <= 5:
@@ -87,6 +95,8 @@ class CMaxConfig:
             raise ValueError(f"sigma_px must be in [0.2, 5], got {self.sigma_px}")
         if self.max_events < 10 or self.max_iter < 1:
             raise ValueError("max_events must be >= 10 and max_iter >= 1")
+        if any(not 0.2 <= c <= 64 for c in self.coarse_sigmas_px):
+            raise ValueError(f"coarse_sigmas_px must lie in [0.2, 64], got {self.coarse_sigmas_px}")
 
 
 @dataclass
@@ -100,7 +110,8 @@ class CMaxResult:
         variance: IWE variance at ``theta``; variance_zero: at zero motion (the gain is their ratio).
         n_events: events used.
         n_iter, n_eval: Newton-CG iterations and objective evaluations (incl. Hessian products).
-        success: the solver converged (or stopped at the iteration cap with a higher variance).
+        success: the solver converged (at an optimum with a higher variance than zero motion; a cold start
+            also tried coarse to fine and kept the better optimum).
         wall_ms: wall time of the estimate.
     """
 
@@ -245,22 +256,24 @@ class ContrastMaximizer:
                                  win.xw, win.yw, win.jac)
         return win.xw, win.yw, win.jac
 
-    def objective(self, theta: np.ndarray, win: _Window) -> tuple[float, np.ndarray]:
-        """IWE variance and its analytic gradient at ``theta``.
+    def objective(self, theta: np.ndarray, win: _Window, sigma_px: float | None = None) -> tuple[float, np.ndarray]:
+        """IWE variance and its analytic gradient at ``theta`` (the IWE blurred by ``sigma_px``, default
+        ``cfg.sigma_px``).
 
         Returns:
             ``(variance, gradient)``: float and (D,) float64.
         """
+        sigma = self.cfg.sigma_px if sigma_px is None else float(sigma_px)
         xw, yw, jac = self.warp(theta, win)
         grad = np.empty(self.n_params)
         ox, oy = self._origin
         n = len(xw)
-        r = self.cfg.footprint_radius_px
+        r = self.cfg.radius_px(sigma)
         nt = 2 * r + 1
         if self._work.shape[1] < n or self._work.shape[2] < nt:
             self._work = np.empty((4, max(n, self.cfg.max_events), nt))
             self._foot = np.empty((2, self._work.shape[1]), np.int64)
-        var = iwe_variance_grad_kernel(xw, yw, jac, self.cfg.sigma_px, r, self.area, self._img, ox, oy, grad,
+        var = iwe_variance_grad_kernel(xw, yw, jac, sigma, r, self.area, self._img, ox, oy, grad,
                                        self._work, self._foot)
         return float(var), grad
 
@@ -284,8 +297,6 @@ class ContrastMaximizer:
         Returns:
             :class:`CMaxResult`.
         """
-        from scipy.optimize import minimize
-
         tic = time.perf_counter()
         D = self.n_params
         res = CMaxResult(self.cfg.warp, np.zeros(D), int(t0_us), int(t1_us), n_events=0)
@@ -295,22 +306,52 @@ class ContrastMaximizer:
             return res
         win = self.prepare(x, y, t_us, t0_us, t1_us)
         res.n_events = len(win.tn)
-        var0, g0 = self.objective(np.zeros(D), win)
+        var0, _ = self.objective(np.zeros(D), win)
         res.variance_zero = var0
         # Parameters are scaled so that a unit step moves the events by about one pixel (RMS), which makes
         # ``xtol`` a displacement in pixels and balances e.g. roll against pan in the rotation warp.
         pscale = np.sqrt(np.mean(np.sum(win.jac * win.jac, axis=1), axis=0))
         pscale = np.where(pscale > 1e-12, pscale, 1.0)
-        start, best, g_best = np.zeros(D), var0, g0
+        start, best = np.zeros(D), var0
         for c in (theta0, self._prev):
             if c is None:
                 continue
             c = np.asarray(c, np.float64).copy()
-            v, g = self.objective(c, win)
+            v, _ = self.objective(c, win)
             if v > best:
-                start, best, g_best = c, v, g
+                start, best = c, v
+        n_eval = 1 + sum(c is not None for c in (theta0, self._prev))
+        theta, var, nit, ok, msg, ne = self._solve(win, start, pscale, None)
+        n_eval += ne
+        if best == var0 and self.cfg.coarse_sigmas_px:
+            # A cold start: coarse to fine on blurred IWEs, kept when it reaches a higher variance.
+            th = start
+            for sigma in self.cfg.coarse_sigmas_px:
+                th, _, _, _, _, ne = self._solve(win, th, pscale, sigma)
+                n_eval += ne
+            th, v, nit_c, ok_c, msg_c, ne = self._solve(win, th, pscale, None)
+            n_eval += ne
+            if v > var:
+                theta, var, nit, ok, msg = th, v, nit_c, ok_c, msg_c + " (coarse to fine)"
+        res.theta = theta
+        res.variance = var
+        res.n_iter = nit
+        res.n_eval = n_eval
+        res.success = ok and var > var0
+        res.message = msg
+        self._prev = theta.copy()
+        res.wall_ms = (time.perf_counter() - tic) * 1e3
+        return res
+
+
+    def _solve(self, win: _Window, start: np.ndarray, pscale: np.ndarray, sigma_px: float | None):
+        """Newton-CG from ``start`` on the IWE blurred by ``sigma_px``: ``(theta, variance, iterations,
+        converged, message, evaluations)``; never worse than the start."""
+        from scipy.optimize import minimize
+
+        best, g_best = self.objective(start, win, sigma_px)
         fscale = 1.0 / max(best, 1e-300)
-        n_eval = [1 + sum(c is not None for c in (theta0, self._prev))]
+        n_eval = [1]
         cache: dict[bytes, tuple[float, np.ndarray]] = {
             (start * pscale).tobytes(): (-best * fscale, -g_best * fscale / pscale)}
 
@@ -318,7 +359,7 @@ class ContrastMaximizer:
             key = z.tobytes()
             if key not in cache:
                 n_eval[0] += 1
-                v, g = self.objective(z / pscale, win)
+                v, g = self.objective(z / pscale, win, sigma_px)
                 cache.clear()
                 cache[key] = (-v * fscale, -g * fscale / pscale)
             return cache[key]
@@ -331,7 +372,7 @@ class ContrastMaximizer:
                 return np.zeros_like(p)
             g0 = fg(z)[1].copy()
             n_eval[0] += 1
-            _, g1 = self.objective((z + (h / norm) * p) / pscale, win)
+            _, g1 = self.objective((z + (h / norm) * p) / pscale, win, sigma_px)
             return (-g1 * fscale / pscale - g0) * (norm / h)
 
         # Already converged (a warm start on steady motion)? The Newton step along the gradient, with the
@@ -340,24 +381,14 @@ class ContrastMaximizer:
         g = fg(z0)[1]
         curv = float(g @ hessp(z0, g))
         if curv > 0 and float(g @ g) / curv * float(np.abs(g).sum()) < self.cfg.xtol:
-            theta, var, nit, ok, msg = start, best, 0, True, "converged at the start"
-        else:
-            out = minimize(fg, z0, jac=True, hessp=hessp, method="Newton-CG",
-                           options={"maxiter": self.cfg.max_iter, "xtol": self.cfg.xtol})
-            theta = np.asarray(out.x, np.float64) / pscale
-            var = -float(out.fun) / fscale
-            nit, ok, msg = int(out.nit), bool(out.success), str(out.message)
-            if var < best:  # never return something worse than the start
-                theta, var = start, best
-        res.theta = theta
-        res.variance = var
-        res.n_iter = nit
-        res.n_eval = n_eval[0]
-        res.success = ok or var > var0
-        res.message = msg
-        self._prev = theta.copy()
-        res.wall_ms = (time.perf_counter() - tic) * 1e3
-        return res
+            return start, best, 0, True, "converged at the start", n_eval[0]
+        out = minimize(fg, z0, jac=True, hessp=hessp, method="Newton-CG",
+                       options={"maxiter": self.cfg.max_iter, "xtol": self.cfg.xtol})
+        theta = np.asarray(out.x, np.float64) / pscale
+        var = -float(out.fun) / fscale
+        if var < best:  # never return something worse than the start
+            theta, var = start, best
+        return theta, var, int(out.nit), bool(out.success), str(out.message), n_eval[0]
 
 
 class MotionCompensator:
