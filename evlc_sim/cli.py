@@ -35,6 +35,52 @@ def _add_generate_args(p: argparse.ArgumentParser, *, out_required: bool) -> Non
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _add_run_args(p: argparse.ArgumentParser) -> None:
+    """Options of the Dask runner (evlc_sim.runner), shared by the commands that run many units."""
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=None, metavar="N",
+                       help="worker processes of the local cluster (default: one per core)")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="run on an existing Dask cluster, e.g. tcp://10.0.0.5:8786 (see docs/scaleout.md)")
+    p.add_argument("--retries", type=int, default=1, metavar="N",
+                   help="attempts after the first for a unit that raises (default: 1)")
+    p.add_argument("--force", action="store_true", help="redo completed units too")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+
+
+def _run_options(args: argparse.Namespace):
+    from .runner import RunOptions
+
+    if args.workers is not None and args.workers < 1:
+        raise EvlcError(f"--workers must be at least 1, got {args.workers}")
+    if args.retries < 0:
+        raise EvlcError(f"--retries must be >= 0, got {args.retries}")
+    return RunOptions(scheduler=args.scheduler, workers=args.workers, retries=args.retries, force=args.force,
+                      progress=not args.quiet)
+
+
+def _suite(args: argparse.Namespace) -> int:
+    from .runner import summary_table
+    from .synth.suite import load_suite, plan_suite, run_suite
+
+    suite = load_suite(args.config)
+    if args.list:
+        plan = plan_suite(suite, args.scale, args.cells)
+        for s in plan:
+            print(f"{s.name:<32} {s.config.duration_s:>9.3f} s  seed {s.config.seed}")
+        print(f"{len(plan)} sequences, {sum(s.config.duration_s for s in plan):.1f} s in all")
+        return 0
+    if args.out is None:
+        raise EvlcError("give --out DIR (the suite's folder), or --list to print the plan")
+    results = run_suite(suite, args.out, args.scale, args.cells, _run_options(args))
+    print(summary_table(results, (("duration_s", "dur s"), ("events", "events"))))
+    failed = [r.name for r in results if r.status == "failed"]
+    if failed:
+        raise EvlcError(f"{len(failed)} of {len(results)} sequences failed ({', '.join(failed)}); their errors "
+                        f"are above and in {Path(args.out) / '.units' / 'run.json'}; rerun to retry them")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for tests and docs)."""
     ap = argparse.ArgumentParser(prog="evlc-sim", description="Event-camera VLC simulation and E-VLC tools.")
@@ -50,6 +96,19 @@ def build_parser() -> argparse.ArgumentParser:
     _add_generate_args(p, out_required=True)
     p.add_argument("--raw", action="store_true",
                    help="also write the events as Prophesee EVT 3.0 (prophesee0/events.raw)")
+
+    p = sub.add_parser("suite", help="generate a suite of sequences (evlc: the E-VLC counterpart) on Dask, resumably",
+                       description="Generate every sequence of a suite config on a local Dask cluster (one "
+                                   "worker process per core) or on --scheduler ADDRESS; a rerun into the same "
+                                   "--out skips completed sequences and redoes the rest. See docs/scaleout.md.")
+    p.add_argument("config", metavar="CONFIG", help="suite YAML file, or a shipped suite name (evlc)")
+    p.add_argument("--out", default=None, metavar="DIR", help="output folder (one sequence folder per sequence)")
+    p.add_argument("--scale", type=float, default=1.0, metavar="F",
+                   help="multiply every sequence's duration by F, e.g. 0.02 (default: 1)")
+    p.add_argument("--cells", default=None, metavar="PATTERNS",
+                   help="only these cells: comma-separated shell patterns, e.g. 'static-*,rotation-high-1200'")
+    _add_run_args(p)
+    p.add_argument("--list", action="store_true", help="print the planned sequences and exit")
 
     p = sub.add_parser("localize", help="decode LEDs and estimate camera poses on a sequence folder")
     p.add_argument("sequence", metavar="DIR")
@@ -257,6 +316,8 @@ def run(argv: list[str] | None = None) -> int:
         return 0
     if args.command == "export":
         return _export(args)
+    if args.command == "suite":
+        return _suite(args)
     if args.command == "generate":
         from . import resolve_config, write_sequence
 
