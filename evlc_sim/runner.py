@@ -266,23 +266,26 @@ class Cluster:
         self._cluster = None
         if scheduler is not None:
             try:
-                self.client = Client(scheduler, timeout="20s")
+                self.client = Client(scheduler, timeout="10s")
             except (OSError, TimeoutError) as exc:
                 raise EvlcError(f"cannot reach the Dask scheduler at {scheduler}: {exc}; start one with "
                                 f"'dask scheduler' (see docs/scaleout.md) or leave out --scheduler") from None
         else:
             import importlib.util
 
-            self._dashboard = ":0" if importlib.util.find_spec("bokeh") is not None else None
-            self._cluster = LocalCluster(n_workers=workers or local_workers(), threads_per_worker=1,
-                                         processes=True, env=dict(WORKER_ENV), dashboard_address=self._dashboard,
+            # The scheduler's HTTP server takes a free port; it serves the dashboard only with bokeh.
+            self._dashboard = importlib.util.find_spec("bokeh") is not None
+            n = workers or local_workers()
+            self._cluster = LocalCluster(n_workers=n, threads_per_worker=1,
+                                         processes=True, env=dict(WORKER_ENV), dashboard_address=":0",
                                          host="127.0.0.1")
             self.client = Client(self._cluster)
+            self.client.wait_for_workers(n, timeout=300)
 
     @property
     def dashboard(self) -> str | None:
         """The dashboard's address, when there is one (a local cluster has one only with bokeh installed)."""
-        if self._cluster is not None and self._dashboard is None:
+        if self._cluster is not None and not self._dashboard:
             return None
         return self.client.dashboard_link
 
