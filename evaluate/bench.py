@@ -10,7 +10,9 @@ Run ``python -m evaluate.bench [--quick] [--out DIR]``. It prints a table and wr
   included, and on all of numba's threads;
 * HDF5: write and windowed-read throughput of the sequence writer/reader against a plain h5py read of the
   same datasets (``--only io`` adds a real-layout file and Prophesee RAW EVT 3.0: write, decode, windowed
-  read, against the ``evt3`` package's decoder when installed).
+  read, against the ``evt3`` package's decoder when installed);
+* scale-out: a small suite on a local Dask cluster with 2 workers against 1, and the runner's per-unit
+  overhead against a plain local run (:mod:`evaluate.bench_scaleout`; ``--only scaleout`` runs just it).
 """
 
 from __future__ import annotations
@@ -293,10 +295,15 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m evaluate.bench", description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="small sizes (about half a minute)")
     ap.add_argument("--out", default="bench_results", metavar="DIR", help="folder for bench.json")
-    ap.add_argument("--only", choices=["all", "io"], default="all",
-                    help="io: only the HDF5 / RAW figures (written to bench_io.json)")
+    ap.add_argument("--only", choices=["all", "io", "scaleout"], default="all",
+                    help="io: only the HDF5 / RAW figures (written to bench_io.json); scaleout: only the Dask "
+                         "suite figures (bench_scaleout.json)")
     add_results_args(ap, "bench, or bench-io with --only io")
     args = ap.parse_args(argv)
+    if args.only == "scaleout":
+        from evaluate import bench_scaleout
+
+        return bench_scaleout.main(["--out", args.out] + (["--quick"] if args.quick else []))
     n = 2_000_000 if args.quick else 20_000_000
     repeat = 2 if args.quick else 3
     print(f"building a {n / 1e6:.0f} M-event stream ...", flush=True)
@@ -311,6 +318,9 @@ def main(argv: list[str] | None = None) -> int:
         "synthesis": bench_synthesis(0.2 if args.quick else 1.0, repeat),
         "hdf5": bench_hdf5(ev[: n // 2], 1 if args.quick else 2),
     }
+    from evaluate.bench_scaleout import bench_scaleout, print_rows
+
+    results["scaleout"] = bench_scaleout(*((4, 0.1) if args.quick else (8, 0.25)))
     print_decoder_rows(results["decoder"], 44)
     for sens, s in results["synthesis"].items():
         print(f"{'LED synthesis, static ' + sens + ', 1 core':<44}{s['mev_s']:>10.2f} M/s  "
@@ -321,6 +331,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'HDF5 windowed read':<44}{h['read_windows_mev_s']:>10.1f} M/s  "
           f"plain h5py {h['plain_h5py_read_mev_s']:.1f} M/s, ratio {h['read_vs_plain_h5py']:.2f}")
     print(f"{'HDF5 write':<44}{h['write_mev_s']:>10.1f} M/s  {h['bytes_per_event']:.2f} bytes/event on disk")
+    print_rows(results["scaleout"], 44)
     print()
     write_json(args.out, "bench.json", results)
     write_results_if_asked(args, ap.prog, argv, "bench", results_markdown(results))

@@ -13,8 +13,9 @@ Randomness: a unit's seed comes from the run's seed and the unit's name (:func:`
 the order of execution or the number of workers, so the bytes do not depend on either.
 
 Where it runs: by default on a local Dask cluster (:class:`distributed.LocalCluster`) of worker
-processes, one per core, each with one thread and the numba / OpenMP / BLAS / llvmpipe thread counts set
-to 1 (:data:`WORKER_ENV`), so that the cores are not oversubscribed; with ``scheduler="ADDRESS"`` on an
+processes, one per core, each running one unit at a time with the numba / OpenMP / BLAS / llvmpipe thread
+counts set to cores / workers (:func:`worker_env`: 1 with the default one worker per core), so that the
+cores are neither oversubscribed nor left idle; with ``scheduler="ADDRESS"`` on an
 existing cluster (whose workers should be started with the same environment, see docs/scaleout.md).
 Failures: a unit that raises is retried ``retries`` times, then reported with its error; the other units
 go on.
@@ -43,16 +44,17 @@ from .errors import EvlcError
 from .io.atomic import atomic_write_text
 from .progress import RunProgress
 
-#: Environment of the local cluster's worker processes: one thread each for numba's parallel kernels,
-#: OpenMP, the BLAS libraries and Mesa's llvmpipe rasteriser (MuJoCo's software EGL rendering).
-WORKER_ENV = {
-    "NUMBA_NUM_THREADS": "1",
-    "OMP_NUM_THREADS": "1",
-    "OPENBLAS_NUM_THREADS": "1",
-    "MKL_NUM_THREADS": "1",
-    "LP_NUM_THREADS": "1",
-    "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
-}
+def worker_env(threads: int = 1) -> dict[str, str]:
+    """Environment of a worker process: ``threads`` threads for numba's parallel kernels, OpenMP, the BLAS
+    libraries and Mesa's llvmpipe rasteriser (MuJoCo's software EGL rendering).
+
+    The local cluster gives each of its N workers ``cores // N`` (at least 1), so that the workers together
+    use the cores and do not oversubscribe them.
+    """
+    n = str(max(1, int(threads)))
+    return {"NUMBA_NUM_THREADS": n, "OMP_NUM_THREADS": n, "OPENBLAS_NUM_THREADS": n, "MKL_NUM_THREADS": n,
+            "LP_NUM_THREADS": n, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+
 
 STAMPS = ".units"  # ROOT/.units/<name>.json: the stamp of each completed unit
 STAGING = ".tmp-units"  # ROOT/.tmp-units/<name>/: a unit in progress
@@ -194,11 +196,12 @@ def _skipped(root: Path, name: str, stamp: str) -> dict | None:
 
 
 def _limit_threads() -> None:
-    """One numba thread in this worker (the environment sets it for local workers; here for any worker)."""
+    """Numba's threads in this worker: ``NUMBA_NUM_THREADS`` of its environment, else 1 (a worker started
+    without the environment of docs/scaleout.md would otherwise run one thread per core in every process)."""
     try:
         import numba
 
-        numba.set_num_threads(1)
+        numba.set_num_threads(min(numba.config.NUMBA_NUM_THREADS, int(os.environ.get("NUMBA_NUM_THREADS", "1"))))
     except (ImportError, ValueError):
         pass
 
@@ -276,8 +279,9 @@ class Cluster:
             # The scheduler's HTTP server takes a free port; it serves the dashboard only with bokeh.
             self._dashboard = importlib.util.find_spec("bokeh") is not None
             n = workers or local_workers()
-            self._cluster = LocalCluster(n_workers=n, threads_per_worker=1,
-                                         processes=True, env=dict(WORKER_ENV), dashboard_address=":0",
+            self.env = worker_env(local_workers() // n)
+            self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, env=dict(self.env),
+                                         dashboard_address=":0",
                                          host="127.0.0.1")
             self.client = Client(self._cluster)
             self.client.wait_for_workers(n, timeout=300)

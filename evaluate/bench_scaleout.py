@@ -1,0 +1,150 @@
+"""Scale-out benchmark: a suite on a local Dask cluster with 2 workers against 1, and the runner's overhead.
+
+Run ``python -m evaluate.bench_scaleout [--quick] [--out DIR]`` (also part of ``python -m evaluate.bench``).
+It generates the same small suite (``--units`` sequences of one cell of ``configs/suite/evlc.yaml``, on the
+rendered MuJoCo scene) three ways and prints:
+
+* plain: each unit's function called in a fresh process, one after the other, with the environment of
+  a 1-worker local cluster's worker (:func:`evlc_sim.runner.worker_env`; the baseline of the overhead);
+* 1 worker and 2 workers: through :func:`evlc_sim.runner.run_units` on a local cluster (started and warmed
+  up before the clock starts: every worker imports the package and loads the numba kernels once); the
+  speed-up is the 1-worker wall time over the 2-worker one (goal >= 1.7x on 2 cores);
+* the per-unit overhead of the distributed path: (1-worker wall time - plain wall time) / units, and the
+  part of it outside the unit's function (scheduling, pickling, rename and stamp);
+* whether the 1- and 2-worker outputs are the same bytes.
+
+On a machine shared with other jobs the figures are noisy (they compete for the same cores): the load
+average at the start is printed with them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from evaluate._report import write_json
+
+
+def _warm() -> float:
+    """On a worker: generate a very short sequence, so imports and numba kernels are loaded; seconds."""
+    from evlc_sim import resolve_config, write_sequence
+
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="evlc_warm_") as tmp:
+        write_sequence(resolve_config("static", "high", 1200.0, 0.02, 0), Path(tmp) / "w")
+    return time.perf_counter() - t0
+
+
+def _plan(units: int, duration_s: float, cell: str):
+    from evlc_sim.synth.suite import CellEntry, SuiteConfig, plan_suite
+
+    return plan_suite(SuiteConfig(name="bench", seed=0, cells=(CellEntry(cell, units, duration_s),)))
+
+
+def _plain(out: Path, units: int, duration_s: float, cell: str) -> float:
+    """The units made one after the other in this process (after a warm-up); seconds."""
+    from evlc_sim.synth.suite import generate_unit
+
+    plan = _plan(units, duration_s, cell)
+    _warm()
+    t0 = time.perf_counter()
+    for s in plan:
+        generate_unit(s.config, False, out / s.name)
+    return time.perf_counter() - t0
+
+
+def bench_scaleout(units: int = 4, duration_s: float = 0.1, cell: str = "static-high-1200",
+                   workers: int = 2) -> dict:
+    """Time the suite of ``units`` sequences of ``cell`` (``duration_s`` each) plainly, on 1 and on ``workers``.
+
+    Returns:
+        Wall times (s), the speed-up, the per-unit overhead and whether the outputs are the same bytes.
+    """
+    from evaluate.digest import folder_digest
+    from evlc_sim.runner import Cluster, RunOptions, local_workers, run_units, worker_env
+    from evlc_sim.synth.suite import suite_units
+
+    plan = _plan(units, duration_s, cell)
+    todo = suite_units(plan)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+    res: dict = {"cell": cell, "units": units, "duration_s": duration_s, "workers": workers,
+                 "load_average_1min_at_start": load, "cpu_count": os.cpu_count()}
+    with tempfile.TemporaryDirectory(prefix="evlc_bench_scaleout_") as tmp:
+        root = Path(tmp)
+        args = [sys.executable, "-m", "evaluate.bench_scaleout", "--plain", str(root / "plain"), "--units",
+                str(units), "--duration", str(duration_s), "--cell", cell]
+        env = {**os.environ, **worker_env(local_workers())}  # as in the worker of a 1-worker cluster
+        r = subprocess.run(args, env=env, capture_output=True, text=True, check=True,
+                           cwd=Path(__file__).resolve().parent.parent)
+        res["plain_s"] = json.loads(r.stdout.strip().splitlines()[-1])["plain_s"]
+        digests = {}
+        for w in (1, workers):
+            t = time.perf_counter()
+            with Cluster(workers=w) as c:
+                res[f"cluster_start_s_{w}"] = time.perf_counter() - t
+                res[f"library_threads_per_worker_{w}"] = int(c.env["NUMBA_NUM_THREADS"])
+                c.client.run(_warm)
+                t0 = time.perf_counter()
+                out = run_units(todo, root / f"w{w}", RunOptions(progress=False), client=c.client)
+                res[f"wall_s_{w}_workers"] = time.perf_counter() - t0
+            if any(r.status != "done" for r in out):
+                raise RuntimeError(f"benchmark units failed: {[(r.name, r.error) for r in out if r.error]}")
+            res[f"unit_fn_s_{w}_workers"] = sum(r.wall_s for r in out)
+            digests[w] = {s.name: folder_digest(root / f"w{w}" / s.name) for s in plan}
+        shutil.rmtree(root / "plain", ignore_errors=True)
+    res["speedup"] = res["wall_s_1_workers"] / res[f"wall_s_{workers}_workers"]
+    res["overhead_per_unit_s"] = (res["wall_s_1_workers"] - res["plain_s"]) / units
+    res["overhead_outside_fn_per_unit_s"] = (res["wall_s_1_workers"] - res["unit_fn_s_1_workers"]) / units
+    res["plain_per_unit_s"] = res["plain_s"] / units
+    res["same_bytes"] = digests[1] == digests[workers]
+    return res
+
+
+def print_rows(r: dict, width: int = 44) -> None:
+    """The benchmark's lines in the format of ``python -m evaluate.bench``."""
+    w = r["workers"]
+    load = f"load average {r['load_average_1min_at_start']:.1f} on {r['cpu_count']} cores at the start" \
+        if r["load_average_1min_at_start"] is not None else ""
+    print(f"{'suite, ' + str(w) + ' workers over 1':<{width}}{r['speedup']:>10.2f} x    "
+          f"{r['wall_s_1_workers']:.1f} s -> {r[f'wall_s_{w}_workers']:.1f} s for {r['units']} x "
+          f"{r['duration_s']:g} s of {r['cell']}, {r['library_threads_per_worker_1']} and "
+          f"{r[f'library_threads_per_worker_{w}']} library threads per worker (goal >= 1.7x); {load}")
+    print(f"{'runner overhead per unit (1 worker)':<{width}}{r['overhead_per_unit_s'] * 1e3:>10.0f} ms   "
+          f"plain local run {r['plain_per_unit_s']:.2f} s per unit; outside the unit's function "
+          f"{r['overhead_outside_fn_per_unit_s'] * 1e3:.0f} ms; cluster start-up {r['cluster_start_s_1']:.1f} s "
+          f"(1 worker), {r[f'cluster_start_s_{w}']:.1f} s ({w})")
+    print(f"{'1 and ' + str(w) + ' workers give the same bytes':<{width}}{str(r['same_bytes']):>10}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m evaluate.bench_scaleout", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="4 units of 0.1 s (default: 8 of 0.25 s)")
+    ap.add_argument("--units", type=int, default=None, help="sequences in the suite")
+    ap.add_argument("--duration", type=float, default=None, metavar="S", help="length of each sequence")
+    ap.add_argument("--cell", default="static-high-1200", help="cell of configs/suite/evlc.yaml")
+    ap.add_argument("--workers", type=int, default=2, help="workers of the parallel run (default 2)")
+    ap.add_argument("--out", default="bench_results", metavar="DIR", help="folder for bench_scaleout.json")
+    ap.add_argument("--plain", default=None, metavar="DIR", help=argparse.SUPPRESS)  # the baseline's process
+    args = ap.parse_args(argv)
+    if args.plain:
+        print(json.dumps({"plain_s": _plain(Path(args.plain), args.units, args.duration, args.cell)}))
+        return 0
+    units = args.units or (4 if args.quick else 8)
+    dur = args.duration or (0.1 if args.quick else 0.25)
+    r = bench_scaleout(units, dur, args.cell, args.workers)
+    print()
+    print_rows(r)
+    print()
+    write_json(args.out, "bench_scaleout.json", r)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
