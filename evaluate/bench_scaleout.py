@@ -61,8 +61,10 @@ def _plain(out: Path, units: int, duration_s: float, cell: str) -> float:
 
 
 def bench_scaleout(units: int = 4, duration_s: float = 0.1, cell: str = "static-high-1200",
-                   workers: int = 2) -> dict:
+                   workers: int = 2, threads: int | None = None) -> dict:
     """Time the suite of ``units`` sequences of ``cell`` (``duration_s`` each) plainly, on 1 and on ``workers``.
+
+    ``threads``: library threads per worker in both clusters (default: the local cluster's, cores / workers).
 
     Returns:
         Wall times (s), the speed-up, the per-unit overhead and whether the outputs are the same bytes.
@@ -80,14 +82,14 @@ def bench_scaleout(units: int = 4, duration_s: float = 0.1, cell: str = "static-
         root = Path(tmp)
         args = [sys.executable, "-m", "evaluate.bench_scaleout", "--plain", str(root / "plain"), "--units",
                 str(units), "--duration", str(duration_s), "--cell", cell]
-        env = {**os.environ, **worker_env(local_workers())}  # as in the worker of a 1-worker cluster
+        env = {**os.environ, **worker_env(threads or local_workers())}  # as in the worker of a 1-worker cluster
         r = subprocess.run(args, env=env, capture_output=True, text=True, check=True,
                            cwd=Path(__file__).resolve().parent.parent)
         res["plain_s"] = json.loads(r.stdout.strip().splitlines()[-1])["plain_s"]
         digests = {}
         for w in (1, workers):
             t = time.perf_counter()
-            with Cluster(workers=w) as c:
+            with Cluster(workers=w, threads=threads) as c:
                 res[f"cluster_start_s_{w}"] = time.perf_counter() - t
                 res[f"library_threads_per_worker_{w}"] = int(c.env["NUMBA_NUM_THREADS"])
                 c.client.run(_warm)
@@ -130,6 +132,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=None, metavar="S", help="length of each sequence")
     ap.add_argument("--cell", default="static-high-1200", help="cell of configs/suite/evlc.yaml")
     ap.add_argument("--workers", type=int, default=2, help="workers of the parallel run (default 2)")
+    ap.add_argument("--threads", type=int, default=None,
+                    help="library threads per worker in both runs (default: cores / workers, as evlc-sim suite)")
     ap.add_argument("--out", default="bench_results", metavar="DIR", help="folder for bench_scaleout.json")
     ap.add_argument("--plain", default=None, metavar="DIR", help=argparse.SUPPRESS)  # the baseline's process
     args = ap.parse_args(argv)
@@ -138,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     units = args.units or (4 if args.quick else 8)
     dur = args.duration or (0.1 if args.quick else 0.25)
-    r = bench_scaleout(units, dur, args.cell, args.workers)
+    r = bench_scaleout(units, dur, args.cell, args.workers, args.threads)
     print()
     print_rows(r)
     print()

@@ -261,9 +261,11 @@ class Cluster:
     Args:
         scheduler: address of an existing scheduler, or ``None`` for a local cluster.
         workers: worker processes of the local cluster (default :func:`local_workers`).
+        threads: library threads per local worker (default: cores / workers, see :func:`worker_env`).
     """
 
-    def __init__(self, scheduler: str | None = None, workers: int | None = None) -> None:
+    def __init__(self, scheduler: str | None = None, workers: int | None = None,
+                 threads: int | None = None) -> None:
         from distributed import Client, LocalCluster
 
         self._cluster = None
@@ -279,10 +281,17 @@ class Cluster:
             # The scheduler's HTTP server takes a free port; it serves the dashboard only with bokeh.
             self._dashboard = importlib.util.find_spec("bokeh") is not None
             n = workers or local_workers()
-            self.env = worker_env(local_workers() // n)
-            self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, env=dict(self.env),
-                                         dashboard_address=":0",
-                                         host="127.0.0.1")
+            self.env = worker_env(threads or local_workers() // n)
+            # Set before the worker processes start (OpenMP and glibc read them then). Dask's nanny sets
+            # MALLOC_TRIM_THRESHOLD_=65536 by default, which makes glibc return every large array to the OS
+            # and fault it back in: the sequences took a third longer in such workers; unset here.
+            import dask
+
+            pre = {**dask.config.get("distributed.nanny.pre-spawn-environ"), **self.env,
+                   "MALLOC_TRIM_THRESHOLD_": None}
+            with dask.config.set({"distributed.nanny.pre-spawn-environ": pre}):
+                self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                             env=dict(self.env), dashboard_address=":0", host="127.0.0.1")
             self.client = Client(self._cluster)
             self.client.wait_for_workers(n, timeout=300)
 

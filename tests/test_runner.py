@@ -119,8 +119,9 @@ def test_one_and_two_workers_give_the_same_bytes(tiny, reference, cluster2, tmp_
     ref_dir, ref = reference
     assert cluster2.n_workers == 2 and set(cluster2.client.nthreads().values()) == {1}
     env = cluster2.client.run(lambda: (__import__("os").environ.get("OMP_NUM_THREADS"),
-                                       __import__("numba").config.NUMBA_NUM_THREADS))
-    assert set(env.values()) == {(cluster2.env["OMP_NUM_THREADS"], int(cluster2.env["NUMBA_NUM_THREADS"]))}
+                                       __import__("numba").config.NUMBA_NUM_THREADS,
+                                       __import__("os").environ.get("MALLOC_TRIM_THRESHOLD_")))
+    assert set(env.values()) == {(cluster2.env["OMP_NUM_THREADS"], int(cluster2.env["NUMBA_NUM_THREADS"]), None)}
     res = run_suite(load_suite(tiny), tmp_path, options=RunOptions(progress=False), client=cluster2.client)
     assert [r.status for r in res] == ["done"] * 3
     assert {n: folder_digest(tmp_path / n) for n in NAMES} == ref
