@@ -284,7 +284,7 @@ class Cluster:
             self.env = worker_env(threads or local_workers() // n)
             # Set before the worker processes start (OpenMP and glibc read them then). Dask's nanny sets
             # MALLOC_TRIM_THRESHOLD_=65536 by default, which makes glibc return every large array to the OS
-            # and fault it back in: the sequences took a third longer in such workers; unset here.
+            # and fault it back in: the sequences took 20-50% longer in such workers; unset here.
             import dask
 
             pre = {**dask.config.get("distributed.nanny.pre-spawn-environ"), **self.env,
