@@ -113,6 +113,10 @@ def results_markdown(results: dict) -> str:
                  f"{h['read_windows_mev_s']:.1f} M events/s",
                  f"plain h5py read: {h['plain_h5py_read_mev_s']:.1f} M/s (ratio {h['read_vs_plain_h5py']:.2f})"])
     rows.append(["HDF5 write", f"{h['write_mev_s']:.1f} M events/s", f"{h['bytes_per_event']:.2f} bytes/event"])
+    if "scaleout" in results:
+        from evaluate.bench_scaleout import results_rows
+
+        rows += results_rows(results["scaleout"])
     return markdown_table(["figure", "value", "baseline in the same run"], rows)
 
 

@@ -125,6 +125,20 @@ def print_rows(r: dict, width: int = 44) -> None:
     print(f"{'1 and ' + str(w) + ' workers give the same bytes':<{width}}{str(r['same_bytes']):>10}")
 
 
+def results_rows(r: dict) -> list[list[str]]:
+    """Rows (figure, value, baseline in the same run) for ``docs/results.md``."""
+    w = r["workers"]
+    load = f"load average {r['load_average_1min_at_start']:.1f} on {r['cpu_count']} cores" \
+        if r["load_average_1min_at_start"] is not None else "load unknown"
+    return [[f"suite on a local Dask cluster, {w} workers over 1 ({r['units']} x {r['duration_s']:g} s of "
+             f"{r['cell']})", f"{r['speedup']:.2f}x",
+             f"1 worker: {r['wall_s_1_workers']:.1f} s, {w}: {r[f'wall_s_{w}_workers']:.1f} s; {load}; "
+             f"same bytes: {r['same_bytes']}"],
+            ["runner overhead per unit (1 worker)", f"{r['overhead_per_unit_s'] * 1e3:.0f} ms",
+             f"plain local run of the same unit: {r['plain_per_unit_s']:.2f} s; outside the unit's function "
+             f"{r['overhead_outside_fn_per_unit_s'] * 1e3:.0f} ms"]]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m evaluate.bench_scaleout", description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="4 units of 0.1 s (default: 8 of 0.25 s)")
