@@ -181,9 +181,10 @@ def read_stamp(root: str | Path, name: str) -> dict | None:
 
 
 def is_complete(root: str | Path, name: str, stamp: str) -> bool:
-    """Whether the unit's output is in place with a stamp equal to ``stamp``."""
+    """Whether the unit's output is in place with a (final, not pending) stamp equal to ``stamp``."""
     rec = read_stamp(root, name)
-    return rec is not None and rec.get("stamp") == stamp and (Path(root) / name).exists()
+    return rec is not None and rec.get("stamp") == stamp and not rec.get("pending") \
+        and (Path(root) / name).exists()
 
 
 def _skipped(root: Path, name: str, stamp: str) -> dict | None:
@@ -217,8 +218,11 @@ def execute_unit(unit: Unit, root: str, stamp: str, force: bool) -> dict:
     skipped = None if force else _skipped(rootp, unit.name, stamp)
     if skipped is not None:
         return skipped
-    _limit_threads()
     existed = final.exists() or stamp_path.exists()
+    if final.exists() and read_stamp(rootp, unit.name) is None:
+        raise EvlcError(f"{final} exists and was not made by this runner (no stamp in {rootp / STAMPS}); "
+                        "move it away or choose another output folder")
+    _limit_threads()
     staging = rootp / STAGING / unit.name
     if staging.exists():  # left by a run that was killed
         shutil.rmtree(staging)
@@ -231,17 +235,16 @@ def execute_unit(unit: Unit, root: str, stamp: str, force: bool) -> dict:
         if not out.exists():
             out.mkdir()
         summary = json.loads(json.dumps(summary if summary is not None else {}, default=_plain))
-        if stamp_path.exists():
-            stamp_path.unlink()  # the old output is being replaced: it is no longer stamped
-        if final.exists():
-            old = staging / "old"
-            os.replace(final, old)
-        os.replace(out, final)
         worker = f"{socket.gethostname()}:{os.getpid()}"
+        record = {"name": unit.name, "stamp": stamp, "summary": summary, "wall_s": round(wall, 3), "worker": worker}
+        # Pending first: a folder at ROOT/<name> always has a stamp record (it is ours to replace), and counts
+        # as complete only once the record is final.
         stamp_path.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(stamp_path, json.dumps(
-            {"name": unit.name, "stamp": stamp, "summary": summary, "wall_s": round(wall, 3), "worker": worker},
-            indent=1) + "\n")
+        atomic_write_text(stamp_path, json.dumps({**record, "pending": True}, indent=1) + "\n")
+        if final.exists():
+            os.replace(final, staging / "old")
+        os.replace(out, final)
+        atomic_write_text(stamp_path, json.dumps(record, indent=1) + "\n")
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     return {"status": "redone" if existed else "done", "summary": summary, "wall_s": wall, "worker": worker}
@@ -353,6 +356,8 @@ def run_units(units: Sequence[Unit], root: str | Path, options: RunOptions = Run
     if dup:
         raise EvlcError(f"duplicate unit names: {', '.join(dup)}")
     root = Path(root)
+    if root.exists() and not root.is_dir():
+        raise EvlcError(f"output {root} exists and is not a folder; choose another --out")
     root.mkdir(parents=True, exist_ok=True)
     stamps = {u.name: unit_stamp(u) for u in units}
     results = {u.name: UnitResult(u.name, "pending") for u in units}

@@ -172,6 +172,8 @@ def run_suite(suite: SuiteConfig, out: str | Path, scale: float = 1.0, cells: st
     """
     plan = plan_suite(suite, scale, cells)
     out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise EvlcError(f"output {out} exists and is not a folder; choose another --out")
     out.mkdir(parents=True, exist_ok=True)
     write_yaml(out / SUITE_FILE, {"suite": to_dict(suite), "scale": scale, "cells": cells,
                                   "sequences": [{"name": s.name, "cell": s.cell, "seed": s.config.seed,
