@@ -32,25 +32,9 @@ ENV = {**os.environ, "PYTHONWARNINGS": "ignore"}
 
 
 def digest(folder):
-    """``folder_digest``, but ``gt/symbols.hdf5`` by its datasets' contents.
-
-    Found here: in a Dask worker, the chunks of ``gt/symbols.hdf5`` are sometimes laid out in another
-    order in the file (same size, same data, 6,901 bytes differ; seen in two of five runs of these tests,
-    on the first unit of a 1-worker cluster; never in a plain process), a nondeterminism of the writer to
-    be fixed there; every other file is compared byte for byte.
-    """
-    import hashlib
-
-    import h5py
-
-    out = folder_digest(folder)
-    h = hashlib.sha256()
-    with h5py.File(folder / "gt" / "symbols.hdf5") as f:
-        for g in sorted(f):
-            for d in sorted(f[g]):
-                h.update(f"{g}/{d}".encode() + f[g][d][()].tobytes())
-    out["gt/symbols.hdf5"] = h.hexdigest()
-    return out
+    """Every file's bytes (``folder_digest``): ``gt/symbols.hdf5`` included, whose chunks a Dask worker
+    once laid out in another order before the writer allocated them in order."""
+    return folder_digest(folder)
 
 
 @pytest.fixture(scope="module")

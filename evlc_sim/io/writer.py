@@ -264,5 +264,8 @@ def _write_transmitter_gt(tmp: Path, gen: SequenceGenerator) -> None:
         for tx in gen.transmitters:
             t, sym = tx.symbol_timeline(cfg.protocol, 0.0, float(gen.t_end_us))
             g = f.create_group(f"LED-{tx.led_id}")
-            g.create_dataset("t_rise_us", data=t, compression="gzip")
-            g.create_dataset("symbol", data=sym, compression="gzip")
+            # One chunk per dataset, allocated at once (the flush): left to the library's cache, the chunks
+            # of many small datasets were sometimes laid out in another order (same data, other bytes).
+            for name, data in (("t_rise_us", t), ("symbol", sym)):
+                g.create_dataset(name, data=data, compression="gzip", chunks=(max(len(data), 1),))
+                f.flush()
