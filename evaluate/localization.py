@@ -23,38 +23,22 @@ import numpy as np
 from evaluate._report import add_results_args, write_results_if_asked
 
 
-def _aruco(seq) -> dict[str, Any] | None | str:
-    from evlc_sim.pipeline.aruco import iter_video_frames, localize_frames
-    from evlc_sim.io import layout
-
-    video = seq.path / layout.FRAMES_MP4
-    pose_file = seq.path / "references" / "aruco_board.json"
-    if not video.is_file():
-        return "no basler0/frames.mp4"
-    if not pose_file.is_file():
-        return "no references/aruco_board.json (board world pose)"
-    T = np.asarray(json.loads(pose_file.read_text())["T_world_board"], np.float64)
-    gt = (lambda t: seq.gt_camera_pose(t, camera="frame")) if seq.gt_poses is not None else None
-    return localize_frames(iter_video_frames(video), seq.frame_times_us, seq.calibration.frame, T, gt)
-
-
 def evaluate(paths: list[str], out: Path, warp: str = "auto", progress: bool = True) -> dict[str, Any]:
     """Run every method on every sequence; write the per-frame JSON, the table and the PNG."""
+    from evlc_sim.evaluation.runs import run_aruco, run_methods
     from evlc_sim.io.atomic import atomic_write_text
     from evlc_sim.io.sequence import Sequence
-    from evlc_sim.pipeline.localize import METHODS, LocalizeConfig, decoder_config_for, localize_sequence
+    from evlc_sim.pipeline.localize import METHODS
 
     out.mkdir(parents=True, exist_ok=True)
     rows: list[dict[str, Any]] = []
     curves: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]] = {}
     for p in paths:
         with Sequence.open(p) as seq:
-            dec = decoder_config_for(seq)
             curves[seq.name] = {}
-            for m in METHODS:
-                if progress:
-                    print(f"{seq.name}: {m} ...", flush=True)
-                res = localize_sequence(seq, LocalizeConfig(decoder=dec, method=m, warp=warp), progress=progress)
+            if progress:
+                print(f"{seq.name}: {', '.join(METHODS)} ...", flush=True)
+            for m, res in run_methods(seq, METHODS, warp, progress=progress).items():
                 atomic_write_text(out / f"{seq.name}.{m}.json", json.dumps(res, indent=1) + "\n")
                 s = res["summary"]
                 rows.append({"sequence": seq.name, "method": m if m == "baseline" else f"cmax ({s['warp']})",
@@ -64,7 +48,7 @@ def evaluate(paths: list[str], out: Path, warp: str = "auto", progress: bool = T
                              "x_real_time": s["x_real_time"], "events": s["events"]})
                 f = [r for r in res["frames"] if "error_l1_m" in r]
                 curves[seq.name][m] = (np.array([r["t_us"] for r in f]) / 1e6, np.array([r["error_l1_m"] for r in f]))
-            fr = _aruco(seq)
+            fr = run_aruco(seq)
             if isinstance(fr, str):
                 rows.append({"sequence": seq.name, "method": "frame (ArUco)", "note": fr})
             elif fr is not None:

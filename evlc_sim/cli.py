@@ -136,6 +136,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-boxes", action="store_true", help="do not draw the GT boxes")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    p = sub.add_parser("evaluate", help="the paper's tables and figures on a suite of sequences (or --quick)")
+    p.add_argument("suite", nargs="?", default=None, metavar="SUITE_DIR", help="folder of sequence folders")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (tables .md/.json, figures .png)")
+    p.add_argument("--quick", action="store_true",
+                   help="generate the small quick suite into OUT/suite first (or into SUITE_DIR if given)")
+    p.add_argument("--scale", type=float, default=1.0, help="--quick: multiply every sequence's length (default 1)")
+    p.add_argument("--seed", type=int, default=0, help="--quick: the suite seed (default 0)")
+    p.add_argument("--warp", choices=["auto", "flow", "rotation"], default="auto", help="CMax motion model")
+    p.add_argument("--gate", choices=["paper", "prophesee"], default="paper", help="decoder time-map update rule")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+
+    p = sub.add_parser("compare", help="statistics of two sequence folders side by side (or one against the paper)")
+    p.add_argument("a", metavar="A", help="a sequence folder (synthetic or real)")
+    p.add_argument("b", nargs="?", default=None, metavar="B", help="another one (default: the paper's numbers)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (compare.md, .json, .png)")
+    p.add_argument("--cell", default=None, metavar="MOTION/SENS/LUX",
+                   help="A's cell when A is a real recording, e.g. rotation/high/1200")
+    p.add_argument("--calibration-a", default=None, metavar="FILE", help="calibration file of A")
+    p.add_argument("--calibration-b", default=None, metavar="FILE", help="calibration file of B")
+    p.add_argument("--no-localize", action="store_true", help="skip the detection rate and pose error")
+
     p = sub.add_parser("info", help="summarise a sequence folder (synthetic or real E-VLC)")
     p.add_argument("sequence", metavar="DIR")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -305,6 +326,18 @@ def run(argv: list[str] | None = None) -> int:
             with Sequence.open(args.sequence, calibration=args.calibration) as seq:
                 s = seq.summary()
         print(json.dumps(s, indent=1)) if args.json else _print_info(s)
+        return 0
+    if args.command == "evaluate":
+        from .evaluation.cli import run_evaluate
+
+        return run_evaluate(args)
+    if args.command == "compare":
+        from .evaluation.compare import compare
+
+        r = compare(args.a, args.b, args.out, cell=args.cell, calibration_a=args.calibration_a,
+                    calibration_b=args.calibration_b, localize=not args.no_localize)
+        print(r["md"])
+        print(f"wrote {args.out}/compare.md, compare.json, compare.png")
         return 0
     if args.command == "convert":
         from .io.convert import convert

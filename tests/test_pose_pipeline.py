@@ -71,7 +71,7 @@ def test_localize_reports_cmax_motion_and_per_frame_records(static_sequence):
 
 
 def test_cmax_compensation_beats_the_baseline_on_a_rotating_camera(tmp_path):
-    from evaluate.moving import write_moving_sequence
+    from evlc_sim.synth.moving import write_moving_sequence
     from evlc_sim.io.sequence import Sequence
     from evlc_sim.pipeline.localize import LocalizeConfig, decoder_config_for, localize_sequence
 

@@ -1,0 +1,62 @@
+"""The localization runs of an evaluation on one sequence: the event pipeline (baseline and CMax, through
+:func:`~evlc_sim.pipeline.localize.localize_sequence`) and the ArUco frame baseline
+(:mod:`evlc_sim.pipeline.aruco`), with the provenance a table needs (config, seed, error profile, warp,
+decoder gate)."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import numpy as np
+
+from ..io import layout
+from ..pipeline.localize import METHODS
+
+
+def run_aruco(seq) -> dict[str, Any] | str:
+    """The ArUco frame baseline on ``seq``'s video, or a string saying why it cannot run.
+
+    Needs ``basler0/frames.mp4`` and the board's world pose in ``references/aruco_board.json``
+    (``{"T_world_board": 4x4}``, OpenCV board frame).
+    """
+    from ..pipeline.aruco import iter_video_frames, localize_frames
+
+    video = seq.path / layout.FRAMES_MP4
+    pose_file = seq.path / layout.ARUCO_BOARD
+    if not video.is_file():
+        return f"no {layout.FRAMES_MP4}"
+    if not pose_file.is_file():
+        return f"no {layout.ARUCO_BOARD} (board world pose)"
+    T = np.asarray(json.loads(pose_file.read_text())["T_world_board"], np.float64)
+    gt = (lambda t: seq.gt_camera_pose(t, camera="frame")) if seq.gt_poses is not None else None
+    return localize_frames(iter_video_frames(video), seq.frame_times_us, seq.calibration.frame, T, gt)
+
+
+def run_methods(seq, methods: tuple[str, ...] = METHODS, warp: str = "auto", gate: str = "paper",
+                progress: bool = False) -> dict[str, dict[str, Any]]:
+    """``localize_sequence`` with each method on ``seq``: ``{method: result}`` (JSON-ready)."""
+    from ..pipeline.localize import LocalizeConfig, decoder_config_for, localize_sequence
+
+    dec = decoder_config_for(seq, gate=gate)
+    return {m: localize_sequence(seq, LocalizeConfig(decoder=dec, method=m, warp=warp), progress=progress)
+            for m in methods}
+
+
+def provenance(seq, results: dict[str, dict[str, Any]] | None = None) -> dict[str, Any]:
+    """What produced a sequence's numbers: config, seed, error profile, CMax warp, decoder gate."""
+    cfg = (seq.meta or {}).get("config") or {}
+    prof = cfg.get("error_profile") or (cfg.get("errors") or {}).get("profile")
+    out: dict[str, Any] = {
+        "sequence": seq.name,
+        "config": f"{cfg.get('scenario')}/{cfg.get('sensitivity')}/{cfg.get('lux'):g} lx" if cfg else "real recording",
+        "seed": cfg.get("seed"),
+        "error_profile": prof or ("none (defaults)" if cfg else "n/a"),
+        "cmax_warp": None,
+        "gate": None,
+    }
+    for m, r in (results or {}).items():
+        if m == "cmax":
+            out["cmax_warp"] = r["summary"].get("warp")
+        out["gate"] = (r.get("config", {}).get("decoder") or {}).get("gate")
+    return out
