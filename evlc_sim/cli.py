@@ -143,6 +143,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="generate the small quick suite into OUT/suite first (or into SUITE_DIR if given)")
     p.add_argument("--scale", type=float, default=1.0, help="--quick: multiply every sequence's length (default 1)")
     p.add_argument("--seed", type=int, default=0, help="--quick: the suite seed (default 0)")
+    p.add_argument("--cells", default=None, metavar="NAMES",
+                   help="--quick: only these sequences, comma-separated names or patterns (e.g. 'rotation-*')")
     p.add_argument("--warp", choices=["auto", "flow", "rotation"], default="auto", help="CMax motion model")
     p.add_argument("--gate", choices=["paper", "prophesee"], default="paper", help="decoder time-map update rule")
     p.add_argument("--quiet", action="store_true", help="no progress lines")

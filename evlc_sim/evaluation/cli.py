@@ -12,7 +12,7 @@ from ..io.atomic import atomic_write_text
 
 def run_evaluate(args: argparse.Namespace) -> int:
     """Run ``evlc-sim evaluate`` from parsed arguments; prints the report's path, claims and timings."""
-    from .quick import quick_entries, write_suite
+    from .quick import quick_entries, select, write_suite
     from .report import evaluate_suite
 
     out = Path(args.out)
@@ -21,13 +21,15 @@ def run_evaluate(args: argparse.Namespace) -> int:
         if args.scale <= 0:
             raise EvlcError(f"--scale must be positive, got {args.scale}")
         suite = Path(args.suite) if args.suite else out / "suite"
-        write_suite(quick_entries(args.scale), suite, args.seed, progress=not args.quiet)
+        entries = select(quick_entries(args.scale), args.cells)
+        write_suite(entries, suite, args.seed, progress=not args.quiet)
     elif args.suite is None:
         raise EvlcError("give a SUITE_DIR, or --quick to generate the quick suite")
     else:
         suite = Path(args.suite)
     t1 = time.perf_counter()
-    cmd = "evlc-sim evaluate " + (f"--quick --scale {args.scale:g} --seed {args.seed} " if args.quick else f"{suite} ")
+    cmd = "evlc-sim evaluate " + ((f"--quick --scale {args.scale:g} --seed {args.seed} "
+                                  + (f"--cells '{args.cells}' " if args.cells else "")) if args.quick else f"{suite} ")
     header = f"Command: `{cmd}--out {out} --warp {args.warp} --gate {args.gate}`\n"
     r = evaluate_suite(suite, out, args.warp, args.gate, progress=not args.quiet, header=header)
     t2 = time.perf_counter()

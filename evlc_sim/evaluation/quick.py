@@ -16,6 +16,7 @@ change the others.
 
 from __future__ import annotations
 
+import fnmatch
 import hashlib
 import time
 from dataclasses import dataclass, field
@@ -23,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import configs_dir
+from ..errors import EvlcError
 from .paper import Cell
 
 SENSITIVITIES = ("high", "medium", "low")
@@ -76,6 +78,22 @@ def quick_entries(scale: float = 1.0) -> list[SuiteEntry]:
         for s in SENSITIVITIES:
             out.append(SuiteEntry(Cell(motion, s, 1200.0), 0.1 * scale, True, tag="rendered"))
     return out
+
+
+def select(entries: list[SuiteEntry], cells: str | None) -> list[SuiteEntry]:
+    """The entries whose names match one of the comma-separated names or shell patterns of ``cells``.
+
+    Raises:
+        EvlcError: if a pattern matches no entry (the message lists the names).
+    """
+    if not cells:
+        return entries
+    pats = [c.strip() for c in cells.split(",") if c.strip()]
+    for p in pats:
+        if not any(fnmatch.fnmatchcase(e.name, p) for e in entries):
+            raise EvlcError(f"--cells: {p!r} matches no quick-suite sequence; the names are "
+                            f"{', '.join(e.name for e in entries)}")
+    return [e for e in entries if any(fnmatch.fnmatchcase(e.name, p) for p in pats)]
 
 
 def write_entry(entry: SuiteEntry, folder: Path, suite_seed: int = 0, progress: bool = False) -> dict[str, Any]:
