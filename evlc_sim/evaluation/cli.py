@@ -22,14 +22,15 @@ def run_evaluate(args: argparse.Namespace) -> int:
             raise EvlcError(f"--scale must be positive, got {args.scale}")
         suite = Path(args.suite) if args.suite else out / "suite"
         entries = select(quick_entries(args.scale), args.cells)
-        write_suite(entries, suite, args.seed, progress=not args.quiet)
+        write_suite(entries, suite, args.seed, progress=not args.quiet, errors=args.errors)
     elif args.suite is None:
         raise EvlcError("give a SUITE_DIR, or --quick to generate the quick suite")
     else:
         suite = Path(args.suite)
     t1 = time.perf_counter()
     cmd = "evlc-sim evaluate " + ((f"--quick --scale {args.scale:g} --seed {args.seed} "
-                                  + (f"--cells '{args.cells}' " if args.cells else "")) if args.quick else f"{suite} ")
+                                  + (f"--cells '{args.cells}' " if args.cells else "")
+                                  + (f"--errors {args.errors} " if args.errors else "")) if args.quick else f"{suite} ")
     header = f"Command: `{cmd}--out {out} --warp {args.warp} --gate {args.gate}`\n"
     r = evaluate_suite(suite, out, args.warp, args.gate, progress=not args.quiet, header=header)
     t2 = time.perf_counter()

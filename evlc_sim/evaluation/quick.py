@@ -96,8 +96,10 @@ def select(entries: list[SuiteEntry], cells: str | None) -> list[SuiteEntry]:
     return [e for e in entries if any(fnmatch.fnmatchcase(e.name, p) for p in pats)]
 
 
-def write_entry(entry: SuiteEntry, folder: Path, suite_seed: int = 0, progress: bool = False) -> dict[str, Any]:
-    """Generate one suite sequence into ``folder / entry.name``; returns the writer's summary."""
+def write_entry(entry: SuiteEntry, folder: Path, suite_seed: int = 0, progress: bool = False,
+                errors: str | None = None) -> dict[str, Any]:
+    """Generate one suite sequence into ``folder / entry.name`` (with the error profile ``errors`` of
+    ``configs/errors/`` when given); returns the writer's summary."""
     from ..io.writer import write_sequence
     from ..synth.config import resolve_config
     from ..synth.moving import write_moving_sequence
@@ -105,10 +107,10 @@ def write_entry(entry: SuiteEntry, folder: Path, suite_seed: int = 0, progress: 
     out = folder / entry.name
     seed = sequence_seed(suite_seed, entry.name)
     c = entry.cell
+    over = list(entry.overrides) + ([f"errors.profile={errors}"] if errors else [])
     if not entry.rendered and c.motion != "static":
         return write_moving_sequence(out, c.motion, c.sensitivity, c.lux, entry.duration_s, seed,
-                                     progress=progress)
-    over = list(entry.overrides)
+                                     config_overrides=over, progress=progress)
     cfg_file = None
     if entry.rendered:
         cfg_file = configs_dir() / "scenarios" / f"{c.motion}-{c.sensitivity}-{c.lux:g}.yaml"
@@ -119,7 +121,7 @@ def write_entry(entry: SuiteEntry, folder: Path, suite_seed: int = 0, progress: 
 
 
 def write_suite(entries: list[SuiteEntry], folder: str | Path, suite_seed: int = 0,
-                progress: bool = True) -> dict[str, Any]:
+                progress: bool = True, errors: str | None = None) -> dict[str, Any]:
     """Generate ``entries`` into ``folder`` one after the other; returns names and wall times."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -129,6 +131,6 @@ def write_suite(entries: list[SuiteEntry], folder: str | Path, suite_seed: int =
         if progress:
             print(f"[{i + 1}/{len(entries)}] generating {e.name} ({e.duration_s:g} s, "
                   f"{'rendered' if e.rendered else 'analytic'}) ...", flush=True)
-        s = write_entry(e, folder, suite_seed)
+        s = write_entry(e, folder, suite_seed, errors=errors)
         done.append({"name": e.name, "events": s["events"], "wall_s": time.perf_counter() - t0})
     return {"folder": str(folder), "sequences": done}

@@ -45,8 +45,12 @@ def moving_trajectory(kind: str, cfg, overrides: dict[str, Any]):
 
 def write_moving_sequence(out: str | Path, kind: str, sensitivity: str = "medium", lux: float = 1200.0,
                           duration_s: float = 2.0, seed: int = 0, *, overrides: dict[str, Any] | None = None,
-                          progress: bool = False) -> dict[str, Any]:
-    """Write one moving sequence (see the module docstring) and return the generator's summary."""
+                          config_overrides: list[str] | None = None, progress: bool = False) -> dict[str, Any]:
+    """Write one moving sequence (see the module docstring) and return the generator's summary.
+
+    ``overrides`` change the trajectory; ``config_overrides`` are ``key=value`` config overrides (e.g.
+    ``errors.profile=realistic``).
+    """
     from ..errors import EvlcError
     from ..io.writer import write_sequence
     from .config import resolve_config
@@ -54,7 +58,7 @@ def write_moving_sequence(out: str | Path, kind: str, sensitivity: str = "medium
     if kind not in KINDS:
         raise EvlcError(f"unknown kind {kind!r}; choose one of {', '.join(KINDS)}")
     ov = dict(DEFAULT_OVERRIDES[kind], **(overrides or {}))
-    cfg = resolve_config("static", sensitivity, lux, duration_s, seed, overrides=["scene.backend=analytic"])
+    cfg = resolve_config("static", sensitivity, lux, duration_s, seed, overrides=["scene.backend=analytic", *(config_overrides or [])])
     s = write_sequence(cfg, out, overwrite=True, progress=progress, trajectory=moving_trajectory(kind, cfg, ov))
     (Path(out) / "gt" / "moving.json").write_text(json.dumps({"kind": kind, "trajectory": {
         k: list(v) if isinstance(v, tuple) else v for k, v in ov.items()}}, indent=1) + "\n")
