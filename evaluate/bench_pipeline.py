@@ -97,11 +97,11 @@ def build_busy_sequence(out: Path, rate_mev_s: float, duration_s: float, seed: i
     """A moving sequence at ``rate_mev_s``: LED events of a rotation sequence plus projected scene edges."""
     import shutil
 
-    from evlc_sim.synth.moving import write_moving_sequence
     from evlc_sim.events import EVENT_DTYPE
     from evlc_sim.io import layout
     from evlc_sim.io.events_h5 import EventsWriter
     from evlc_sim.io.sequence import Sequence
+    from evlc_sim.synth.moving import write_moving_sequence
 
     base = out.with_name(out.name + "-leds")
     write_moving_sequence(base, "rotation", "medium", 1200, duration_s, seed)

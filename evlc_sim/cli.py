@@ -13,7 +13,6 @@ from pathlib import Path
 
 from . import __version__
 from .errors import EvlcError
-
 from .scene.scenario import SCENARIOS
 
 SENSITIVITIES = ["low", "medium", "high"]

@@ -3,11 +3,11 @@
 import json
 
 import pytest
+from realdata import make_real
 
 from evlc_sim import resolve_config, write_sequence
 from evlc_sim.cli import main
 from evlc_sim.evaluation.compare import compare
-from realdata import make_real
 
 
 @pytest.fixture(scope="module")

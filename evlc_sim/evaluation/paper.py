@@ -45,7 +45,7 @@ class Cell:
         return "translation" if self.motion.startswith("translation") else self.motion
 
     @staticmethod
-    def parse(text: str) -> "Cell":
+    def parse(text: str) -> Cell:
         """``motion/sensitivity/lux``, e.g. ``rotation/high/1200``."""
         parts = text.split("/")
         if len(parts) != 3 or parts[0] not in MOTIONS or parts[1] not in SENSITIVITIES:

@@ -11,8 +11,9 @@ sequences that produced it, and the paper's claims checked on our numbers (``cla
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -141,12 +142,12 @@ def event_rate_table(recs: list[dict[str, Any]]) -> dict[str, Any]:
                 mine = [r for r in recs if _cell(r) == Cell(motion, s, lux)]
                 if not mine:
                     continue
-                src = [r["stats"]["by_source"] for r in mine]
-                get = (lambda k: _mean([b[k]["mev_s"] if b else None for b in src]))
+                src = {k: _mean([(r["stats"]["by_source"] or {}).get(k, {}).get("mev_s") for r in mine])
+                       for k in ("led", "scene", "noise")}
                 pr = paper.dataset_row(motion, s)
                 rows.append({"motion": motion, "sensitivity": s, "lux": lux,
                              "total_mev_s": _mean([r["stats"]["event_rate_mev_s"] for r in mine]),
-                             "led_mev_s": get("led"), "scene_mev_s": get("scene"), "noise_mev_s": get("noise"),
+                             "led_mev_s": src["led"], "scene_mev_s": src["scene"], "noise_mev_s": src["noise"],
                              "paper_mev_s": pr["event_rate_mev_s"] if pr else None})
     md = md_table(["motion", "sensitivity", "lux", "total [Mev/s]", "LED", "scene", "noise",
                    "paper (Table 1 events / duration, all lux)"],
@@ -355,31 +356,32 @@ def _plot_detection(t: dict[str, Any], path: Path) -> None:
     _figure(path, draw, (10.0, 4.0))
 
 
-def _plot_events_vs_frames(t: dict[str, Any], path: Path) -> None:
+def _plot_bars(ours: list[float | None], theirs: list[float], labels: list[str], ylabel: str, path: Path,
+               log: bool = False) -> None:
+    """Ours beside the paper's, one pair of bars per row."""
     def draw(fig):
         ax = fig.add_subplot(1, 1, 1)
-        rows = t["rows"]
-        x = np.arange(len(rows))
-        ax.bar(x - 0.2, [r["mean_m"] if r["mean_m"] is not None else 0 for r in rows], 0.4, label="ours (mean L1)")
-        ax.bar(x + 0.2, [r["paper"]["mean_m"] for r in rows], 0.4, label="paper (mean L1)")
-        ax.set_xticks(x, [f"{r['source']} {r['sensitivity'][0].upper()}" for r in rows])
-        ax.set_ylabel("L1 location error [m]")
+        x = np.arange(len(labels))
+        ax.bar(x - 0.2, [v if v is not None else 0 for v in ours], 0.4, label="ours")
+        ax.bar(x + 0.2, theirs, 0.4, label="paper")
+        ax.set_xticks(x, labels, rotation=60, fontsize=7)
+        ax.set_ylabel(ylabel)
+        if log:
+            ax.set_yscale("log")
         ax.legend(fontsize=7)
-    _figure(path, draw, (6.0, 4.0))
+    _figure(path, draw, (7.0, 4.0))
+
+
+def _plot_events_vs_frames(t: dict[str, Any], path: Path) -> None:
+    rows = t["rows"]
+    _plot_bars([r["mean_m"] for r in rows], [r["paper"]["mean_m"] for r in rows],
+               [f"{r['source']} {r['sensitivity'][0].upper()}" for r in rows], "mean L1 location error [m]", path)
 
 
 def _plot_dataset(t: dict[str, Any], path: Path) -> None:
-    def draw(fig):
-        ax = fig.add_subplot(1, 1, 1)
-        rows = t["rows"]
-        x = np.arange(len(rows))
-        ax.bar(x - 0.2, [r["event_rate_mev_s"] or 0 for r in rows], 0.4, label="ours")
-        ax.bar(x + 0.2, [r["paper"]["event_rate_mev_s"] for r in rows], 0.4, label="paper")
-        ax.set_xticks(x, [f"{r['motion'][:5]} {r['sensitivity'][0].upper()}" for r in rows], rotation=60, fontsize=7)
-        ax.set_ylabel("event rate [Mev/s]")
-        ax.set_yscale("log")
-        ax.legend(fontsize=7)
-    _figure(path, draw)
+    rows = t["rows"]
+    _plot_bars([r["event_rate_mev_s"] for r in rows], [r["paper"]["event_rate_mev_s"] for r in rows],
+               [f"{r['motion'][:5]} {r['sensitivity'][0].upper()}" for r in rows], "event rate [Mev/s]", path, log=True)
 
 
 PLOTS = {"dataset": _plot_dataset, "event_rate": _plot_event_rate, "effective_distance": _plot_effective_distance,
