@@ -10,14 +10,14 @@
   at 1200 lx rendered (scene events for the event-rate figure), the shortest of all: rendering the busy
   high-sensitivity scenes costs minutes per simulated second.
 
-Every sequence's seed is derived from the suite seed and the sequence's name, so adding sequences does not
-change the others.
+Every sequence's seed is :func:`evlc_sim.runner.unit_seed` of the suite seed and the sequence's name (as
+in ``evlc-sim suite``), so adding sequences does not change the others. ``evlc-sim evaluate SUITE_DIR`` also
+takes a suite written by ``evlc-sim suite`` (every folder with a ``sequence.yaml``).
 """
 
 from __future__ import annotations
 
 import fnmatch
-import hashlib
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,6 +25,7 @@ from typing import Any
 
 from ..config import configs_dir
 from ..errors import EvlcError
+from ..runner import unit_seed
 from .paper import Cell
 
 SENSITIVITIES = ("high", "medium", "low")
@@ -52,12 +53,6 @@ class SuiteEntry:
     @property
     def name(self) -> str:
         return self.cell.name + (f"-{self.tag}" if self.tag else "")
-
-
-def sequence_seed(suite_seed: int, name: str) -> int:
-    """A sequence's seed from the suite seed and its name (stable when other sequences are added)."""
-    h = hashlib.sha256(f"{suite_seed}:{name}".encode()).digest()
-    return int.from_bytes(h[:4], "little") & 0x7FFFFFFF
 
 
 def quick_entries(scale: float = 1.0) -> list[SuiteEntry]:
@@ -105,7 +100,7 @@ def write_entry(entry: SuiteEntry, folder: Path, suite_seed: int = 0, progress: 
     from ..synth.moving import write_moving_sequence
 
     out = folder / entry.name
-    seed = sequence_seed(suite_seed, entry.name)
+    seed = unit_seed(suite_seed, entry.name)
     c = entry.cell
     over = list(entry.overrides) + ([f"errors.profile={errors}"] if errors else [])
     if not entry.rendered and c.motion != "static":
