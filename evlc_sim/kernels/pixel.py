@@ -27,19 +27,26 @@ the refractory period is not emitted but still moves the reference, so the outpu
 without refractory) and the reset mode (the detector is held in reset and its reference restarts at the
 photoreceptor level when the period ends). Per-crossing threshold noise and timestamp jitter are
 counter-based draws.
+
+The kernels take their arrays in a few numba-typed named tuples: :class:`PixelModel` (the per-pixel state
+as one (N_STATE, H*W) array, the crossing counters, the parameters and the key), :class:`PixelList` (the
+pixels a call visits), :class:`Knots` (their scene), :class:`LedCsr` (their LEDs) and
+:class:`evlc_sim.kernels.emit.EventBuffers` (the output).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
 from ._jit import njit
+from .emit import EventBuffers
 from .rng import normal_pair
 
-# Indices into the float64 parameter vector built by evlc_sim.sim.sensor.SensorModel.
+# Indices into the float64 parameter vector (evlc_sim.sim.sensor_config.SensorConfig.params).
 P_E_DARK = 0
 P_TAU_REF = 1
 P_E_REF = 2
@@ -66,11 +73,115 @@ REFR_RESET = 1
 
 _NO_CROSSING = -1.0
 
+# Rows of the float64 per-pixel state (PixelModel.state), one column per pixel.
+S_T = 0  # time of the state (us); NaN: never touched
+S_V = 1  # photoreceptor level (log)
+S_R = 2  # reference of the change detector (log)
+S_L = 3  # input (log) since S_T
+S_K1 = 4  # photoreceptor rate at that input (1/us)
+S_LAST = 5  # time of the last emitted crossing (us)
+S_ON = 6  # ON and OFF thresholds drawn for the next crossing (log)
+S_OFF = 7
+S_LO = 8  # visit band: the scene illuminance range (lux) that cannot make a pixel without LEDs cross
+S_HI = 9
+S_ON_PX = 10  # fixed-pattern ON and OFF thresholds (log)
+S_OFF_PX = 11
+N_STATE = 12
 
-@njit
-def tau_of(E, params):
-    """Photoreceptor time constant in us for scene-referred illuminance E (lux-equivalent)."""
-    return 1.0 / k1_of(math.log(E + params[P_E_DARK]), params)
+# What _interval did with a knot interval.
+_DONE = 0
+_SKIPPED = 1
+_FULL = 2
+
+
+class PixelModel(NamedTuple):
+    """The per-pixel state and the model's constants: what every pixel kernel reads and updates.
+
+    Attributes:
+        state: (N_STATE, H*W) float64, rows ``S_*`` (updated in place; ``state[S_T]`` NaN = never touched).
+        count: (H*W,) int64 crossings so far of each pixel (the counter of its per-crossing draws).
+        params: (N_PARAMS,) float64 model parameters (``P_*``).
+        key: uint64 key of the counter-based draws.
+    """
+
+    state: np.ndarray
+    count: np.ndarray
+    params: np.ndarray
+    key: np.uint64
+
+
+class PixelList(NamedTuple):
+    """The pixels a kernel call visits, and how.
+
+    Attributes:
+        pix: (K,) int64 flat pixel indices (row * width + col).
+        krow: (K,) int64 each pixel's row of :attr:`Knots.e`.
+        pat: (K,) int64 each pixel's knot pattern (row of :attr:`Knots.use`).
+        band_skip: skip the knot intervals of a pixel without LEDs whose scene stays inside its visit band
+            while no crossing is pending (False: every interval of every listed pixel is computed).
+        pending0: (K,) bool, a crossing may be pending at the first knot (with ``band_skip``, a pending
+            pixel's intervals are computed until none is).
+        settled: (K,) bool output, set True where no crossing is pending after the last knot.
+    """
+
+    pix: np.ndarray
+    krow: np.ndarray
+    pat: np.ndarray
+    band_skip: bool
+    pending0: np.ndarray
+    settled: np.ndarray
+
+
+class Knots(NamedTuple):
+    """The scene at the knot times of a kernel call.
+
+    Attributes:
+        t: (n + 1,) float64 increasing knot times (us): ``[t0, t1]`` for one interval, or the scene samples of
+            a keyframe interval.
+        e: (R, n + 1) float64 scene illuminance at the knot times (lux-equivalent), row ``krow[k]`` for listed
+            pixel ``k``. Between two knots where the values differ the scene's ``ln(E + E_dark)`` is linear in
+            time (the knots must then be scene samples), elsewhere the scene is constant.
+        use: (P, n + 1) bool knot patterns (first and last always True). A pixel's scene is log-linear between
+            the knots its pattern uses (its other columns are ignored).
+    """
+
+    t: np.ndarray
+    e: np.ndarray
+    use: np.ndarray
+
+
+class LedCsr(NamedTuple):
+    """The LEDs of a kernel call: their contributions to the listed pixels and their edges.
+
+    Attributes:
+        cptr, cled, cw: CSR of LED contributions per listed pixel: (K+1,) int64 offsets, (nnz,) int64 LED
+            indices, (nnz,) float64 illuminance added when that LED is on.
+        eptr, et, elev: CSR of LED edges in ``[knots.t[0], knots.t[-1])``: (J+1,) int64 offsets, (M,) float64
+            times (us), (M,) uint8 levels after each edge.
+        level0: (J,) uint8 LED levels at the first knot.
+        source: (J,) int32 ground-truth source tag of each LED (its ID).
+    """
+
+    cptr: np.ndarray
+    cled: np.ndarray
+    cw: np.ndarray
+    eptr: np.ndarray
+    et: np.ndarray
+    elev: np.ndarray
+    level0: np.ndarray
+    source: np.ndarray
+
+
+class _Consts(NamedTuple):
+    """The parameters read at every crossing (see :func:`_consts`)."""
+
+    k2: float
+    refr: float
+    reset: bool
+    lat: float
+    jit: float
+    dark: float
+    floor: float
 
 
 @njit
@@ -297,14 +408,17 @@ def first_crossing_ramp(v0, r0, L0, s, k1, k2, th_on, th_off, U):
 
 
 @njit
-def _draw_thresholds(i, n, th_on_px, th_off_px, params, key):
+def _draw_thresholds(i, n, model):
     """ON and OFF thresholds of pixel ``i`` for its crossing number ``n`` (fixed pattern x temporal noise)."""
+    params = model.params
     sig = params[P_SIGMA_THETA]
     lo = params[P_MIN_THETA_FRAC]
+    th_on = model.state[S_ON_PX, i]
+    th_off = model.state[S_OFF_PX, i]
     if sig == 0.0:
-        return th_on_px[i], th_off_px[i]
-    g_on, g_off = normal_pair(key, np.uint64(2 * i), np.uint64(n))
-    return th_on_px[i] * max(lo, 1.0 + sig * g_on), th_off_px[i] * max(lo, 1.0 + sig * g_off)
+        return th_on, th_off
+    g_on, g_off = normal_pair(model.key, np.uint64(2 * i), np.uint64(n))
+    return th_on * max(lo, 1.0 + sig * g_on), th_off * max(lo, 1.0 + sig * g_off)
 
 
 @njit
@@ -362,47 +476,294 @@ def visit_band(v, r, L, th_on, th_off, params):
 
 
 @njit
-def pixel_window_kernel(
-    pix, knot_e, krow, knot_t, use, pat, cptr, cled, cw, eptr, et, elev, led_level0, led_source,
-    st_t, st_v, st_r, st_L, st_k1, st_last, st_n, st_thon, st_thoff, st_blo, st_bhi,
-    th_on_px, th_off_px, params, key, start, band_skip, pending0,
-    out_t, out_pix, out_p, out_src, n_out, settled,
-):
-    """Advance every listed pixel from its stored state to the last knot time and write its events.
+def _consts(params):
+    """The parameters the pixel loop reads at every crossing, once per kernel call."""
+    return _Consts(params[P_K2], params[P_REFRACTORY], params[P_REFR_MODE] == REFR_RESET, params[P_LATENCY],
+                   params[P_LATENCY_JITTER], params[P_E_DARK], params[P_MIN_THETA_FRAC])
 
-    Args:
-        pix: (K,) int64 flat pixel indices (row * width + col) to process.
-        knot_e: (R, n + 1) float64 scene illuminance at the knot times (lux-equivalent), row ``krow[k]``
-            for pixel ``k``. Between two knots where the values differ the scene's ``ln(E + E_dark)`` is
-            linear in time (the knots must then be scene samples), elsewhere the scene is constant.
-        krow: (K,) int64 each pixel's row of ``knot_e``.
-        knot_t: (n + 1,) float64 increasing knot times (us): ``[t0, t1]`` for one interval, or the scene
-            samples of a keyframe interval.
-        use: (P, n + 1) bool knot patterns (first and last always True); pat: (K,) int64 each pixel's
-            pattern. A pixel's scene is log-linear between its used knots (its other columns are ignored).
-        cptr, cled, cw: CSR of LED contributions per listed pixel: (K+1,) int64 offsets, (nnz,) int64 LED
-            indices, (nnz,) float64 illuminance added when that LED is on.
-        eptr, et, elev: CSR of LED edges in ``[knot_t[0], knot_t[-1])``: (J+1,) offsets, (M,) float64
-            times (us), (M,) uint8 levels after each edge.
-        led_level0: (J,) uint8 LED levels at ``knot_t[0]``.
-        led_source: (J,) int32 ground-truth source tag of each LED (its ID).
-        st_*: (H*W,) per-pixel state, updated in place (``st_t`` NaN = never touched); ``st_blo``, ``st_bhi``
-            bound the scene illuminance (lux) that cannot make a pixel without LEDs cross (its visit band).
-        th_on_px, th_off_px: (H*W,) fixed-pattern thresholds (log units).
-        params: (N_PARAMS,) float64 model parameters.
-        key: uint64 key of the counter-based draws.
-        start: index into ``pix`` to resume from.
-        band_skip: skip the knot intervals of a pixel without LEDs whose scene stays inside its visit band
-            while no crossing is pending (False: every interval of every listed pixel is computed).
-        pending0: (K,) bool, a crossing may be pending at ``knot_t[0]`` (with ``band_skip``, a pending
-            pixel's intervals are computed until none is).
-        out_t, out_pix, out_p, out_src: output buffers (int64 stamp us, int64 pixel, uint8, int32).
-        n_out: number of events already in the buffers.
-        settled: (K,) bool, set True where no crossing is pending after the last knot.
+
+@njit
+def _load(model, i):
+    """Pixel ``i``'s working state ``(t, v, r, L, k1, last, n, on, off)`` (the ``S_*`` rows and its count)."""
+    s = model.state
+    return (s[S_T, i], s[S_V, i], s[S_R, i], s[S_L, i], s[S_K1, i], s[S_LAST, i], model.count[i], s[S_ON, i],
+            s[S_OFF, i])
+
+
+@njit
+def _store(model, i, x, lit):
+    """Write pixel ``i``'s working state back, with its visit band (none while an LED lights it)."""
+    t, v, r, L, k1, last, n, on, off = x
+    s = model.state
+    s[S_T, i] = t
+    s[S_V, i] = v
+    s[S_R, i] = r
+    s[S_L, i] = L
+    s[S_K1, i] = k1
+    s[S_LAST, i] = last
+    model.count[i] = n
+    s[S_ON, i] = on
+    s[S_OFF, i] = off
+    if lit:
+        s[S_LO, i] = math.inf
+        s[S_HI, i] = -math.inf
+    else:
+        s[S_LO, i], s[S_HI, i] = visit_band(v, r, L, s[S_ON_PX, i], s[S_OFF_PX, i], model.params)
+
+
+@njit
+def _next_u(x, cst):
+    """Time to the state's next crossing at its constant input: 0.0 while held in reset, -1.0 for none."""
+    t, v, r, L, k1, last, _, on, off = x
+    if cst.reset and t < last + cst.refr:
+        return 0.0
+    return first_crossing(v, r, L, k1, cst.k2, on, off)[0]
+
+
+@njit
+def _led_start(leds, k, cursor, level):
+    """Listed pixel ``k``'s LEDs at the call's start: their edge cursors and levels set, ``(c0, nc, source)``.
+
+    The source tag is the ID of the LED that adds the most illuminance (-1 for a pixel without LEDs).
+    """
+    c0 = leds.cptr[k]
+    nc = leds.cptr[k + 1] - c0
+    src = np.int32(-1)
+    wmax = 0.0
+    for c in range(nc):
+        j = leds.cled[c0 + c]
+        cursor[c] = leds.eptr[j]
+        level[c] = leds.level0[j]
+        if leds.cw[c0 + c] > wmax:
+            wmax = leds.cw[c0 + c]
+            src = leds.source[j]
+    return c0, nc, src
+
+
+@njit
+def _led_lux(cw, c0, nc, level):
+    """Illuminance the pixel's LEDs that are on add (summed in slot order)."""
+    e_led = 0.0
+    for c in range(nc):
+        if level[c]:
+            e_led += cw[c0 + c]
+    return e_led
+
+
+@njit
+def _input(iv, level, ta, tb, e_led, params):
+    """Input ``(L at ta, slope per us, k1)`` of the segment ``[ta, tb]`` of the interval ``iv``."""
+    ramp, one, es0, ls0, sl, t0, L_off, L_on, k1_off, k1_on = iv
+    if one:  # one LED on a constant scene: the two input values computed once
+        if level[0]:
+            return L_on, 0.0, k1_on
+        return L_off, 0.0, k1_off
+    return _segment(ramp, es0, ls0, sl, t0, ta, tb, e_led, params)
+
+
+@njit
+def _enter(i, x, t0, L, k1, ramp, lit, ls0, model, cst):
+    """The state ``x`` at the interval start ``t0`` on the input ``(L, k1)``."""
+    t, v, r, xL, xk1, last, n, on, off = x
+    if math.isnan(t):
+        on, off = _draw_thresholds(i, n, model)
+        return (t0, L, L, L, k1, -1e300, n, on, off)
+    if ramp and not lit and t < t0 and xL != ls0:
+        # The scene moved inside the pixel's visit band while it was not visited: no crossing could happen
+        # (the band is narrower than any threshold), the photoreceptor followed the input and the reference
+        # only leaked towards it.
+        r = ls0 + (r - ls0) * _exp_neg_small(cst.k2 * (t0 - t))
+        return (t0, ls0, r, L, k1, last, n, on, off)
+    if ramp or L != xL or k1 != xk1:
+        if t < t0:
+            v, r = advance_state(v, r, xL, 0.0, xk1, cst.k2, t0 - t)
+        return (t0, v, r, L, k1, last, n, on, off)
+    return x
+
+
+@njit
+def _move(x, s, t_new, L_new, k1_new, k2):
+    """The state ``x`` advanced to ``t_new`` on its input (slope ``s``), then on the input ``(L_new, k1_new)``."""
+    t, v, r, L, k1, last, n, on, off = x
+    v, r = advance_state(v, r, L, s, k1, k2, t_new - t)
+    return (t_new, v, r, L_new, k1_new, last, n, on, off)
+
+
+@njit
+def _crossings(i, x, s, te, src, model, cst, out, n_out):
+    """Emit the crossings of the current segment (input ``L + s u`` from the state ``x``) before ``te``.
 
     Returns:
-        (n_out, next): events in the buffers and the index of the first unprocessed pixel (``K`` when
-        all are done; less when the buffers filled, in which case that pixel's state is untouched).
+        ``(x, n_out, full)``: the state after the last crossing; ``full`` when the buffers filled (the pixel's
+        state is then dropped).
+    """
+    t, v, r, L, k1, last, n, on, off = x
+    cap = out.t.shape[0]
+    while True:
+        if cst.reset and t < last + cst.refr:
+            t_rel = last + cst.refr  # end of the reset: the reference restarts at V
+            if t_rel >= te:
+                break
+            du = t_rel - t
+            v = v_at(v, L, s, k1, du)
+            t = t_rel
+            r = v
+            L += s * du
+        if s == 0.0:
+            u, pol = first_crossing(v, r, L, k1, cst.k2, on, off)
+        else:
+            u, pol = first_crossing_ramp(v, r, L, s, k1, cst.k2, on, off, te - t)
+        if u < 0.0 or t + u >= te:
+            break
+        tc = t + u
+        vc = v_at(v, L, s, k1, u)
+        m = n
+        n = m + 1
+        if tc - last >= cst.refr:
+            if n_out >= cap:
+                return x, n_out, True
+            stamp = tc + cst.lat
+            if cst.jit > 0.0:
+                stamp += cst.jit * normal_pair(model.key, np.uint64(2 * i + 1), np.uint64(m))[0]
+            if stamp < tc:
+                stamp = tc
+            out.t[n_out] = np.int64(math.floor(stamp))
+            out.pix[n_out] = i
+            out.p[n_out] = pol
+            out.src[n_out] = src
+            n_out += 1
+            last = tc
+        t = tc
+        v = vc
+        r = vc
+        L += s * u
+        on, off = _draw_thresholds(i, m + 1, model)
+    return (t, v, r, L, k1, last, n, on, off), n_out, False
+
+
+@njit
+def _interval(i, x, t0, t1, es0, es1, leds, c0, nc, src, cursor, level, model, cst, out, n_out):
+    """Pixel ``i`` (LED slots ``c0 .. c0 + nc``) over one knot interval ``[t0, t1]``, scene ``es0`` to ``es1``.
+
+    Returns:
+        ``(status, x, n_out)``: :data:`_SKIPPED` when the interval cannot fire (the state and the LED cursors
+        untouched), :data:`_FULL` when the buffers filled (drop the state), else :data:`_DONE`.
+    """
+    params = model.params
+    dark = cst.dark
+    span = t1 - t0
+    ramp = es1 != es0 and span > 0.0
+    ls0 = ls1 = sl = 0.0
+    if ramp:
+        ls0 = math.log(es0 + dark)
+        ls1 = math.log(es1 + dark)
+        sl = (ls1 - ls0) / span
+    one = nc == 1 and not ramp
+    L_off = L_on = k1_off = k1_on = 0.0
+    if one:
+        L_off = math.log(es0 + dark)
+        L_on = math.log(es0 + leds.cw[c0] + dark)
+        xt, xv, xr, xL = x[0], x[1], x[2], x[3]
+        if (not math.isnan(xt) and L_on - L_off < cst.floor * min(model.state[S_ON_PX, i], model.state[S_OFF_PX, i])
+                and L_off <= xv <= L_on and L_off <= xr <= L_on and (xL == L_off or xL == L_on)):
+            return _SKIPPED, x, n_out  # this interval cannot fire: the state stays as it is
+        k1_off = k1_of(L_off, params)
+        k1_on = k1_of(L_on, params)
+    iv = (ramp, one, es0, ls0, sl, t0, L_off, L_on, k1_off, k1_on)
+    e_led = _led_lux(leds.cw, c0, nc, level)
+    te, cn = _next_edge(c0, nc, leds.cled, cursor, leds.eptr, leds.et, t1)
+    L, s, k1 = _input(iv, level, t0, te, e_led, params)
+    x = _enter(i, x, t0, L, k1, ramp, nc != 0, ls0, model, cst)
+    while True:
+        x, n_out, full = _crossings(i, x, s, te, src, model, cst, out, n_out)
+        if full:
+            return _FULL, x, n_out
+        if cn < 0:
+            break
+        # Apply the input change at te.
+        lev = leds.elev[cursor[cn]]
+        cursor[cn] += 1
+        t_change = te
+        te, cn_next = _next_edge(c0, nc, leds.cled, cursor, leds.eptr, leds.et, t1)
+        changed = lev != level[cn]
+        if changed:
+            level[cn] = lev
+            e_led = _led_lux(leds.cw, c0, nc, level)
+        if changed or ramp:
+            L, s_new, k1 = _input(iv, level, t_change, te, e_led, params)
+            x = _move(x, s, t_change, L, k1, cst.k2)
+            s = s_new
+        cn = cn_next
+    if ramp:
+        # The scene is known up to t1 only: end the ramp there, the input stays at its t1 value.
+        L1 = ls1 if e_led == 0.0 else math.log(es1 + e_led + dark)
+        x = _move(x, s, t1, L1, k1_of(L1, params), cst.k2)
+    return _DONE, x, n_out
+
+
+@njit
+def _pixel(k, px, knots, leds, model, cst, out, n_out, cursor, level):
+    """Listed pixel ``k`` from its stored state over its knot intervals, its events after ``out[:n_out]``.
+
+    Returns:
+        The new event count, or -1 when the buffers filled (the pixel's state is then untouched).
+    """
+    state = model.state
+    i = px.pix[k]
+    c0, nc, src = _led_start(leds, k, cursor, level)
+    x = _load(model, i)
+    blo = state[S_LO, i]
+    bhi = state[S_HI, i]
+    skip = px.band_skip and nc == 0
+    pending = px.pending0[k] or not px.band_skip
+    visited = False
+    uk = knots.use[px.pat[k]]
+    kr = px.krow[k]
+    n_int = knots.t.shape[0] - 1
+    j0 = 0
+    for jk in range(n_int):
+        if not uk[jk + 1]:
+            continue
+        t0 = knots.t[j0]
+        t1 = knots.t[jk + 1]
+        es0 = knots.e[kr, j0]
+        es1 = knots.e[kr, jk + 1]
+        j0 = jk + 1
+        if skip and not pending and blo <= es0 <= bhi and blo <= es1 <= bhi:
+            continue
+        status, x, n_out = _interval(i, x, t0, t1, es0, es1, leds, c0, nc, src, cursor, level, model, cst, out,
+                                     n_out)
+        if status == _FULL:
+            return -1
+        if status == _SKIPPED:
+            continue
+        visited = True
+        if skip and jk < n_int - 1:
+            blo, bhi = visit_band(x[1], x[2], x[3], state[S_ON_PX, i], state[S_OFF_PX, i], model.params)
+            pending = _next_u(x, cst) >= 0.0
+    if not visited:
+        px.settled[k] = not px.pending0[k]
+        return n_out
+    _store(model, i, x, nc != 0)
+    px.settled[k] = _next_u(x, cst) < 0.0
+    return n_out
+
+
+@njit
+def pixel_window_kernel(px, knots, leds, model, start, end, out, n_out):
+    """Advance the listed pixels ``start .. end`` from their stored state to the last knot and write their events.
+
+    Args:
+        px: the listed pixels (:class:`PixelList`); ``px.settled`` is written for those processed.
+        knots: the knot times and each listed pixel's scene at them (:class:`Knots`).
+        leds: the listed pixels' LED contributions and the LEDs' edges (:class:`LedCsr`).
+        model: the per-pixel state, updated in place, and the model's constants (:class:`PixelModel`).
+        start, end: the range of listed pixels to process.
+        out: output :class:`EventBuffers` (their length is the capacity); n_out: events already in them.
+
+    Returns:
+        (n_out, next): events in the buffers and the first unprocessed listed pixel (``end`` when all are
+        done; less when the buffers filled, in which case that pixel's state is untouched).
 
     A pixel lit by one LED whose modulation depth ``|ln(E_on / E_off)|`` is below the smallest threshold it
     can draw, whose scene is constant and whose state lies between the two input levels cannot fire: that
@@ -410,201 +771,50 @@ def pixel_window_kernel(
     state). Skipping in-band intervals gives the events of computing them: the band is narrower than any
     threshold the pixel can draw.
     """
-    cap = out_t.shape[0]
-    k2 = params[P_K2]
-    refr = params[P_REFRACTORY]
-    reset_mode = params[P_REFR_MODE] == REFR_RESET
-    lat = params[P_LATENCY]
-    jit = params[P_LATENCY_JITTER]
-    dark = params[P_E_DARK]
-    floor = params[P_MIN_THETA_FRAC]
-    n_int = knot_t.shape[0] - 1
+    cst = _consts(model.params)
     cursor = np.empty(64, dtype=np.int64)
     level = np.empty(64, dtype=np.uint8)
-    for k in range(start, pix.shape[0]):
-        i = pix[k]
-        c0 = cptr[k]
-        nc = cptr[k + 1] - c0
-        e_led = 0.0
-        src = np.int32(-1)
-        wmax = 0.0
-        for c in range(nc):
-            j = cled[c0 + c]
-            cursor[c] = eptr[j]
-            level[c] = led_level0[j]
-            if level[c]:
-                e_led += cw[c0 + c]
-            if cw[c0 + c] > wmax:
-                wmax = cw[c0 + c]
-                src = led_source[j]
-        # The pixel's state in locals (written back at the end; left untouched if the buffers fill).
-        x_t = st_t[i]; x_v = st_v[i]; x_r = st_r[i]; x_L = st_L[i]; x_k1 = st_k1[i]
-        x_last = st_last[i]; x_n = st_n[i]; x_on = st_thon[i]; x_off = st_thoff[i]
-        blo = st_blo[i]
-        bhi = st_bhi[i]
-        pending = pending0[k] or not band_skip
-        n_start = n_out
-        visited = False
-        uk = use[pat[k]]
-        kr = krow[k]
-        j0 = 0
-        for jk in range(n_int):
-            if not uk[jk + 1]:
-                continue
-            t0 = knot_t[j0]
-            t1 = knot_t[jk + 1]
-            es0 = knot_e[kr, j0]
-            es1 = knot_e[kr, jk + 1]
-            j0 = jk + 1
-            if band_skip and nc == 0 and not pending and blo <= es0 <= bhi and blo <= es1 <= bhi:
-                continue
-            span = t1 - t0
-            ramp = es1 != es0 and span > 0.0
-            ls0 = 0.0
-            ls1 = 0.0
-            sl = 0.0
-            if ramp:
-                ls0 = math.log(es0 + dark)
-                ls1 = math.log(es1 + dark)
-                sl = (ls1 - ls0) / span
-            # One LED on a constant scene (the common case): the input takes two values, computed once.
-            one = nc == 1 and not ramp
-            L_off = L_on = k1_off = k1_on = 0.0
-            if one:
-                L_off = math.log(es0 + dark)
-                L_on = math.log(es0 + cw[c0] + dark)
-                if (not math.isnan(x_t) and L_on - L_off < floor * min(th_on_px[i], th_off_px[i])
-                        and L_off <= x_v <= L_on and L_off <= x_r <= L_on and (x_L == L_off or x_L == L_on)):
-                    continue  # this interval cannot fire: the state stays as it is
-                k1_off = k1_of(L_off, params)
-                k1_on = k1_of(L_on, params)
-            te, cn = _next_edge(c0, nc, cled, cursor, eptr, et, t1)
-            if one:
-                L = L_on if level[0] else L_off
-                k1 = k1_on if level[0] else k1_off
-                s = 0.0
-            else:
-                L, s, k1 = _segment(ramp, es0, ls0, sl, t0, t0, te, e_led, params)
-            if math.isnan(x_t):
-                x_t = t0; x_v = L; x_r = L; x_L = L; x_k1 = k1
-                x_last = -1e300
-                x_on, x_off = _draw_thresholds(i, x_n, th_on_px, th_off_px, params, key)
-            elif ramp and nc == 0 and x_t < t0 and x_L != ls0:
-                # The scene moved inside the pixel's visit band while it was not visited: no crossing could
-                # happen (the band is narrower than any threshold), the photoreceptor followed the input and
-                # the reference only leaked towards it.
-                v_new = ls0
-                x_r = v_new + (x_r - v_new) * _exp_neg_small(k2 * (t0 - x_t))
-                x_v = v_new
-                x_t = t0; x_L = L; x_k1 = k1
-            elif ramp or L != x_L or k1 != x_k1:
-                if x_t < t0:
-                    x_v, x_r = advance_state(x_v, x_r, x_L, 0.0, x_k1, k2, t0 - x_t)
-                x_t = t0; x_L = L; x_k1 = k1
-            overflow = False
-            while True:
-                # Crossings of the current segment before te.
-                while True:
-                    if reset_mode and x_t < x_last + refr:
-                        t_rel = x_last + refr  # end of the reset: the reference restarts at V
-                        if t_rel >= te:
-                            break
-                        du = t_rel - x_t
-                        x_v = v_at(x_v, x_L, s, x_k1, du)
-                        x_t = t_rel; x_r = x_v; x_L += s * du
-                    if s == 0.0:
-                        u, pol = first_crossing(x_v, x_r, x_L, x_k1, k2, x_on, x_off)
-                    else:
-                        u, pol = first_crossing_ramp(x_v, x_r, x_L, s, x_k1, k2, x_on, x_off, te - x_t)
-                    if u < 0.0 or x_t + u >= te:
-                        break
-                    tc = x_t + u
-                    vc = v_at(x_v, x_L, s, x_k1, u)
-                    n = x_n
-                    x_n = n + 1
-                    if tc - x_last >= refr:
-                        if n_out >= cap:
-                            overflow = True
-                            break
-                        stamp = tc + lat
-                        if jit > 0.0:
-                            stamp += jit * normal_pair(key, np.uint64(2 * i + 1), np.uint64(n))[0]
-                        if stamp < tc:
-                            stamp = tc
-                        out_t[n_out] = np.int64(math.floor(stamp))
-                        out_pix[n_out] = i
-                        out_p[n_out] = pol
-                        out_src[n_out] = src
-                        n_out += 1
-                        x_last = tc
-                    x_t = tc
-                    x_v = vc
-                    x_r = vc
-                    x_L += s * u
-                    x_on, x_off = _draw_thresholds(i, n + 1, th_on_px, th_off_px, params, key)
-                if overflow or cn < 0:
-                    break
-                # Apply the input change at te.
-                lev = elev[cursor[cn]]
-                cursor[cn] += 1
-                t_change = te
-                te, cn_next = _next_edge(c0, nc, cled, cursor, eptr, et, t1)
-                changed = lev != level[cn]
-                if changed:
-                    level[cn] = lev
-                    e_led = 0.0
-                    for c in range(nc):
-                        if level[c]:
-                            e_led += cw[c0 + c]
-                if changed or ramp:
-                    x_v, x_r = advance_state(x_v, x_r, x_L, s, x_k1, k2, t_change - x_t)
-                    if one:
-                        L = L_on if lev else L_off
-                        k1 = k1_on if lev else k1_off
-                    else:
-                        L, s, k1 = _segment(ramp, es0, ls0, sl, t0, t_change, te, e_led, params)
-                    x_t = t_change; x_L = L; x_k1 = k1
-                cn = cn_next
-            if overflow:
-                return n_start, k
-            if ramp:
-                # The scene is known up to t1 only: end the ramp there, the input stays at its t1 value.
-                x_v, x_r = advance_state(x_v, x_r, x_L, s, x_k1, k2, t1 - x_t)
-                x_t = t1
-                x_L = ls1 if e_led == 0.0 else math.log(es1 + e_led + dark)
-                x_k1 = k1_of(x_L, params)
-            visited = True
-            if band_skip and nc == 0 and jk < n_int - 1:
-                blo, bhi = visit_band(x_v, x_r, x_L, th_on_px[i], th_off_px[i], params)
-                if reset_mode and x_t < x_last + refr:
-                    pending = True
-                else:
-                    pending = first_crossing(x_v, x_r, x_L, x_k1, k2, x_on, x_off)[0] >= 0.0
-        if not visited:
-            settled[k] = not pending0[k]
-            continue
-        st_t[i] = x_t; st_v[i] = x_v; st_r[i] = x_r; st_L[i] = x_L; st_k1[i] = x_k1
-        st_last[i] = x_last; st_n[i] = x_n; st_thon[i] = x_on; st_thoff[i] = x_off
-        if nc == 0:
-            st_blo[i], st_bhi[i] = visit_band(x_v, x_r, x_L, th_on_px[i], th_off_px[i], params)
-        else:
-            st_blo[i] = math.inf
-            st_bhi[i] = -math.inf
-        if reset_mode and x_t < x_last + refr:
-            settled[k] = False
-        else:
-            u, pol = first_crossing(x_v, x_r, x_L, x_k1, k2, x_on, x_off)
-            settled[k] = u < 0.0
-    return n_out, pix.shape[0]
+    for k in range(start, end):
+        n_new = _pixel(k, px, knots, leds, model, cst, out, n_out, cursor, level)
+        if n_new < 0:
+            return n_out, k
+        n_out = n_new
+    return n_out, end
+
+
+@njit(parallel=True)
+def pixel_window_chunks(bounds, px, knots, leds, model, out):
+    """:func:`pixel_window_kernel` over fixed chunks of the pixel list, the chunks in parallel.
+
+    Pixels are independent (their own state and counter-based draws), so the events do not depend on the
+    number of threads; chunk ``c`` (listed pixels ``bounds[c]:bounds[c + 1]``) writes its events to the
+    slice ``[c * cap, (c + 1) * cap)`` of ``out``, ``cap = len(out.t) // (len(bounds) - 1)``.
+
+    Returns:
+        ``(n_out, next)``: (C,) int64 each chunk's event count and the first of its pixels left unprocessed
+        (``bounds[c + 1]`` when done; less when its slice filled, as in :func:`pixel_window_kernel`).
+    """
+    n_chunks = bounds.shape[0] - 1
+    cap = out.t.shape[0] // n_chunks
+    n_out = np.zeros(n_chunks, np.int64)
+    nxt = np.zeros(n_chunks, np.int64)
+    for c in numba.prange(n_chunks):
+        o = c * cap
+        part = EventBuffers(out.t[o:o + cap], out.pix[o:o + cap], out.p[o:o + cap], out.src[o:o + cap])
+        n, nx = pixel_window_kernel(px, knots, leds, model, bounds[c], bounds[c + 1], part, 0)
+        n_out[c] = n
+        nxt[c] = nx
+    return n_out, nxt
 
 
 @njit
-def select_scene_pixels(e0, e1, st_blo, st_bhi, is_led, out):
+def select_scene_pixels(e0, e1, state, is_led, out):
     """Pixels a new scene interval must visit: never touched, or their scene leaves their visit band.
 
     Args:
         e0, e1: (H*W,) scene illuminance at the interval ends (lux).
-        st_blo, st_bhi: (H*W,) visit bands (lux), see :func:`visit_band` (empty for untouched pixels).
+        state: (N_STATE, H*W) per-pixel state (:class:`PixelModel`); its visit bands (rows ``S_LO``, ``S_HI``,
+            lux, see :func:`visit_band`) are read (empty for untouched pixels).
         is_led: (H*W,) bool, pixels already listed (LEDs, pending crossings): not repeated.
         out: (H*W,) int64 output buffer.
 
@@ -612,11 +822,13 @@ def select_scene_pixels(e0, e1, st_blo, st_bhi, is_led, out):
         Number of pixel indices written to ``out`` (increasing).
     """
     n = 0
+    lo_row = state[S_LO]
+    hi_row = state[S_HI]
     for i in range(e0.shape[0]):
         if is_led[i]:
             continue
-        lo = st_blo[i]
-        hi = st_bhi[i]
+        lo = lo_row[i]
+        hi = hi_row[i]
         # Untouched pixels have the empty band (inf, -inf), so they are always listed.
         if e1[i] < lo or e1[i] > hi or e0[i] < lo or e0[i] > hi:
             out[n] = i
@@ -625,154 +837,19 @@ def select_scene_pixels(e0, e1, st_blo, st_bhi, is_led, out):
 
 
 @njit
-def init_steady_state(e_scene, skip, st_t, st_v, st_r, st_L, st_k1, st_thon, st_thoff, st_blo, st_bhi,
-                      th_on_px, th_off_px, params, key, t0):
-    """Put every untouched pixel (``st_t`` NaN, not ``skip``) in steady state at its scene illuminance."""
+def init_steady_state(model, e_scene, skip, t0):
+    """Put every untouched pixel (``S_T`` NaN, not ``skip``) in steady state at its scene illuminance ``e_scene``."""
+    state = model.state
+    params = model.params
     dark = params[P_E_DARK]
     for i in range(e_scene.shape[0]):
-        if skip[i] or not math.isnan(st_t[i]):
+        if skip[i] or not math.isnan(state[S_T, i]):
             continue
         L = math.log(e_scene[i] + dark)
-        st_t[i] = t0; st_v[i] = L; st_r[i] = L; st_L[i] = L
-        st_k1[i] = k1_of(L, params)
-        st_thon[i], st_thoff[i] = _draw_thresholds(i, 0, th_on_px, th_off_px, params, key)
-        st_blo[i], st_bhi[i] = visit_band(L, L, L, th_on_px[i], th_off_px[i], params)
-
-
-@njit
-def emit_sorted(t, pix, p, src, t1, width, ev_out, src_out, pend_t, pend_pix, pend_p, pend_src):
-    """Sort events by (t, pix, p), stably, and split them at ``t1``: earlier ones as records, later ones pending.
-
-    A counting sort on t (int64 us) scatters every event straight to its place (records before ``t1``,
-    the pending arrays after); then one insertion-sort pass orders each stamp's events by (pix, p), which
-    costs one comparison per event when the input is already in pixel order (the pixel kernel's output is).
-
-    Args:
-        t, pix, p, src: (N,) int64 stamps, int64 flat pixels, uint8 polarities, int32 sources.
-        t1: window end (us); width: sensor width (pixels).
-        ev_out: (N,) EVENT_DTYPE records; src_out: (N,) int32.
-        pend_t, pend_pix, pend_p, pend_src: (N,) outputs for the events stamped at or after ``t1`` (may be
-            shorter when none is).
-
-    Returns:
-        Number of events written to ``ev_out`` (the other ``N - n`` are in the pending arrays).
-    """
-    n = t.shape[0]
-    if n == 0:
-        return 0
-    tmin = t[0]
-    tmax = t[0]
-    for i in range(n):
-        if t[i] < tmin:
-            tmin = t[i]
-        if t[i] > tmax:
-            tmax = t[i]
-    nb = tmax - tmin + 1
-    pos = np.zeros(nb + 1, dtype=np.int64)
-    for i in range(n):
-        pos[t[i] - tmin + 1] += 1
-    for b in range(nb):
-        pos[b + 1] += pos[b]
-    b1 = min(max(t1 - tmin, 0), nb)
-    cut = pos[b1]
-    w32 = np.uint32(width)
-    fill = pos[:-1].copy()
-    for i in range(n):
-        b = t[i] - tmin
-        q = fill[b]
-        fill[b] = q + 1
-        if q < cut:
-            y = np.uint32(pix[i]) // w32  # a 32-bit division: pixel indices are below 2**32
-            ev_out[q]["t"] = t[i]
-            ev_out[q]["x"] = np.uint32(pix[i]) - y * w32
-            ev_out[q]["y"] = y
-            ev_out[q]["p"] = p[i]
-            src_out[q] = src[i]
-        else:
-            q -= cut
-            pend_t[q] = t[i]
-            pend_pix[q] = pix[i]
-            pend_p[q] = p[i]
-            pend_src[q] = src[i]
-    _sort_runs_records(ev_out, src_out, cut, width)
-    _sort_runs_arrays(pend_t, pend_pix, pend_p, pend_src, t.shape[0] - cut)
-    return cut
-
-
-@njit
-def _sort_runs_records(ev, src, n, width):
-    """Stable insertion sort of the time-sorted records ``ev[:n]`` by (pixel, polarity) within each stamp."""
-    for a in range(1, n):
-        ta = ev[a]["t"]
-        kc = (np.int64(ev[a]["y"]) * width + ev[a]["x"]) * 2 + ev[a]["p"]
-        q = a - 1
-        if ev[q]["t"] != ta or (np.int64(ev[q]["y"]) * width + ev[q]["x"]) * 2 + ev[q]["p"] <= kc:
-            continue
-        x = ev[a]["x"]
-        y = ev[a]["y"]
-        pp = ev[a]["p"]
-        s = src[a]
-        while q >= 0 and ev[q]["t"] == ta and (np.int64(ev[q]["y"]) * width + ev[q]["x"]) * 2 + ev[q]["p"] > kc:
-            ev[q + 1]["x"] = ev[q]["x"]
-            ev[q + 1]["y"] = ev[q]["y"]
-            ev[q + 1]["p"] = ev[q]["p"]
-            src[q + 1] = src[q]
-            q -= 1
-        ev[q + 1]["x"] = x
-        ev[q + 1]["y"] = y
-        ev[q + 1]["p"] = pp
-        src[q + 1] = s
-
-
-@njit
-def _sort_runs_arrays(t, pix, p, src, n):
-    """Stable insertion sort of the time-sorted ``[:n]`` of the pending arrays by (pixel, polarity) within
-    each stamp."""
-    for a in range(1, n):
-        ta = t[a]
-        kc = pix[a] * 2 + p[a]
-        q = a - 1
-        if t[q] != ta or pix[q] * 2 + p[q] <= kc:
-            continue
-        xp = pix[a]
-        pp = p[a]
-        s = src[a]
-        while q >= 0 and t[q] == ta and pix[q] * 2 + p[q] > kc:
-            pix[q + 1] = pix[q]
-            p[q + 1] = p[q]
-            src[q + 1] = src[q]
-            q -= 1
-        pix[q + 1] = xp
-        p[q + 1] = pp
-        src[q + 1] = s
-
-
-@njit(parallel=True)
-def pixel_window_chunks(
-    bounds, pix, knot_e, krow, knot_t, use, pat, cptr, cled, cw, eptr, et, elev, led_level0, led_source,
-    st_t, st_v, st_r, st_L, st_k1, st_last, st_n, st_thon, st_thoff, st_blo, st_bhi,
-    th_on_px, th_off_px, params, key, band_skip, pending0,
-    out_t, out_pix, out_p, out_src, cap_per, settled, n_out_c, next_c,
-):
-    """:func:`pixel_window_kernel` over fixed chunks of the pixel list, the chunks in parallel.
-
-    Pixels are independent (their own state and counter-based draws), so the events do not depend on the
-    number of threads; chunk ``c`` (pixels ``bounds[c]:bounds[c + 1]``) writes its events to the buffer
-    slice ``[c * cap_per, (c + 1) * cap_per)``.
-
-    Returns nothing; ``n_out_c[c]`` holds each chunk's event count and ``next_c[c]`` the first of its
-    pixels left unprocessed (``bounds[c + 1]`` when done; less when its slice filled, as in
-    :func:`pixel_window_kernel`).
-    """
-    for c in numba.prange(bounds.shape[0] - 1):
-        a = bounds[c]
-        b = bounds[c + 1]
-        o = c * cap_per
-        n, nx = pixel_window_kernel(
-            pix[a:b], knot_e, krow[a:b], knot_t, use, pat[a:b], cptr[a:b + 1], cled, cw, eptr, et, elev,
-            led_level0, led_source, st_t, st_v, st_r, st_L, st_k1, st_last, st_n, st_thon, st_thoff, st_blo,
-            st_bhi, th_on_px, th_off_px, params, key, 0, band_skip, pending0[a:b],
-            out_t[o:o + cap_per], out_pix[o:o + cap_per], out_p[o:o + cap_per], out_src[o:o + cap_per], 0,
-            settled[a:b])
-        n_out_c[c] = n
-        next_c[c] = a + nx
+        state[S_T, i] = t0
+        state[S_V, i] = L
+        state[S_R, i] = L
+        state[S_L, i] = L
+        state[S_K1, i] = k1_of(L, params)
+        state[S_ON, i], state[S_OFF, i] = _draw_thresholds(i, 0, model)
+        state[S_LO, i], state[S_HI, i] = visit_band(L, L, L, state[S_ON_PX, i], state[S_OFF_PX, i], params)

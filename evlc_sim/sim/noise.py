@@ -43,7 +43,7 @@ import numpy as np
 
 from ..events import EVENT_DTYPE, SOURCE_HOT_PIXEL, SOURCE_NOISE
 from ..kernels import noise as kn
-from ..kernels.pixel import emit_sorted
+from ..kernels.emit import EventBuffers, emit_sorted, empty_event_buffers
 from ..kernels.rng import derive_key
 
 
@@ -133,7 +133,7 @@ def background_rates_hz(e_lux: np.ndarray, params: np.ndarray) -> tuple[np.ndarr
 
 
 #: The pending outputs of :func:`emit_sorted`, unused here (every noise event lies before the interval end).
-_NO_PENDING = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.uint8), np.zeros(0, np.int32))
+_NO_PENDING = empty_event_buffers()
 
 
 @dataclass
@@ -256,7 +256,7 @@ class NoiseModel:
         # Sorted by (t, pixel, p), stably: the order of (t, y, x, p).
         ev = np.empty(n, EVENT_DTYPE)
         src_out = np.empty(n, np.int32)
-        emit_sorted(out_t[:n], out_pix[:n], out_p[:n], src, t1_us, self.width, ev, src_out, *_NO_PENDING)
+        emit_sorted(EventBuffers(out_t[:n], out_pix[:n], out_p[:n], src), t1_us, self.width, ev, src_out, _NO_PENDING)
         return ev, src_out
 
     def ground_truth(self) -> dict:

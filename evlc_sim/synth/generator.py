@@ -253,12 +253,15 @@ class SequenceGenerator:
         """The pixels' events of ``[a, b)``: LED edges over the scene (sample interval ``j`` of the open pair,
         or the constant scene)."""
         w0 = time.perf_counter()
-        scene_lux = None if j is not None else self.schedule.scene_lux  # (None: the sensor's open pair)
+        scene_lux = None if j is not None else self.schedule.scene_lux  # (None: the open pair's pass)
         pix, cptr, cled, cw = self._pair[j] if j is not None else self.geometry.pixels(a, scene_lux)
         w1 = time.perf_counter()
         eptr, et, elev, level0 = self.leds.edges(a, b)
         inp = LedInput(pix, cptr, cled, cw, eptr, et, elev, level0, self.leds.led_ids)
-        ev, src = self.sensor.process(inp, scene_lux, a, b, None)
+        if j is not None:
+            ev, src = self._scene_pass.process(inp, a, b)
+        else:
+            ev, src = self.sensor.process(inp, scene_lux, a, b, None)
         w2 = time.perf_counter()
         self.timing["led_geometry_s"] += w1 - w0
         self.timing["sensor_s"] += w2 - w1
@@ -290,7 +293,8 @@ class SequenceGenerator:
         led_pix = (np.unique(np.concatenate([g[0] for g in self._pair]))
                    if self._pair else np.zeros(0, np.int64))
         w1 = time.perf_counter()
-        self.sensor.begin_scene_pair(pair.t_us, pair.pix, pair.lux, led_pix, sp.view0, pair.use, pair.pat)
+        self._scene_pass = self.sensor.begin_scene_pair(pair.t_us, pair.pix, pair.lux, led_pix, sp.view0, pair.use,
+                                                        pair.pat)
         self.timing["led_geometry_s"] += w1 - w0
         self.timing["sensor_s"] += time.perf_counter() - w1
 

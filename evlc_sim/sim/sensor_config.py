@@ -1,0 +1,183 @@
+"""IMX636 event-sensor configuration: the bias offsets and their mapping to the pixel model's parameters.
+
+The mapping from the IMX636 bias offsets to model parameters is not public; :class:`BiasMapping` is one
+documented, parameterised guess that a sim-to-real fit can replace:
+
+* contrast thresholds (log units): ``theta = theta_at_zero * exp(bias / code_scale)`` separately for
+  ``bias_diff_on`` and ``bias_diff_off`` (a larger offset is a less sensitive pixel);
+* high-pass filter cut-off: ``f_hpf = hpf_hz_at_zero * exp(bias_hpf / hpf_code_scale)``, applied as a leak
+  of the detector's reference towards the photoreceptor with ``tau_hpf = 1 / (2 pi f_hpf)``. The defaults
+  (0.1 Hz, 15 codes) give 0.74 / 5.5 / 300 Hz for the High / Medium / Low presets (bias_hpf 30 / 60 / 120),
+  chosen so that, as the paper describes its presets, Low fires on LED edges (rise times of tens of us)
+  but hardly on scene edges (transitions of milliseconds at walking speed: about 1/100 of Medium's rate on
+  the moving objects scene), while Medium and High fire on both;
+* refractory period: ``refractory_us_at_zero * exp(-bias_refr / refr_code_scale)``;
+* fastest photoreceptor time constant (bias_fo): ``tau_min_us_at_zero * exp(-bias_fo / fo_code_scale)``.
+
+The photoreceptor time constant depends on the pixel's current scene-referred illuminance ``E`` (lux for
+a white Lambertian surface): ``tau = tau_at_ref_us * (E_ref / (E + E_dark)) ** tau_exponent`` clipped to
+``[tau_min, tau_max]``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from ..calibration import EVENT_HEIGHT, EVENT_WIDTH
+from ..errors import EvlcError
+from ..kernels import pixel as kp
+
+
+@dataclass(frozen=True)
+class Biases:
+    """IMX636 bias offsets from the factory default (Metavision ``.bias`` values)."""
+
+    bias_diff_on: int = 0
+    bias_diff_off: int = 0
+    bias_hpf: int = 0
+    bias_fo: int = 0
+    bias_refr: int = 0
+
+    def __post_init__(self) -> None:
+        for name, lo, hi in (
+            ("bias_diff_on", -150, 200), ("bias_diff_off", -150, 200), ("bias_hpf", 0, 255),
+            ("bias_fo", -150, 200), ("bias_refr", -50, 255),
+        ):
+            v = getattr(self, name)
+            if not lo <= v <= hi:
+                raise ValueError(f"{name} = {v} is outside the IMX636's allowed range {lo}..{hi}")
+
+
+@dataclass(frozen=True)
+class BiasMapping:
+    """Parameters of the bias-to-model mapping (see the module docstring)."""
+
+    theta_on_at_zero_log: float = 0.13
+    theta_off_at_zero_log: float = 0.13
+    diff_code_scale: float = 90.0
+    hpf_hz_at_zero: float = 0.1
+    hpf_code_scale: float = 15.0
+    refractory_us_at_zero: float = 40.0
+    refr_code_scale: float = 80.0
+    tau_min_us_at_zero: float = 3.0
+    fo_code_scale: float = 60.0
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """The event sensor.
+
+    Attributes:
+        width, height: resolution in pixels.
+        biases: bias offsets (the sensitivity presets set diff_on, diff_off and hpf).
+        mapping: bias-to-model mapping.
+        threshold_mismatch_frac: per-pixel fixed-pattern spread of thresholds (fraction, 1 sigma).
+        threshold_noise_frac: per-crossing temporal threshold noise (fraction, 1 sigma).
+        tau_at_ref_us: photoreceptor time constant at ``e_ref_lux``.
+        e_ref_lux: reference illuminance of ``tau_at_ref_us``.
+        tau_exponent: how fast the time constant falls with illuminance (1 = tau proportional to 1/E).
+        tau_max_us: slowest photoreceptor time constant.
+        e_dark_lux: dark-current equivalent illuminance added to every pixel.
+        latency_us: fixed pixel and readout latency added to every timestamp.
+        latency_jitter_us: timestamp jitter (1 sigma).
+        refractory_mode: "reset" (the detector restarts from the photoreceptor level when the period
+            ends, as in the real pixel) or "esim" (crossings inside the period move the reference).
+        scene_change_min_rel: smallest relative change of a pixel's scene illuminance that makes a new
+            scene sample visit it (rendered scenes; 1e-3 is about 0.001 in log units).
+        scene_band_frac: a pixel without LEDs is left alone while its scene stays inside a band of this
+            fraction of its smallest possible threshold around its state (no crossing can happen there;
+            when it is visited again its photoreceptor is taken to have followed the input). 0 visits a
+            pixel on every change above ``scene_change_min_rel`` (slowest, exact); 0.9 (the default)
+            visits mostly the pixels near an edge.
+    """
+
+    width: int = EVENT_WIDTH
+    height: int = EVENT_HEIGHT
+    biases: Biases = field(default_factory=Biases)
+    mapping: BiasMapping = field(default_factory=BiasMapping)
+    threshold_mismatch_frac: float = 0.03
+    threshold_noise_frac: float = 0.02
+    tau_at_ref_us: float = 40.0
+    e_ref_lux: float = 1000.0
+    tau_exponent: float = 0.5
+    tau_max_us: float = 20000.0
+    e_dark_lux: float = 0.05
+    latency_us: float = 50.0
+    latency_jitter_us: float = 1.0
+    refractory_mode: Literal["reset", "esim"] = "reset"
+    scene_change_min_rel: float = 1e-3
+    scene_band_frac: float = 0.9
+
+    @property
+    def theta_on_log(self) -> float:
+        """Nominal ON threshold in log units."""
+        m = self.mapping
+        return m.theta_on_at_zero_log * math.exp(self.biases.bias_diff_on / m.diff_code_scale)
+
+    @property
+    def theta_off_log(self) -> float:
+        """Nominal OFF threshold in log units."""
+        m = self.mapping
+        return m.theta_off_at_zero_log * math.exp(self.biases.bias_diff_off / m.diff_code_scale)
+
+    @property
+    def hpf_hz(self) -> float:
+        """High-pass cut-off in Hz."""
+        m = self.mapping
+        return m.hpf_hz_at_zero * math.exp(self.biases.bias_hpf / m.hpf_code_scale)
+
+    @property
+    def refractory_us(self) -> float:
+        """Refractory period in microseconds."""
+        m = self.mapping
+        return m.refractory_us_at_zero * math.exp(-self.biases.bias_refr / m.refr_code_scale)
+
+    @property
+    def tau_min_us(self) -> float:
+        """Fastest photoreceptor time constant in microseconds."""
+        m = self.mapping
+        return m.tau_min_us_at_zero * math.exp(-self.biases.bias_fo / m.fo_code_scale)
+
+    def params(self) -> np.ndarray:
+        """The kernel's parameter vector (:mod:`evlc_sim.kernels.pixel` indices)."""
+        p = np.zeros(kp.N_PARAMS)
+        p[kp.P_E_DARK] = self.e_dark_lux
+        p[kp.P_TAU_REF] = self.tau_at_ref_us
+        p[kp.P_E_REF] = self.e_ref_lux
+        p[kp.P_TAU_EXP] = self.tau_exponent
+        p[kp.P_TAU_MIN] = self.tau_min_us
+        p[kp.P_TAU_MAX] = self.tau_max_us
+        p[kp.P_K2] = 2 * math.pi * self.hpf_hz * 1e-6 if self.hpf_hz > 0 else 0.0
+        p[kp.P_REFRACTORY] = self.refractory_us
+        p[kp.P_SIGMA_THETA] = self.threshold_noise_frac
+        p[kp.P_LATENCY] = self.latency_us
+        p[kp.P_LATENCY_JITTER] = self.latency_jitter_us
+        p[kp.P_MIN_THETA_FRAC] = max(0.2, 1.0 - 6.0 * self.threshold_noise_frac)
+        p[kp.P_REFR_MODE] = kp.REFR_RESET if self.refractory_mode == "reset" else kp.REFR_ESIM
+        p[kp.P_BAND_FRAC] = self.scene_band_frac
+        p[kp.P_REL_EPS] = self.scene_change_min_rel
+        p[kp.P_LN_E_REF] = math.log(self.e_ref_lux)
+        return p
+
+    def summary(self) -> dict[str, float]:
+        """Derived model parameters, for reports and ``sequence.yaml``."""
+        return {
+            "theta_on_log": self.theta_on_log, "theta_off_log": self.theta_off_log, "hpf_hz": self.hpf_hz,
+            "refractory_us": self.refractory_us, "tau_min_us": self.tau_min_us,
+        }
+
+
+def check_sensor_config(cfg: SensorConfig) -> None:
+    """Raise EvlcError for physically meaningless settings."""
+    if cfg.width <= 0 or cfg.height <= 0:
+        raise EvlcError(f"sensor resolution must be positive, got {cfg.width}x{cfg.height}")
+    if cfg.latency_us < 0 or cfg.latency_jitter_us < 0:
+        raise EvlcError("sensor.latency_us and sensor.latency_jitter_us must be >= 0")
+    if not 0.0 <= cfg.scene_band_frac < 1.0:
+        raise EvlcError(f"sensor.scene_band_frac must be in [0, 1), got {cfg.scene_band_frac}")
+    if cfg.scene_change_min_rel < 0:
+        raise EvlcError(f"sensor.scene_change_min_rel must be >= 0, got {cfg.scene_change_min_rel}")
