@@ -90,10 +90,10 @@ def run_sampler(scene, calib: CameraCalibration, motion: ScrewMotion, cfg: Scene
         b, _ = sampler.advance()
         if sampler.pair_index != seen:  # a keyframe interval starts: its pixel-major scene pass
             pair = sampler.pair
-            sensor.begin_scene_pair(pair.t_us, pair.pix, pair.lux, np.zeros(0, np.int64), sampler.view0, pair.use,
-                                    pair.pat)
+            scene_pass = sensor.begin_scene_pair(pair.t_us, pair.pix, pair.lux, np.zeros(0, np.int64), sampler.view0,
+                                                 pair.use, pair.pat)
             seen = sampler.pair_index
-        out.append(sensor.process(inp, None, a, b)[0])
+        out.append(scene_pass.process(inp, a, b)[0])
     out.append(sensor.flush()[0])
     wall = time.perf_counter() - w0
     r.close()

@@ -238,7 +238,7 @@ def noise_bins_reference(key, b0, nb, bin_us, gcdf, gx0, gy0, gw, gh, gbound, go
 
 
 def emit_sorted_reference(t, pix, p, src, t1, width):
-    """Python version of ``kernels.pixel.emit_sorted``: a stable sort by (t, pix, p), split at ``t1``.
+    """Python version of ``kernels.emit.emit_sorted``: a stable sort by (t, pix, p), split at ``t1``.
 
     Returns:
         ``(records, pending)``: lists of (t, x, y, p, src) before ``t1`` and (t, pix, p, src) from ``t1`` on.

@@ -107,7 +107,7 @@ def test_event_timing_against_brute_force_reference():
 
 
 def test_pixel_major_pair_pass_gives_the_events_of_sample_by_sample_processing(objects):
-    """begin_scene_pair + scene-less process() = process() with the full image of every sample.
+    """begin_scene_pair + its pass's process() = process() with the full image of every sample.
 
     The same samples (a sampler that also makes full images), two sensors with the same seed: one visits
     every out-of-band pixel at every sample interval (the full-frame comparison), the other makes each
@@ -132,10 +132,10 @@ def test_pixel_major_pair_pass_gives_the_events_of_sample_by_sample_processing(o
         b, lux_b = s.advance()
         if s.pair_index != seen:
             p = s.pair
-            paired.begin_scene_pair(p.t_us, p.pix, p.lux, np.zeros(0, np.int64), s.view0, p.use, p.pat)
+            scene_pass = paired.begin_scene_pair(p.t_us, p.pix, p.lux, np.zeros(0, np.int64), s.view0, p.use, p.pat)
             seen = s.pair_index
         out_full.append(full.process(inp, lux_a, a, b, lux_b)[0])
-        out_pair.append(paired.process(inp, None, a, b)[0])
+        out_pair.append(scene_pass.process(inp, a, b)[0])
     ev_full, ev_pair = np.concatenate(out_full), np.concatenate(out_pair)
     assert len(ev_full) > 500  # the camera moves through a textured scene: plenty of scene events
     assert np.array_equal(ev_full, ev_pair)

@@ -184,13 +184,13 @@ def test_visit_bands_change_little_against_exact_visits():
 
 
 def _pair_events(cfg, t_us, pix, lux, use=None, pat=None, windows=1, seed=5):
-    """Events of one keyframe interval through begin_scene_pair + scene-less process() calls."""
+    """Events of one keyframe interval through begin_scene_pair and its pass's process() calls."""
     model = SensorModel(cfg, np.random.default_rng(seed))
     n = cfg.width * cfg.height
     view0 = np.full(n, 100.0)
     view0[pix] = lux[:, 0]
-    model.begin_scene_pair(t_us, pix, lux, np.zeros(0, np.int64), view0, use, pat)
-    out = [model.process(no_leds(), None, float(a), float(b))[0] for a, b in zip(t_us[:-1], t_us[1:])]
+    scene_pass = model.begin_scene_pair(t_us, pix, lux, np.zeros(0, np.int64), view0, use, pat)
+    out = [scene_pass.process(no_leds(), float(a), float(b))[0] for a, b in zip(t_us[:-1], t_us[1:])]
     out.append(model.flush()[0])
     return np.concatenate(out)
 
@@ -220,7 +220,9 @@ def test_pair_patterns_ramp_between_a_pixels_own_knots(seed, k2_hz):
     assert np.array_equal(_pair_events(cfg, t_us, pix, lux, use, 0 * pat), _pair_events(cfg, t_us, pix, lux))
 
 
-def test_scene_less_process_needs_an_open_pair_and_its_sample_intervals():
+def test_keyframe_intervals_go_through_their_open_pass_only():
+    """A scene-less process() call, a pass's non-sample interval, a full image inside the open pass and a
+    closed pass's call are user errors; full images after the pass's end are fine."""
     from evlc_sim.errors import EvlcError
 
     cfg = ramp_cfg(width=8, height=2)
@@ -229,9 +231,23 @@ def test_scene_less_process_needs_an_open_pair_and_its_sample_intervals():
         model.process(no_leds(), None, 0.0, 100.0)
     t_us = np.array([0, 400, 900], np.int64)
     pix = np.array([3], np.int64)
-    model.begin_scene_pair(t_us, pix, np.array([[100.0, 150.0, 90.0]]), np.zeros(0, np.int64), np.full(16, 100.0))
+    lux = np.array([[100.0, 150.0, 90.0]])
+    scene = np.full(16, 100.0)
+    first = model.begin_scene_pair(t_us, pix, lux, np.zeros(0, np.int64), scene)
     with pytest.raises(EvlcError, match="not a sample interval"):
-        model.process(no_leds(), None, 0.0, 900.0)
+        first.process(no_leds(), 0.0, 900.0)
+    with pytest.raises(EvlcError, match="inside the open keyframe interval"):
+        model.process(no_leds(), scene, 400.0, 900.0)
+    first.process(no_leds(), 0.0, 400.0)
+    first.process(no_leds(), 400.0, 900.0)
+    second = model.begin_scene_pair(t_us + 900, pix, lux, np.zeros(0, np.int64), scene)
+    with pytest.raises(EvlcError, match="closed"):
+        first.process(no_leds(), 900.0, 1300.0)
+    second.process(no_leds(), 900.0, 1300.0)
+    second.process(no_leds(), 1300.0, 1800.0)
+    model.process(no_leds(), scene, 1800.0, 2000.0)
+    with pytest.raises(EvlcError, match="closed"):
+        second.process(no_leds(), 1300.0, 1800.0)
 
 
 def test_pending_pixels_left_out_of_the_next_pair_keep_their_events():
@@ -258,12 +274,13 @@ def test_pending_pixels_left_out_of_the_next_pair_keep_their_events():
     paired = SensorModel(cfg, np.random.default_rng(2))
     out_full, out_pair = [], []
     for t_us, pix, lux in ((t1, np.array([0, 5], np.int64), lux1), (t2, np.array([3], np.int64), lux2)):
-        paired.begin_scene_pair(t_us, pix, lux, np.zeros(0, np.int64), frame(t_us[0]))
+        scene_pass = paired.begin_scene_pair(t_us, pix, lux, np.zeros(0, np.int64), frame(t_us[0]))
         if t_us[0] == 1000:
-            assert paired._pass_live is not None  # pixel 0 or 5 with a crossing pending across the pairs
+            # pixel 0 or 5 with a crossing pending across the pairs, taken by the second pass on its own
+            assert np.isin([0, 5], scene_pass.carried).any() and not np.isin(scene_pass.carried, pix).any()
         for a, b in zip(t_us[:-1], t_us[1:]):
             out_full.append(full.process(no_leds(), frame(a), float(a), float(b), frame(b))[0])
-            out_pair.append(paired.process(no_leds(), None, float(a), float(b))[0])
+            out_pair.append(scene_pass.process(no_leds(), float(a), float(b))[0])
     out_full.append(full.flush()[0])
     out_pair.append(paired.flush()[0])
     ev_full, ev_pair = np.concatenate(out_full), np.concatenate(out_pair)

@@ -6,6 +6,7 @@ from hypothesis import given, settings, strategies as st
 
 from evlc_sim.events import is_time_sorted
 from evlc_sim import SequenceGenerator, resolve_config
+from evlc_sim.kernels.pixel import S_R
 from evlc_sim.sim.sensor import SensorConfig, SensorModel
 from reference import brute_force_pixel
 
@@ -64,7 +65,7 @@ def test_esim_reconstruction_invariant_and_sorted():
     # Sum of +-theta per event = reference; the reference stays within one threshold of the photoreceptor.
     L0 = math.log(300.0 + cfg.e_dark_lux)
     rec = L0 + cfg.theta_on_log * np.sum(ev["p"] == 1) - cfg.theta_off_log * np.sum(ev["p"] == 0)
-    assert abs(rec - model.st_r[0]) < 1e-9
+    assert abs(rec - model.pixels.model.state[S_R, 0]) < 1e-9
     assert abs(model.st_v[0] - rec) <= max(cfg.theta_on_log, cfg.theta_off_log)
     # After 5 ms of constant input the photoreceptor equals the log intensity.
     L_end = math.log(300.0 + cfg.e_dark_lux + (20_000.0 if levels[-1] else 0.0))
@@ -197,7 +198,7 @@ def test_full_model_windowing_is_invisible(windows, seed, e_scene):
 def test_emit_sorted_matches_reference(n, t_span, n_pix, seed):
     """Counting sort + in-bucket insertion sort = a stable sort by (t, pix, p), split at t1, records written."""
     from evlc_sim.events import EVENT_DTYPE
-    from evlc_sim.kernels.pixel import emit_sorted
+    from evlc_sim.kernels.emit import EventBuffers, emit_sorted
     from reference import emit_sorted_reference
 
     rng = np.random.default_rng(seed)
@@ -213,7 +214,7 @@ def test_emit_sorted_matches_reference(n, t_span, n_pix, seed):
     ev = np.empty(n, EVENT_DTYPE)
     src_out = np.empty(n, np.int32)
     pend = (np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.uint8), np.empty(n, np.int32))
-    cut = emit_sorted(t, pix, p, src, t1, width, ev, src_out, *pend)
+    cut = emit_sorted(EventBuffers(t, pix, p, src), t1, width, ev, src_out, EventBuffers(*pend))
     records, pending = emit_sorted_reference(t, pix, p, src, t1, width)
     got = [(int(e["t"]), int(e["x"]), int(e["y"]), int(e["p"]), int(s)) for e, s in zip(ev[:cut], src_out[:cut])]
     assert got == records
@@ -227,8 +228,8 @@ def test_small_output_buffers_give_the_same_events():
     for cap, chunk_cap, parallel in ((1 << 16, 4096, False), (4, 4096, False), (64, 4096, False),
                                      (1 << 16, 4096, True), (4, 1, True), (64, 1, True)):
         g = SequenceGenerator(resolve_config("static", "high", 1200, 0.03, 1, overrides=["scene.backend=analytic"]))
-        g.sensor._cap = cap
-        g.sensor._chunk_cap = chunk_cap
-        g.sensor._parallel_min_work = 0 if parallel else math.inf
+        g.sensor.pixels.buffers.capacity = cap
+        g.sensor.pixels.chunk_events = chunk_cap
+        g.sensor.pixels.parallel_min_work = 0 if parallel else math.inf
         outs.append(np.concatenate([g.step(g.t_us + 7000).events for _ in range(5)]).tobytes())
     assert len(outs[0]) > 0 and all(o == outs[0] for o in outs[1:])

@@ -88,12 +88,6 @@ S_ON_PX = 10  # fixed-pattern ON and OFF thresholds (log)
 S_OFF_PX = 11
 N_STATE = 12
 
-# What _interval did with a knot interval.
-_DONE = 0
-_SKIPPED = 1
-_FULL = 2
-
-
 class PixelModel(NamedTuple):
     """The per-pixel state and the model's constants: what every pixel kernel reads and updates.
 
@@ -170,18 +164,6 @@ class LedCsr(NamedTuple):
     elev: np.ndarray
     level0: np.ndarray
     source: np.ndarray
-
-
-class _Consts(NamedTuple):
-    """The parameters read at every crossing (see :func:`_consts`)."""
-
-    k2: float
-    refr: float
-    reset: bool
-    lat: float
-    jit: float
-    dark: float
-    floor: float
 
 
 @njit
@@ -408,16 +390,15 @@ def first_crossing_ramp(v0, r0, L0, s, k1, k2, th_on, th_off, U):
 
 
 @njit
-def _draw_thresholds(i, n, model):
+def _draw_thresholds(i, n, state, params, key):
     """ON and OFF thresholds of pixel ``i`` for its crossing number ``n`` (fixed pattern x temporal noise)."""
-    params = model.params
     sig = params[P_SIGMA_THETA]
     lo = params[P_MIN_THETA_FRAC]
-    th_on = model.state[S_ON_PX, i]
-    th_off = model.state[S_OFF_PX, i]
+    th_on = state[S_ON_PX, i]
+    th_off = state[S_OFF_PX, i]
     if sig == 0.0:
         return th_on, th_off
-    g_on, g_off = normal_pair(model.key, np.uint64(2 * i), np.uint64(n))
+    g_on, g_off = normal_pair(key, np.uint64(2 * i), np.uint64(n))
     return th_on * max(lo, 1.0 + sig * g_on), th_off * max(lo, 1.0 + sig * g_off)
 
 
@@ -476,277 +457,204 @@ def visit_band(v, r, L, th_on, th_off, params):
 
 
 @njit
-def _consts(params):
-    """The parameters the pixel loop reads at every crossing, once per kernel call."""
-    return _Consts(params[P_K2], params[P_REFRACTORY], params[P_REFR_MODE] == REFR_RESET, params[P_LATENCY],
-                   params[P_LATENCY_JITTER], params[P_E_DARK], params[P_MIN_THETA_FRAC])
+def _window_pixels(
+    pix, knot_e, krow, knot_t, use, pat, cptr, cled, cw, eptr, et, elev, led_level0, led_source,
+    state, st_n, params, key, start, end, band_skip, pending0,
+    out_t, out_pix, out_p, out_src, n_out, settled,
+):
+    """The body of :func:`pixel_window_kernel` on its tuples' fields (one flat loop: the compiled code of a
+    loop split into helpers that pass the pixel's state along was 1.5-2x slower).
 
-
-@njit
-def _load(model, i):
-    """Pixel ``i``'s working state ``(t, v, r, L, k1, last, n, on, off)`` (the ``S_*`` rows and its count)."""
-    s = model.state
-    return (s[S_T, i], s[S_V, i], s[S_R, i], s[S_L, i], s[S_K1, i], s[S_LAST, i], model.count[i], s[S_ON, i],
-            s[S_OFF, i])
-
-
-@njit
-def _store(model, i, x, lit):
-    """Write pixel ``i``'s working state back, with its visit band (none while an LED lights it)."""
-    t, v, r, L, k1, last, n, on, off = x
-    s = model.state
-    s[S_T, i] = t
-    s[S_V, i] = v
-    s[S_R, i] = r
-    s[S_L, i] = L
-    s[S_K1, i] = k1
-    s[S_LAST, i] = last
-    model.count[i] = n
-    s[S_ON, i] = on
-    s[S_OFF, i] = off
-    if lit:
-        s[S_LO, i] = math.inf
-        s[S_HI, i] = -math.inf
-    else:
-        s[S_LO, i], s[S_HI, i] = visit_band(v, r, L, s[S_ON_PX, i], s[S_OFF_PX, i], model.params)
-
-
-@njit
-def _next_u(x, cst):
-    """Time to the state's next crossing at its constant input: 0.0 while held in reset, -1.0 for none."""
-    t, v, r, L, k1, last, _, on, off = x
-    if cst.reset and t < last + cst.refr:
-        return 0.0
-    return first_crossing(v, r, L, k1, cst.k2, on, off)[0]
-
-
-@njit
-def _led_start(leds, k, cursor, level):
-    """Listed pixel ``k``'s LEDs at the call's start: their edge cursors and levels set, ``(c0, nc, source)``.
-
-    The source tag is the ID of the LED that adds the most illuminance (-1 for a pixel without LEDs).
+    ``state``, ``st_n``, ``params``, ``key`` are :class:`PixelModel`'s fields, the others those of
+    :class:`PixelList`, :class:`Knots`, :class:`LedCsr` and :class:`EventBuffers` (``led_level0``,
+    ``led_source`` = ``LedCsr.level0``, ``.source``; ``out_*`` = the buffers).
     """
-    c0 = leds.cptr[k]
-    nc = leds.cptr[k + 1] - c0
-    src = np.int32(-1)
-    wmax = 0.0
-    for c in range(nc):
-        j = leds.cled[c0 + c]
-        cursor[c] = leds.eptr[j]
-        level[c] = leds.level0[j]
-        if leds.cw[c0 + c] > wmax:
-            wmax = leds.cw[c0 + c]
-            src = leds.source[j]
-    return c0, nc, src
-
-
-@njit
-def _led_lux(cw, c0, nc, level):
-    """Illuminance the pixel's LEDs that are on add (summed in slot order)."""
-    e_led = 0.0
-    for c in range(nc):
-        if level[c]:
-            e_led += cw[c0 + c]
-    return e_led
-
-
-@njit
-def _input(iv, level, ta, tb, e_led, params):
-    """Input ``(L at ta, slope per us, k1)`` of the segment ``[ta, tb]`` of the interval ``iv``."""
-    ramp, one, es0, ls0, sl, t0, L_off, L_on, k1_off, k1_on = iv
-    if one:  # one LED on a constant scene: the two input values computed once
-        if level[0]:
-            return L_on, 0.0, k1_on
-        return L_off, 0.0, k1_off
-    return _segment(ramp, es0, ls0, sl, t0, ta, tb, e_led, params)
-
-
-@njit
-def _enter(i, x, t0, L, k1, ramp, lit, ls0, model, cst):
-    """The state ``x`` at the interval start ``t0`` on the input ``(L, k1)``."""
-    t, v, r, xL, xk1, last, n, on, off = x
-    if math.isnan(t):
-        on, off = _draw_thresholds(i, n, model)
-        return (t0, L, L, L, k1, -1e300, n, on, off)
-    if ramp and not lit and t < t0 and xL != ls0:
-        # The scene moved inside the pixel's visit band while it was not visited: no crossing could happen
-        # (the band is narrower than any threshold), the photoreceptor followed the input and the reference
-        # only leaked towards it.
-        r = ls0 + (r - ls0) * _exp_neg_small(cst.k2 * (t0 - t))
-        return (t0, ls0, r, L, k1, last, n, on, off)
-    if ramp or L != xL or k1 != xk1:
-        if t < t0:
-            v, r = advance_state(v, r, xL, 0.0, xk1, cst.k2, t0 - t)
-        return (t0, v, r, L, k1, last, n, on, off)
-    return x
-
-
-@njit
-def _move(x, s, t_new, L_new, k1_new, k2):
-    """The state ``x`` advanced to ``t_new`` on its input (slope ``s``), then on the input ``(L_new, k1_new)``."""
-    t, v, r, L, k1, last, n, on, off = x
-    v, r = advance_state(v, r, L, s, k1, k2, t_new - t)
-    return (t_new, v, r, L_new, k1_new, last, n, on, off)
-
-
-@njit
-def _crossings(i, x, s, te, src, model, cst, out, n_out):
-    """Emit the crossings of the current segment (input ``L + s u`` from the state ``x``) before ``te``.
-
-    Returns:
-        ``(x, n_out, full)``: the state after the last crossing; ``full`` when the buffers filled (the pixel's
-        state is then dropped).
-    """
-    t, v, r, L, k1, last, n, on, off = x
-    cap = out.t.shape[0]
-    while True:
-        if cst.reset and t < last + cst.refr:
-            t_rel = last + cst.refr  # end of the reset: the reference restarts at V
-            if t_rel >= te:
-                break
-            du = t_rel - t
-            v = v_at(v, L, s, k1, du)
-            t = t_rel
-            r = v
-            L += s * du
-        if s == 0.0:
-            u, pol = first_crossing(v, r, L, k1, cst.k2, on, off)
+    cap = out_t.shape[0]
+    k2 = params[P_K2]
+    refr = params[P_REFRACTORY]
+    reset_mode = params[P_REFR_MODE] == REFR_RESET
+    lat = params[P_LATENCY]
+    jit = params[P_LATENCY_JITTER]
+    dark = params[P_E_DARK]
+    floor = params[P_MIN_THETA_FRAC]
+    n_int = knot_t.shape[0] - 1
+    cursor = np.empty(64, dtype=np.int64)
+    level = np.empty(64, dtype=np.uint8)
+    for k in range(start, end):
+        i = pix[k]
+        c0 = cptr[k]
+        nc = cptr[k + 1] - c0
+        e_led = 0.0
+        src = np.int32(-1)
+        wmax = 0.0
+        for c in range(nc):
+            j = cled[c0 + c]
+            cursor[c] = eptr[j]
+            level[c] = led_level0[j]
+            if level[c]:
+                e_led += cw[c0 + c]
+            if cw[c0 + c] > wmax:
+                wmax = cw[c0 + c]
+                src = led_source[j]
+        # The pixel's state in locals (written back at the end; left untouched if the buffers fill).
+        x_t = state[S_T, i]; x_v = state[S_V, i]; x_r = state[S_R, i]; x_L = state[S_L, i]; x_k1 = state[S_K1, i]
+        x_last = state[S_LAST, i]; x_n = st_n[i]; x_on = state[S_ON, i]; x_off = state[S_OFF, i]
+        blo = state[S_LO, i]
+        bhi = state[S_HI, i]
+        pending = pending0[k] or not band_skip
+        n_start = n_out
+        visited = False
+        uk = use[pat[k]]
+        kr = krow[k]
+        j0 = 0
+        for jk in range(n_int):
+            if not uk[jk + 1]:
+                continue
+            t0 = knot_t[j0]
+            t1 = knot_t[jk + 1]
+            es0 = knot_e[kr, j0]
+            es1 = knot_e[kr, jk + 1]
+            j0 = jk + 1
+            if band_skip and nc == 0 and not pending and blo <= es0 <= bhi and blo <= es1 <= bhi:
+                continue
+            span = t1 - t0
+            ramp = es1 != es0 and span > 0.0
+            ls0 = 0.0
+            ls1 = 0.0
+            sl = 0.0
+            if ramp:
+                ls0 = math.log(es0 + dark)
+                ls1 = math.log(es1 + dark)
+                sl = (ls1 - ls0) / span
+            # One LED on a constant scene (the common case): the input takes two values, computed once.
+            one = nc == 1 and not ramp
+            L_off = L_on = k1_off = k1_on = 0.0
+            if one:
+                L_off = math.log(es0 + dark)
+                L_on = math.log(es0 + cw[c0] + dark)
+                if (not math.isnan(x_t) and L_on - L_off < floor * min(state[S_ON_PX, i], state[S_OFF_PX, i])
+                        and L_off <= x_v <= L_on and L_off <= x_r <= L_on and (x_L == L_off or x_L == L_on)):
+                    continue  # this interval cannot fire: the state stays as it is
+                k1_off = k1_of(L_off, params)
+                k1_on = k1_of(L_on, params)
+            te, cn = _next_edge(c0, nc, cled, cursor, eptr, et, t1)
+            if one:
+                L = L_on if level[0] else L_off
+                k1 = k1_on if level[0] else k1_off
+                s = 0.0
+            else:
+                L, s, k1 = _segment(ramp, es0, ls0, sl, t0, t0, te, e_led, params)
+            if math.isnan(x_t):
+                x_t = t0; x_v = L; x_r = L; x_L = L; x_k1 = k1
+                x_last = -1e300
+                x_on, x_off = _draw_thresholds(i, x_n, state, params, key)
+            elif ramp and nc == 0 and x_t < t0 and x_L != ls0:
+                # The scene moved inside the pixel's visit band while it was not visited: no crossing could
+                # happen (the band is narrower than any threshold), the photoreceptor followed the input and
+                # the reference only leaked towards it.
+                v_new = ls0
+                x_r = v_new + (x_r - v_new) * _exp_neg_small(k2 * (t0 - x_t))
+                x_v = v_new
+                x_t = t0; x_L = L; x_k1 = k1
+            elif ramp or L != x_L or k1 != x_k1:
+                if x_t < t0:
+                    x_v, x_r = advance_state(x_v, x_r, x_L, 0.0, x_k1, k2, t0 - x_t)
+                x_t = t0; x_L = L; x_k1 = k1
+            overflow = False
+            while True:
+                # Crossings of the current segment before te.
+                while True:
+                    if reset_mode and x_t < x_last + refr:
+                        t_rel = x_last + refr  # end of the reset: the reference restarts at V
+                        if t_rel >= te:
+                            break
+                        du = t_rel - x_t
+                        x_v = v_at(x_v, x_L, s, x_k1, du)
+                        x_t = t_rel; x_r = x_v; x_L += s * du
+                    if s == 0.0:
+                        u, pol = first_crossing(x_v, x_r, x_L, x_k1, k2, x_on, x_off)
+                    else:
+                        u, pol = first_crossing_ramp(x_v, x_r, x_L, s, x_k1, k2, x_on, x_off, te - x_t)
+                    if u < 0.0 or x_t + u >= te:
+                        break
+                    tc = x_t + u
+                    vc = v_at(x_v, x_L, s, x_k1, u)
+                    n = x_n
+                    x_n = n + 1
+                    if tc - x_last >= refr:
+                        if n_out >= cap:
+                            overflow = True
+                            break
+                        stamp = tc + lat
+                        if jit > 0.0:
+                            stamp += jit * normal_pair(key, np.uint64(2 * i + 1), np.uint64(n))[0]
+                        if stamp < tc:
+                            stamp = tc
+                        out_t[n_out] = np.int64(math.floor(stamp))
+                        out_pix[n_out] = i
+                        out_p[n_out] = pol
+                        out_src[n_out] = src
+                        n_out += 1
+                        x_last = tc
+                    x_t = tc
+                    x_v = vc
+                    x_r = vc
+                    x_L += s * u
+                    x_on, x_off = _draw_thresholds(i, n + 1, state, params, key)
+                if overflow or cn < 0:
+                    break
+                # Apply the input change at te.
+                lev = elev[cursor[cn]]
+                cursor[cn] += 1
+                t_change = te
+                te, cn_next = _next_edge(c0, nc, cled, cursor, eptr, et, t1)
+                changed = lev != level[cn]
+                if changed:
+                    level[cn] = lev
+                    e_led = 0.0
+                    for c in range(nc):
+                        if level[c]:
+                            e_led += cw[c0 + c]
+                if changed or ramp:
+                    x_v, x_r = advance_state(x_v, x_r, x_L, s, x_k1, k2, t_change - x_t)
+                    if one:
+                        L = L_on if lev else L_off
+                        k1 = k1_on if lev else k1_off
+                    else:
+                        L, s, k1 = _segment(ramp, es0, ls0, sl, t0, t_change, te, e_led, params)
+                    x_t = t_change; x_L = L; x_k1 = k1
+                cn = cn_next
+            if overflow:
+                return n_start, k
+            if ramp:
+                # The scene is known up to t1 only: end the ramp there, the input stays at its t1 value.
+                x_v, x_r = advance_state(x_v, x_r, x_L, s, x_k1, k2, t1 - x_t)
+                x_t = t1
+                x_L = ls1 if e_led == 0.0 else math.log(es1 + e_led + dark)
+                x_k1 = k1_of(x_L, params)
+            visited = True
+            if band_skip and nc == 0 and jk < n_int - 1:
+                blo, bhi = visit_band(x_v, x_r, x_L, state[S_ON_PX, i], state[S_OFF_PX, i], params)
+                if reset_mode and x_t < x_last + refr:
+                    pending = True
+                else:
+                    pending = first_crossing(x_v, x_r, x_L, x_k1, k2, x_on, x_off)[0] >= 0.0
+        if not visited:
+            settled[k] = not pending0[k]
+            continue
+        state[S_T, i] = x_t; state[S_V, i] = x_v; state[S_R, i] = x_r; state[S_L, i] = x_L; state[S_K1, i] = x_k1
+        state[S_LAST, i] = x_last; st_n[i] = x_n; state[S_ON, i] = x_on; state[S_OFF, i] = x_off
+        if nc == 0:
+            state[S_LO, i], state[S_HI, i] = visit_band(x_v, x_r, x_L, state[S_ON_PX, i], state[S_OFF_PX, i], params)
         else:
-            u, pol = first_crossing_ramp(v, r, L, s, k1, cst.k2, on, off, te - t)
-        if u < 0.0 or t + u >= te:
-            break
-        tc = t + u
-        vc = v_at(v, L, s, k1, u)
-        m = n
-        n = m + 1
-        if tc - last >= cst.refr:
-            if n_out >= cap:
-                return x, n_out, True
-            stamp = tc + cst.lat
-            if cst.jit > 0.0:
-                stamp += cst.jit * normal_pair(model.key, np.uint64(2 * i + 1), np.uint64(m))[0]
-            if stamp < tc:
-                stamp = tc
-            out.t[n_out] = np.int64(math.floor(stamp))
-            out.pix[n_out] = i
-            out.p[n_out] = pol
-            out.src[n_out] = src
-            n_out += 1
-            last = tc
-        t = tc
-        v = vc
-        r = vc
-        L += s * u
-        on, off = _draw_thresholds(i, m + 1, model)
-    return (t, v, r, L, k1, last, n, on, off), n_out, False
-
-
-@njit
-def _interval(i, x, t0, t1, es0, es1, leds, c0, nc, src, cursor, level, model, cst, out, n_out):
-    """Pixel ``i`` (LED slots ``c0 .. c0 + nc``) over one knot interval ``[t0, t1]``, scene ``es0`` to ``es1``.
-
-    Returns:
-        ``(status, x, n_out)``: :data:`_SKIPPED` when the interval cannot fire (the state and the LED cursors
-        untouched), :data:`_FULL` when the buffers filled (drop the state), else :data:`_DONE`.
-    """
-    params = model.params
-    dark = cst.dark
-    span = t1 - t0
-    ramp = es1 != es0 and span > 0.0
-    ls0 = ls1 = sl = 0.0
-    if ramp:
-        ls0 = math.log(es0 + dark)
-        ls1 = math.log(es1 + dark)
-        sl = (ls1 - ls0) / span
-    one = nc == 1 and not ramp
-    L_off = L_on = k1_off = k1_on = 0.0
-    if one:
-        L_off = math.log(es0 + dark)
-        L_on = math.log(es0 + leds.cw[c0] + dark)
-        xt, xv, xr, xL = x[0], x[1], x[2], x[3]
-        if (not math.isnan(xt) and L_on - L_off < cst.floor * min(model.state[S_ON_PX, i], model.state[S_OFF_PX, i])
-                and L_off <= xv <= L_on and L_off <= xr <= L_on and (xL == L_off or xL == L_on)):
-            return _SKIPPED, x, n_out  # this interval cannot fire: the state stays as it is
-        k1_off = k1_of(L_off, params)
-        k1_on = k1_of(L_on, params)
-    iv = (ramp, one, es0, ls0, sl, t0, L_off, L_on, k1_off, k1_on)
-    e_led = _led_lux(leds.cw, c0, nc, level)
-    te, cn = _next_edge(c0, nc, leds.cled, cursor, leds.eptr, leds.et, t1)
-    L, s, k1 = _input(iv, level, t0, te, e_led, params)
-    x = _enter(i, x, t0, L, k1, ramp, nc != 0, ls0, model, cst)
-    while True:
-        x, n_out, full = _crossings(i, x, s, te, src, model, cst, out, n_out)
-        if full:
-            return _FULL, x, n_out
-        if cn < 0:
-            break
-        # Apply the input change at te.
-        lev = leds.elev[cursor[cn]]
-        cursor[cn] += 1
-        t_change = te
-        te, cn_next = _next_edge(c0, nc, leds.cled, cursor, leds.eptr, leds.et, t1)
-        changed = lev != level[cn]
-        if changed:
-            level[cn] = lev
-            e_led = _led_lux(leds.cw, c0, nc, level)
-        if changed or ramp:
-            L, s_new, k1 = _input(iv, level, t_change, te, e_led, params)
-            x = _move(x, s, t_change, L, k1, cst.k2)
-            s = s_new
-        cn = cn_next
-    if ramp:
-        # The scene is known up to t1 only: end the ramp there, the input stays at its t1 value.
-        L1 = ls1 if e_led == 0.0 else math.log(es1 + e_led + dark)
-        x = _move(x, s, t1, L1, k1_of(L1, params), cst.k2)
-    return _DONE, x, n_out
-
-
-@njit
-def _pixel(k, px, knots, leds, model, cst, out, n_out, cursor, level):
-    """Listed pixel ``k`` from its stored state over its knot intervals, its events after ``out[:n_out]``.
-
-    Returns:
-        The new event count, or -1 when the buffers filled (the pixel's state is then untouched).
-    """
-    state = model.state
-    i = px.pix[k]
-    c0, nc, src = _led_start(leds, k, cursor, level)
-    x = _load(model, i)
-    blo = state[S_LO, i]
-    bhi = state[S_HI, i]
-    skip = px.band_skip and nc == 0
-    pending = px.pending0[k] or not px.band_skip
-    visited = False
-    uk = knots.use[px.pat[k]]
-    kr = px.krow[k]
-    n_int = knots.t.shape[0] - 1
-    j0 = 0
-    for jk in range(n_int):
-        if not uk[jk + 1]:
-            continue
-        t0 = knots.t[j0]
-        t1 = knots.t[jk + 1]
-        es0 = knots.e[kr, j0]
-        es1 = knots.e[kr, jk + 1]
-        j0 = jk + 1
-        if skip and not pending and blo <= es0 <= bhi and blo <= es1 <= bhi:
-            continue
-        status, x, n_out = _interval(i, x, t0, t1, es0, es1, leds, c0, nc, src, cursor, level, model, cst, out,
-                                     n_out)
-        if status == _FULL:
-            return -1
-        if status == _SKIPPED:
-            continue
-        visited = True
-        if skip and jk < n_int - 1:
-            blo, bhi = visit_band(x[1], x[2], x[3], state[S_ON_PX, i], state[S_OFF_PX, i], model.params)
-            pending = _next_u(x, cst) >= 0.0
-    if not visited:
-        px.settled[k] = not px.pending0[k]
-        return n_out
-    _store(model, i, x, nc != 0)
-    px.settled[k] = _next_u(x, cst) < 0.0
-    return n_out
+            state[S_LO, i] = math.inf
+            state[S_HI, i] = -math.inf
+        if reset_mode and x_t < x_last + refr:
+            settled[k] = False
+        else:
+            u, pol = first_crossing(x_v, x_r, x_L, x_k1, k2, x_on, x_off)
+            settled[k] = u < 0.0
+    return n_out, end
 
 
 @njit
@@ -771,15 +679,10 @@ def pixel_window_kernel(px, knots, leds, model, start, end, out, n_out):
     state). Skipping in-band intervals gives the events of computing them: the band is narrower than any
     threshold the pixel can draw.
     """
-    cst = _consts(model.params)
-    cursor = np.empty(64, dtype=np.int64)
-    level = np.empty(64, dtype=np.uint8)
-    for k in range(start, end):
-        n_new = _pixel(k, px, knots, leds, model, cst, out, n_out, cursor, level)
-        if n_new < 0:
-            return n_out, k
-        n_out = n_new
-    return n_out, end
+    return _window_pixels(px.pix, knots.e, px.krow, knots.t, knots.use, px.pat, leds.cptr, leds.cled, leds.cw,
+                          leds.eptr, leds.et, leds.elev, leds.level0, leds.source, model.state, model.count,
+                          model.params, model.key, start, end, px.band_skip, px.pending0, out.t, out.pix, out.p,
+                          out.src, n_out, px.settled)
 
 
 @njit(parallel=True)
@@ -851,5 +754,5 @@ def init_steady_state(model, e_scene, skip, t0):
         state[S_R, i] = L
         state[S_L, i] = L
         state[S_K1, i] = k1_of(L, params)
-        state[S_ON, i], state[S_OFF, i] = _draw_thresholds(i, 0, model)
+        state[S_ON, i], state[S_OFF, i] = _draw_thresholds(i, 0, state, params, model.key)
         state[S_LO, i], state[S_HI, i] = visit_band(L, L, L, state[S_ON_PX, i], state[S_OFF_PX, i], params)

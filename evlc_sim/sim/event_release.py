@@ -53,7 +53,7 @@ class EventRelease:
         q = self._queue
         if not len(q.t):
             return []
-        n_due = int(np.searchsorted(q.t, int(math.ceil(t1_us)), side="left"))
+        n_due = int(np.searchsorted(q.t, math.ceil(t1_us), side="left"))
         if not n_due:
             return []
         self._queue = EventBuffers(*(a[n_due:] for a in q))
@@ -71,7 +71,7 @@ class EventRelease:
         ev = np.empty(n, dtype=EVENT_DTYPE)
         src = np.empty(n, dtype=np.int32)
         spare = self._spare_buffers(n)
-        cut = emit_sorted(events, int(math.ceil(t1_us)), self.width, ev, src, spare)
+        cut = emit_sorted(events, math.ceil(t1_us), self.width, ev, src, spare)
         self.pending = EventBuffers(*(a[: n - cut] for a in spare))
         return ev[:cut], src[:cut]
 

@@ -18,8 +18,15 @@ from .event_release import EventRelease
 from .pixel_runner import PixelRunner, no_leds
 from .sensor_config import Biases, BiasMapping, SensorConfig, check_sensor_config
 
-__all__ = ["Biases", "BiasMapping", "LedInput", "ScenePairPass", "SensorConfig", "SensorModel",
-           "check_sensor_config"]
+__all__ = [
+    "BiasMapping",
+    "Biases",
+    "LedInput",
+    "ScenePairPass",
+    "SensorConfig",
+    "SensorModel",
+    "check_sensor_config",
+]
 
 
 @dataclass
