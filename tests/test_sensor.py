@@ -6,7 +6,7 @@ from hypothesis import given, settings, strategies as st
 
 from evlc_sim.events import is_time_sorted
 from evlc_sim import SequenceGenerator, resolve_config
-from evlc_sim.kernels.pixel import S_R
+from evlc_sim.kernels.pixel import S_R, S_V
 from evlc_sim.sim.sensor import SensorConfig, SensorModel
 from reference import brute_force_pixel
 
@@ -66,7 +66,7 @@ def test_esim_reconstruction_invariant_and_sorted():
     L0 = math.log(300.0 + cfg.e_dark_lux)
     rec = L0 + cfg.theta_on_log * np.sum(ev["p"] == 1) - cfg.theta_off_log * np.sum(ev["p"] == 0)
     assert abs(rec - model.pixels.model.state[S_R, 0]) < 1e-9
-    assert abs(model.st_v[0] - rec) <= max(cfg.theta_on_log, cfg.theta_off_log)
+    assert abs(model.pixels.model.state[S_V, 0] - rec) <= max(cfg.theta_on_log, cfg.theta_off_log)
     # After 5 ms of constant input the photoreceptor equals the log intensity.
     L_end = math.log(300.0 + cfg.e_dark_lux + (20_000.0 if levels[-1] else 0.0))
     assert abs(rec - L_end) <= max(cfg.theta_on_log, cfg.theta_off_log)
@@ -168,7 +168,7 @@ def test_sensor_properties(gaps, e_scene, e_led, refr_us, windows, seed):
     dark = cfg0.e_dark_lux
     L0 = math.log(e_scene + dark)
     rec = L0 + cfg0.theta_on_log * np.sum(ev0["p"] == 1) - cfg0.theta_off_log * np.sum(ev0["p"] == 0)
-    assert abs(rec - m0.st_r[0]) < 1e-9
+    assert abs(rec - m0.pixels.model.state[S_R, 0]) < 1e-9
     L_end = math.log(e_scene + dark + (e_led if levels[-1] else 0.0))
     assert abs(rec - L_end) <= max(cfg0.theta_on_log, cfg0.theta_off_log) + 1e-9
     # ESIM refractory: a subset of the events without it.
