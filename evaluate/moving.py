@@ -15,11 +15,9 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 
 KINDS = ("rotation", "translation-xyz", "translation-z")
 
@@ -33,16 +31,9 @@ DEFAULT_OVERRIDES: dict[str, dict[str, Any]] = {
 
 def moving_trajectory(kind: str, cfg, overrides: dict[str, Any]):
     """The hand-held trajectory of ``kind`` in front of the analytic wall of ``cfg`` (a resolved config)."""
-    from evlc_sim.calibration import default_calibration
-    from evlc_sim.scene.trajectory import TrajectoryConfig, make_trajectory
+    from evlc_sim.synth.generator import wall_trajectory
 
-    sc = cfg.static
-    tcfg = replace(TrajectoryConfig(), kind=kind, target_m=tuple(sc.board_center_m), distance_m=sc.distance_m,
-                   **overrides)
-    # The generator's own trajectory stream (child 5 of the seed), so a kind keeps its draws.
-    rng = np.random.default_rng(np.random.SeedSequence(cfg.seed).spawn(6)[5])
-    body_from_cam = default_calibration(cfg.calibration).event.body_from_cam
-    return make_trajectory(tcfg, cfg.duration_s, rng, body_from_cam)
+    return wall_trajectory(kind, cfg, overrides)
 
 
 def write_moving_sequence(out: str | Path, kind: str, sensitivity: str = "medium", lux: float = 1200.0,

@@ -20,10 +20,8 @@ import numpy as np
 
 from ..errors import EvlcError
 from ..events import EVENT_DTYPE
-from ..kernels.decoder import HIST_LEN, NBITS_MASK, NBITS_SHIFT, active_pixels_kernel, timemap_decode_kernel
-
-#: Time-map value of a pixel that has not blinked yet (far in the past, no overflow on subtraction).
-NEVER_US = np.iinfo(np.int64).min // 2
+from ..kernels.decoder import (HIST_LEN, NBITS_MASK, NBITS_SHIFT, NEVER_US, active_pixels_kernel,  # noqa: F401
+                               timemap_decode_kernel)
 
 
 @dataclass(frozen=True)
@@ -67,14 +65,20 @@ class TimeMapDecoder:
     Args:
         width, height: canvas resolution (the sensor's, or larger for motion-compensated coordinates).
         cfg: decoder parameters.
+        record_symbols: also record the symbol each new blink classified (:meth:`last_symbols`).
 
     Attributes:
         state: (height * width, 2) int64 per-pixel state (time map; packed candidate and bit count).
         bits_histogram: (65,) int64 counts of the bits seen between two start symbols, over all calls.
     """
 
-    def __init__(self, width: int, height: int, cfg: DecoderConfig = DecoderConfig()) -> None:
+    def __init__(self, width: int, height: int, cfg: DecoderConfig = DecoderConfig(), *,
+                 record_symbols: bool = False) -> None:
         self.width, self.height, self.cfg = int(width), int(height), cfg
+        self.record_symbols = record_symbols
+        self._sym_idx = np.empty(0, np.int64)
+        self._sym = np.empty(0, np.int8)
+        self._n_sym = 0
         self.state = np.zeros((self.width * self.height, 2), dtype=np.int64)
         self.state[:, 0] = NEVER_US
         self.bits_histogram = np.zeros(HIST_LEN, dtype=np.int64)
@@ -107,10 +111,24 @@ class TimeMapDecoder:
             cap = max(n, 2 * len(self._idx), 1024)
             self._idx = np.empty(cap, np.int64)
             self._ids = np.empty(cap, np.int64)
+            if self.record_symbols:
+                self._sym_idx = np.empty(cap, np.int64)
+                self._sym = np.empty(cap, np.int8)
         c = self.cfg
-        m = timemap_decode_kernel(ev, self.width, self.state, c.base_period_us, c.tol_us, c.gate_us, c.num_bits,
-                                  self._idx, self._ids, self.bits_histogram)
+        m, self._n_sym = timemap_decode_kernel(ev, self.width, self.state, c.base_period_us, c.tol_us, c.gate_us,
+                                               c.num_bits, self._idx, self._ids, self.bits_histogram,
+                                               self._sym_idx, self._sym)
         return self._idx[:m], self._ids[:m]
+
+    def last_symbols(self) -> tuple[np.ndarray, np.ndarray]:
+        """Symbols of the last :meth:`decode_sparse` call (needs ``record_symbols``).
+
+        Returns:
+            ``(index, symbol)``: (S,) int64 indices into that call's events (each a pixel's new blink, after
+            its first) and (S,) int8 the symbol its interval classified (0, 1, 2 = start, -1 none), views
+            valid until the next call.
+        """
+        return self._sym_idx[:self._n_sym], self._sym[:self._n_sym]
 
     def decode(self, ev: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Decode a time-sorted chunk.

@@ -337,3 +337,24 @@ class SequenceGenerator:
                 out["sampling"]["frame_render_s"] = self.frame_cam.render_s
         out["timing"] = dict(self.timing)
         return out
+
+
+def wall_trajectory(kind: str, cfg: SequenceConfig, overrides: dict[str, Any] | None = None) -> Trajectory:
+    """A hand-held trajectory of ``kind`` in front of the analytic wall of ``cfg`` (a resolved config).
+
+    The trajectory looks at the board centre from ``cfg.static.distance_m``; ``overrides`` replace fields
+    of :class:`~evlc_sim.scene.trajectory.TrajectoryConfig`. Its draws come from the generator's own
+    trajectory stream (child 5 of the seed), so a kind keeps its draws. Pass it to
+    :class:`SequenceGenerator` (or ``write_sequence(..., trajectory=...)``).
+    """
+    from dataclasses import replace
+
+    from ..scene.trajectory import TrajectoryConfig
+
+    sc = cfg.static
+    tcfg = replace(TrajectoryConfig(), kind=kind, target_m=tuple(sc.board_center_m), distance_m=sc.distance_m,
+                   **(overrides or {}))
+    rng = np.random.default_rng(np.random.SeedSequence(cfg.seed).spawn(6)[5])
+    body_from_cam = default_calibration(cfg.calibration).event.body_from_cam
+    return make_trajectory(tcfg, cfg.duration_s, rng, body_from_cam)
+
