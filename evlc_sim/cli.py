@@ -136,6 +136,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-boxes", action="store_true", help="do not draw the GT boxes")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    p = sub.add_parser("stress", help="stress-test decoders over a sweep of conditions (docs/stress.md)",
+                       description="Run a stress sweep (a YAML file, or the name of a shipped one in "
+                                   "configs/stress/) with one or more decoders, all on the same sequences, "
+                                   "scored on bit-level ground truth. Finished points are skipped on a rerun.")
+    p.add_argument("sweep", metavar="SWEEP", help="sweep YAML file or shipped sweep name (e.g. distance)")
+    p.add_argument("--decoder", action="append", default=[], metavar="[LABEL=]SPEC",
+                   help="a built-in (timemap, timemap-prophesee), a registered plugin, or module:factory "
+                        "(repeatable; default: timemap)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (points/, summary.md, plots/)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
     p = sub.add_parser("info", help="summarise a sequence folder (synthetic or real E-VLC)")
     p.add_argument("sequence", metavar="DIR")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -292,6 +303,18 @@ def _export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _stress(args: argparse.Namespace) -> int:
+    from .stress import failure_text, load_sweep, run_sweep
+
+    summ = run_sweep(load_sweep(args.sweep), args.decoder or ["timemap"], args.out, progress=not args.quiet)
+    for key, ax in summ["axes"].items():
+        for lab, d in ax["decoders"].items():
+            print(f"{lab}: {failure_text(key, d['fails_at'])} ({summ['fail_metric']} < {summ['fail_threshold']:g})")
+    failed = f", {len(summ['failed_points'])} failed" if summ["failed_points"] else ""
+    print(f"wrote {args.out}: {summ['points']} points{failed}; summary.md, summary.json, plots/")
+    return 1 if summ["failed_points"] and not summ["points"] else 0
+
+
 def run(argv: list[str] | None = None) -> int:
     """Parse ``argv`` and run; raises :class:`EvlcError` on user errors."""
     args = build_parser().parse_args(argv)
@@ -318,6 +341,8 @@ def run(argv: list[str] | None = None) -> int:
         return _export(args)
     if args.command == "suite":
         return _suite(args)
+    if args.command == "stress":
+        return _stress(args)
     if args.command == "generate":
         from . import resolve_config, write_sequence
 

@@ -62,6 +62,8 @@ class ScoringConfig:
         lookback_us: look-back of the paper's detection rate and of the pose at each frame time.
         pose: estimate the camera pose (SQPnP) at every frame time and score it.
         words: include the per-word records in the result.
+        warmup_us: start-up left out of the scores: words that end, boxes and frames before it (a decoder
+            cannot report anything before the first word has ended, which weighs on short sequences).
     """
 
     window_us: int = 10_000
@@ -69,10 +71,11 @@ class ScoringConfig:
     lookback_us: int = 25_000
     pose: bool = True
     words: bool = False
+    warmup_us: int = 0
 
     def __post_init__(self) -> None:
-        if self.window_us <= 0 or self.lookback_us <= 0 or self.margin_px < 0:
-            raise ValueError("scoring: need window_us > 0, lookback_us > 0 and margin_px >= 0")
+        if self.window_us <= 0 or self.lookback_us <= 0 or self.margin_px < 0 or self.warmup_us < 0:
+            raise ValueError("scoring: need window_us > 0, lookback_us > 0, margin_px >= 0 and warmup_us >= 0")
 
 
 @dataclass
@@ -330,7 +333,7 @@ def score_detections(gt: GroundTruth, det: Detections, cfg: ScoringConfig = Scor
         if np.any(wm):
             wk = np.searchsorted(w.t_end_us, t[w_det[wm]], side="right") - 1
             wrong[wk[wk >= 0]] = True
-        iv = w.in_view
+        iv = w.in_view & (w.t_end_us >= cfg.warmup_us)
         lat_v = latency[decoded & iv]
         per_led[str(led_id)] = {
             "words": int(K), "words_in_view": int(iv.sum()), "words_decoded": int((decoded & iv).sum()),
@@ -422,7 +425,7 @@ def _paper_metrics(gt: GroundTruth, t, x, y, ids, cfg: ScoringConfig) -> dict[st
     boxes_total = boxes_hit = 0
     for k in range(len(gt.on_us)):
         b_id, boxes = gt.boxes_at(k)
-        if len(b_id) == 0:
+        if len(b_id) == 0 or gt.on_us[k] < cfg.warmup_us:
             continue
         a, b = np.searchsorted(t, gt.on_us[k] - cfg.lookback_us, side="right"), np.searchsorted(t, gt.on_us[k], side="right")
         hits = box_hits(boxes, b_id, x[a:b], y[a:b], ids[a:b])
@@ -435,6 +438,8 @@ def _paper_metrics(gt: GroundTruth, t, x, y, ids, cfg: ScoringConfig) -> dict[st
         known = set(seq.led_map)
         prev_T = None
         for tf in np.asarray(seq.frame_times_us, np.int64).tolist():
+            if tf < cfg.warmup_us:
+                continue
             a, b = np.searchsorted(t, tf - cfg.lookback_us, side="right"), np.searchsorted(t, tf, side="right")
             obs = detect_leds(x[a:b].astype(np.int64), y[a:b].astype(np.int64), ids[a:b], known_ids=known)
             res = estimate_pose(obs, seq.led_map, cam, prev_T, 1.0)
