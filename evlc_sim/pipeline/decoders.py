@@ -247,7 +247,11 @@ def load_decoder(spec: str) -> Any:
                             "or module:factory")
     if not callable(factory):
         raise EvlcError(f"decoder {target!r}: {factory!r} is not callable")
-    dec = _check(factory(), target)
+    try:
+        made = factory()
+    except Exception as exc:  # noqa: BLE001 (the factory is user code)
+        raise EvlcError(f"decoder {target!r}: calling the factory failed: {type(exc).__name__}: {exc}") from None
+    dec = _check(made, target)
     try:
         dec.name = label
     except AttributeError:

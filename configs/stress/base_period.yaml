@@ -1,0 +1,6 @@
+# Base period p of the protocol (us); the decoders read it from the sequence.
+name: base_period
+base: {duration_s: 0.25, scene: {backend: analytic}, static: {distance_m: 5}}
+scoring: {warmup_us: 45000}
+axes:
+  - {key: protocol.base_period_us, label: base period (us), scale: log, values: [20, 35, 50, 75, 100, 150, 200, 400]}
