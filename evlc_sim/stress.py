@@ -596,16 +596,22 @@ def write_plots(summary: dict[str, Any], sweep: SweepConfig, folder: Path) -> li
         logx = ticks is None and (a.scale == "log" or (len(pos) == len(xs) and len(xs) > 2 and max(pos) / min(pos) > 100))
 
         def draw(axes, metric: str, label: str) -> None:
+            n_dec = len(ax["decoders"])
             for i, (lab, d) in enumerate(ax["decoders"].items()):
                 ys = [np.nan if v is None else v for v in d["curves"][metric]]
                 color = f"C{i}"
-                axes.plot(xs, ys, "o-", color=color, label=lab, ms=4)
+                # later decoders drawn thinner on top, so that identical curves stay visible
+                axes.plot(xs, ys, "os^Dv"[i % 5] + "-", color=color, label=lab, ms=3 + 2.5 * (n_dec - 1 - i),
+                          lw=1 + 1.2 * (n_dec - 1 - i), alpha=0.85)
                 fp = d["fails_at"]
                 if fp is not None and fp != "everywhere":
                     xf = xs[ax["x"].index(fp)]
                     axes.axvline(xf, color=color, ls="--", lw=1)
             if metric == summary["fail_metric"]:
                 axes.axhline(summary["fail_threshold"], color="0.5", ls=":", lw=1)
+            vals = [v for d in ax["decoders"].values() for v in d["curves"][metric] if v is not None]
+            if vals and min(vals) > 0 and max(vals) / min(vals) > 100:
+                axes.set_yscale("log")
             if logx:
                 axes.set_xscale("log")
             if ticks is not None:

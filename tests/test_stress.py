@@ -1,6 +1,7 @@
 """Stress sweeps: a small sweep with the built-in decoder and weakened copies passed as entry points."""
 
 import json
+import pickle
 
 import pytest
 import yaml
@@ -99,6 +100,7 @@ def test_every_shipped_sweep_plans(tmp_path):
         sweep = load_sweep(name)
         pts = plan_points(sweep, ["timemap"])
         assert len(pts) >= 3 and len({p.name for p in pts}) == len(pts)
+        assert pickle.loads(pickle.dumps(pts[-1])) == pts[-1]  # a distributed runner ships points
         assert len({sweep_point_seed(sweep, p) for p in pts}) >= (len(pts) if sweep.seed_mode == "point" else 1)
 
 

@@ -21,11 +21,13 @@ the last word that ended before it), the pixels that decoded it, the pixels its 
 (ON events of the LED in ``gt/event_source.hdf5``), and whether a wrong ID was reported in its region in
 the same span.
 
-**Bit error rate** (decoders that expose :class:`~evlc_sim.pipeline.decoders.Symbols`): a symbol reported at
-a pixel inside exactly one LED's region classifies the interval that ends at that LED's rising edge
-nearest ``t - latency`` (the LED's median delay from a rising edge to its symbol reports); the truth is the
-symbol sent just before that edge. ``ber`` counts the reports whose truth is a bit ('0' or '1') and that
-differ from it (a missing symbol or a start in a bit's place counts as an error).
+**Bit error rate** (decoders that expose :class:`~evlc_sim.pipeline.decoders.Symbols`): over the pixels
+inside exactly one LED's region that report at least ``N + 1`` symbols (a word's worth: the pixels that
+carry the LED's signal, not the fringe pixels that fire now and then), a symbol reported at ``t``
+classifies the interval that ends at the LED's rising edge nearest ``t - delay`` (the pixel's median delay
+from a rising edge to its reports); the truth is the symbol sent just before that edge. ``ber`` is the
+share of the reports whose truth is a bit ('0' or '1') that differ from it (a missing symbol or a start in
+a bit's place counts as an error); ``symbol_error_rate`` the same over all reports.
 
 **On top**, the paper's metrics (:mod:`evlc_sim.pipeline.metrics`): the detection rate over the annotation
 boxes (a box counts when a detection of its ID lies in it within ``lookback_us`` before its trigger) and
@@ -386,7 +388,7 @@ def score_detections(gt: GroundTruth, det: Detections, cfg: ScoringConfig = Scor
 def score_symbols(gt: GroundTruth, sym: Symbols | None, cfg: ScoringConfig = ScoringConfig()) -> dict[str, Any]:
     """``symbols``, ``ber`` and ``symbol_error_rate`` of a raw symbol stream (None without symbols)."""
     if sym is None:
-        return {"symbols": None, "ber": None, "symbol_error_rate": None}
+        return {"symbols": None, "symbol_pixels": None, "ber": None, "symbol_error_rate": None}
     trig = gt.nearest_trigger(sym.t_us)
     led_of = np.full(len(sym), -1, np.int64)
     for k in np.unique(trig[trig >= 0]).tolist():
@@ -397,27 +399,34 @@ def score_symbols(gt: GroundTruth, sym: Symbols | None, cfg: ScoringConfig = Sco
         inside = gt.region_mask(boxes, sym.x[sel], sym.y[sel], cfg.margin_px)
         one = inside.sum(axis=0) == 1
         led_of[sel[one]] = b_id[np.argmax(inside[:, one], axis=0)]
-    n_bits = n_bit_err = n_all = n_all_err = 0
+    n_bits = n_bit_err = n_all = n_all_err = n_pix = 0
+    min_reports = gt.protocol.num_bits + 1
     for led_id, w in gt.leds.items():
-        m = led_of == led_id
-        if not np.any(m) or len(w.t_rise_us) < 2:
+        m = np.flatnonzero(led_of == led_id)
+        if len(m) == 0 or len(w.t_rise_us) < 2:
             continue
-        ts = sym.t_us[m].astype(np.float64)
-        got = sym.symbol[m]
         r = w.t_rise_us
-        prev = np.clip(np.searchsorted(r, ts, side="right") - 1, 0, len(r) - 1)
-        delay = float(np.median(ts - r[prev]))
-        j = np.clip(np.searchsorted(r, ts - delay), 1, len(r) - 1)
-        j = np.where(np.abs(r[j - 1] - (ts - delay)) < np.abs(r[j] - (ts - delay)), j - 1, j)
-        valid = j >= 1
-        truth = w.symbol[np.maximum(j - 1, 0)][valid]
-        got = got[valid]
-        n_all += len(got)
-        n_all_err += int(np.sum(got != truth))
-        bit = truth <= 1
-        n_bits += int(bit.sum())
-        n_bit_err += int(np.sum(got[bit] != truth[bit]))
-    return {"symbols": int(len(sym)), "ber": _rate(n_bit_err, n_bits), "symbol_error_rate": _rate(n_all_err, n_all)}
+        pix, inv, cnt = np.unique(sym.y[m].astype(np.int64) * gt.width + sym.x[m], return_inverse=True,
+                                  return_counts=True)
+        for g in np.flatnonzero(cnt >= min_reports).tolist():
+            sel = m[inv == g]
+            ts = sym.t_us[sel].astype(np.float64)
+            got = sym.symbol[sel]
+            prev = np.clip(np.searchsorted(r, ts, side="right") - 1, 0, len(r) - 1)
+            tq = ts - float(np.median(ts - r[prev]))  # the pixel's delay from a rising edge to its reports
+            j = np.clip(np.searchsorted(r, tq), 1, len(r) - 1)
+            j = np.where(np.abs(r[j - 1] - tq) < np.abs(r[j] - tq), j - 1, j)
+            valid = j >= 1
+            truth = w.symbol[np.maximum(j - 1, 0)][valid]
+            got = got[valid]
+            n_pix += 1
+            n_all += len(got)
+            n_all_err += int(np.sum(got != truth))
+            bit = truth <= 1
+            n_bits += int(bit.sum())
+            n_bit_err += int(np.sum(got[bit] != truth[bit]))
+    return {"symbols": int(len(sym)), "symbol_pixels": n_pix, "ber": _rate(n_bit_err, n_bits),
+            "symbol_error_rate": _rate(n_all_err, n_all)}
 
 
 def _paper_metrics(gt: GroundTruth, t, x, y, ids, cfg: ScoringConfig) -> dict[str, Any]:

@@ -1,0 +1,14 @@
+# Distance at 100000 lux (analytic wall, tripod, medium sensitivity): with distance.yaml (1200 lux), the detection
+# range against scene brightness. evlc-sim stress distance_bright --out stress_distance_bright
+name: distance_bright
+seed: 0
+base:
+  lux: 100000
+  duration_s: 0.2
+  scene: {backend: analytic}
+scoring: {warmup_us: 30000}
+axes:
+  - key: static.distance_m
+    label: distance (m) at 100000 lux
+    scale: log
+    values: [2, 5, 10, 20, 50, 100, 150, 200, 250, 300, 400]
