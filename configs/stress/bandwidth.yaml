@@ -3,4 +3,4 @@ name: bandwidth
 base: {duration_s: 0.2, scene: {backend: analytic}, static: {distance_m: 3}}
 scoring: {warmup_us: 30000}
 axes:
-  - {key: readout.bandwidth_mev_s, label: readout bandwidth (Mev/s), scale: log, values: [0.05, 0.1, 0.2, 0.4, 0.7, 1.0, 1.5, 3.0]}
+  - {key: readout.bandwidth_mev_s, label: readout bandwidth (Mev/s), scale: log, values: [3.0, 1.5, 1.0, 0.7, 0.4, 0.2, 0.1, 0.05]}

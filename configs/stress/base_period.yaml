@@ -3,4 +3,4 @@ name: base_period
 base: {duration_s: 0.25, scene: {backend: analytic}, static: {distance_m: 5}}
 scoring: {warmup_us: 45000}
 axes:
-  - {key: protocol.base_period_us, label: base period (us), scale: log, values: [20, 35, 50, 75, 100, 150, 200, 400]}
+  - {key: protocol.base_period_us, label: base period (us), scale: log, values: [400, 200, 150, 100, 75, 50, 35, 20]}

@@ -11,4 +11,4 @@ axes:
   - key: lux
     label: scene illuminance (lux)
     scale: log
-    values: [1, 3, 10, 30, 100, 300, 1000, 3000, 10000, 30000, 100000]
+    values: [100000, 30000, 10000, 3000, 1000, 300, 100, 30, 10, 3, 1]
