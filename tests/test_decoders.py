@@ -87,3 +87,13 @@ def test_example_decoder_scores_like_the_builtin_prophesee_gate(wall_sequence):
     sa, sb = score_detections(gt, a)["summary"], score_detections(gt, b)["summary"]
     assert np.array_equal(a.t_us, b.t_us) and np.array_equal(a.led_id, b.led_id)
     assert sa["word_rate"] == sb["word_rate"] == 1.0
+
+
+def test_docs_example_is_the_tested_one():
+    import inspect
+    from pathlib import Path
+
+    import stress_decoders
+
+    doc = (Path(__file__).parent.parent / "docs" / "decoders.md").read_text()
+    assert inspect.getsource(stress_decoders.ExampleDecoder) in doc
