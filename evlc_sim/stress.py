@@ -26,6 +26,7 @@ import json
 import math
 import re
 import shutil
+import sys
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -420,34 +421,39 @@ def run_sweep(sweep: SweepConfig, decoders: list[str], out_dir: str | Path, *, p
     Returns:
         The summary (also written as ``summary.json``).
     """
-    from .progress import CountProgress
+    from .progress import RunProgress
 
     out_dir = Path(out_dir)
     points = plan_points(sweep, decoders)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_yaml(out_dir / "sweep.yaml", {"sweep": to_dict(sweep), "decoders": list(decoders)})
-    bar = CountProgress(len(points), enabled=progress)
+    bar = RunProgress([1.0] * len(points), enabled=progress)
     records: list[dict[str, Any]] = []
     failed: list[dict[str, Any]] = []
-    for i, p in enumerate(points):
+    for p in points:
         seed = sweep_point_seed(sweep, p)
-        bar.update(i, p.name)
         rec = _finished(out_dir, p, seed)
-        if rec is None:
+        if rec is not None:
+            bar.unit_done(1.0, rec["sequence"]["events"], skipped=True)
+        else:
             try:
                 rec = run_point(p, seed, out_dir)
                 (out_dir / "failed" / f"{p.name}.json").unlink(missing_ok=True)
             except Exception as exc:  # noqa: BLE001 (one point's failure must not lose the sweep)
                 msg = f"{type(exc).__name__}: {exc}"
-                bar.message(f"evlc-sim stress: point {p.name} failed ({msg}); skipped")
+                line = f"evlc-sim stress: point {p.name} failed ({msg}); skipped"
+                bar.note(line) if progress else print(line, file=sys.stderr)
                 (out_dir / "failed").mkdir(exist_ok=True)
                 fail = {"name": p.name, "seed": seed, "error": msg, "traceback": traceback.format_exc()}
                 atomic_write_text(out_dir / "failed" / f"{p.name}.json", json.dumps(fail, indent=1) + "\n")
                 failed.append(fail)
+                bar.unit_done(1.0, 0, failed=True)
                 continue
+            bar.unit_done(1.0, rec["sequence"]["events"])
         records.append(rec)
-    bar.update(len(points), "done")
     bar.close()
+    if progress:
+        sys.stderr.write("\n")
     return summarize(sweep, [split_spec(d)[0] for d in decoders], records, failed, out_dir)
 
 
