@@ -341,3 +341,4 @@ class SequenceGenerator:
                 out["sampling"]["frame_render_s"] = self.frame_cam.render_s
         out["timing"] = dict(self.timing)
         return out
+

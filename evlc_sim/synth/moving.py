@@ -19,6 +19,10 @@ from typing import Any
 
 import numpy as np
 
+from ..calibration import default_calibration
+from ..scene.trajectory import Trajectory, TrajectoryConfig, make_trajectory
+from .config import SequenceConfig
+
 KINDS = ("rotation", "translation-xyz", "translation-z")
 
 #: Milder motions than the trajectory defaults, so that the 4 LEDs stay in view of the 8 mm lens.
@@ -29,15 +33,17 @@ DEFAULT_OVERRIDES: dict[str, dict[str, Any]] = {
 }
 
 
-def moving_trajectory(kind: str, cfg, overrides: dict[str, Any]):
-    """The hand-held trajectory of ``kind`` in front of the analytic wall of ``cfg`` (a resolved config)."""
-    from ..calibration import default_calibration
-    from ..scene.trajectory import TrajectoryConfig, make_trajectory
+def wall_trajectory(kind: str, cfg: SequenceConfig, overrides: dict[str, Any] | None = None) -> Trajectory:
+    """A hand-held trajectory of ``kind`` in front of the analytic wall of ``cfg`` (a resolved config).
 
+    The trajectory looks at the board centre from ``cfg.static.distance_m``; ``overrides`` replace fields
+    of :class:`~evlc_sim.scene.trajectory.TrajectoryConfig`. Its draws come from the generator's own
+    trajectory stream (child 5 of the seed), so a kind keeps its draws. Pass it to
+    :class:`~evlc_sim.synth.generator.SequenceGenerator` (or ``write_sequence(..., trajectory=...)``).
+    """
     sc = cfg.static
     tcfg = replace(TrajectoryConfig(), kind=kind, target_m=tuple(sc.board_center_m), distance_m=sc.distance_m,
-                   **overrides)
-    # The generator's own trajectory stream (child 5 of the seed), so a kind keeps its draws.
+                   **(overrides or {}))
     rng = np.random.default_rng(np.random.SeedSequence(cfg.seed).spawn(6)[5])
     body_from_cam = default_calibration(cfg.calibration).event.body_from_cam
     return make_trajectory(tcfg, cfg.duration_s, rng, body_from_cam)
@@ -59,7 +65,7 @@ def write_moving_sequence(out: str | Path, kind: str, sensitivity: str = "medium
         raise EvlcError(f"unknown kind {kind!r}; choose one of {', '.join(KINDS)}")
     ov = dict(DEFAULT_OVERRIDES[kind], **(overrides or {}))
     cfg = resolve_config("static", sensitivity, lux, duration_s, seed, overrides=["scene.backend=analytic", *(config_overrides or [])])
-    s = write_sequence(cfg, out, overwrite=True, progress=progress, trajectory=moving_trajectory(kind, cfg, ov))
+    s = write_sequence(cfg, out, overwrite=True, progress=progress, trajectory=wall_trajectory(kind, cfg, ov))
     (Path(out) / "gt" / "moving.json").write_text(json.dumps({"kind": kind, "trajectory": {
         k: list(v) if isinstance(v, tuple) else v for k, v in ov.items()}}, indent=1) + "\n")
     return s
