@@ -158,14 +158,30 @@ class CalibrationConfig:
     frame_offset_m: tuple[float, float, float] = (-0.03, -0.06, -0.02)
 
 
-def default_calibration(cfg: CalibrationConfig = CalibrationConfig()) -> Calibration:
+def default_calibration(cfg: CalibrationConfig = CalibrationConfig(),
+                        event_size: tuple[int, int] = (EVENT_WIDTH, EVENT_HEIGHT)) -> Calibration:
     """The documented default: ideal pinholes from lens focal length and pixel pitch.
 
     The body frame is the camera frame translated by the offsets (no rotation), which matches a
     motion-capture marker tree mounted on top of the recorder.
+
+    Args:
+        cfg: lenses, distortion and offsets.
+        event_size: (width, height) of the event camera in pixels. A size other than the IMX636's 1280x720
+            is the same sensor read out binned (a reduced resolution for fast simulation): the same field
+            of view, the focal length in pixels scaled by ``width / 1280`` (the pixel pitch by its
+            inverse), the principal point at the new centre. The aspect ratio must stay 16:9.
+
+    Raises:
+        EvlcError: for a non-positive size or one whose aspect ratio is not the sensor's.
     """
+    w, h = (int(v) for v in event_size)
+    scale = w / EVENT_WIDTH
+    if w <= 0 or h <= 0 or abs(h - EVENT_HEIGHT * scale) > 0.5:
+        raise EvlcError(f"event camera size {w}x{h}: must be the {EVENT_WIDTH}x{EVENT_HEIGHT} sensor or a binned "
+                        f"readout of it with the same 16:9 aspect ratio (e.g. 640x360, 320x180)")
     f_event_m = {"8mm": 8e-3, "16mm": 16e-3}[cfg.event_lens]
-    fe = f_event_m / EVENT_PITCH_M
+    fe = f_event_m / EVENT_PITCH_M * scale
     ff = cfg.frame_focal_mm * 1e-3 / FRAME_PITCH_M
 
     def T(offset: tuple[float, float, float]) -> tuple[tuple[float, ...], ...]:
@@ -173,7 +189,7 @@ def default_calibration(cfg: CalibrationConfig = CalibrationConfig()) -> Calibra
         return tuple(tuple(float(v) for v in row) for row in M)
 
     event = CameraCalibration(
-        EVENT_WIDTH, EVENT_HEIGHT, fe, fe, (EVENT_WIDTH - 1) / 2, (EVENT_HEIGHT - 1) / 2,
+        w, h, fe, fe, (w - 1) / 2, (h - 1) / 2,
         cfg.event_dist, T(cfg.event_offset_m),
     )
     frame = CameraCalibration(

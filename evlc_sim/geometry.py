@@ -67,3 +67,40 @@ def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray = np.array([0.0,
     x /= np.linalg.norm(x)
     y = np.cross(z, x)
     return make_transform(np.stack([x, y, z], axis=1), np.asarray(eye, float))
+
+
+def _so3_coefficients(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``sin(t)/t``, ``(1-cos t)/t^2``, ``(t - sin t)/t^3`` and ``t^2`` for (N,) angles, series near 0."""
+    t2 = theta * theta
+    small = theta < 1e-4
+    safe = np.where(small, 1.0, theta)
+    a = np.where(small, 1.0 - t2 / 6.0, np.sin(safe) / safe)
+    b = np.where(small, 0.5 - t2 / 24.0, (1.0 - np.cos(safe)) / safe**2)
+    c = np.where(small, 1.0 / 6.0 - t2 / 120.0, (safe - np.sin(safe)) / safe**3)
+    return a, b, c, t2
+
+
+def _skew_many(phi: np.ndarray) -> np.ndarray:
+    K = np.zeros((len(phi), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -phi[:, 2], phi[:, 1], -phi[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = phi[:, 2], -phi[:, 1], phi[:, 0]
+    return K
+
+
+def exp_so3_many(phi: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) rotation matrices exp(phi^) of (N, 3) rotation vectors (Rodrigues, vectorised)."""
+    phi = np.asarray(phi, np.float64).reshape(-1, 3)
+    a, b, _, _ = _so3_coefficients(np.linalg.norm(phi, axis=1))
+    K = _skew_many(phi)
+    return np.eye(3) + a[:, None, None] * K + b[:, None, None] * (K @ K)
+
+
+def so3_right_jacobian(phi: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) right Jacobians of SO(3) at (N, 3) rotation vectors.
+
+    The body-frame angular velocity of ``exp(phi(t)^)`` is ``J_r(phi) @ phi_dot``.
+    """
+    phi = np.asarray(phi, np.float64).reshape(-1, 3)
+    _, b, c, _ = _so3_coefficients(np.linalg.norm(phi, axis=1))
+    K = _skew_many(phi)
+    return np.eye(3) - b[:, None, None] * K + c[:, None, None] * (K @ K)

@@ -85,6 +85,22 @@ def box_pixels(box: np.ndarray) -> tuple[int, int, int, int]:
     return (int(np.floor(box[0])), int(np.floor(box[1])), int(np.ceil(box[2])) - 1, int(np.ceil(box[3])) - 1)
 
 
+def draw_boxes(img: np.ndarray, ids: np.ndarray, boxes: np.ndarray, color: tuple[int, int, int] = BOX_BGR) -> None:
+    """Draw (B, 4) CVAT boxes, one pixel outside their pixels, with their (B,) LED IDs, into ``img`` in place.
+
+    Args:
+        img: (H, W, 3) uint8 image (BGR for :func:`event_image`'s palette).
+        ids: (B,) LED ids.
+        boxes: (B, 4) ``(xtl, ytl, xbr, ybr)`` in CVAT pixel-edge coordinates.
+        color: line and text colour in the image's channel order.
+    """
+    for i, b in zip(ids, boxes):
+        c0, r0, c1, r1 = box_pixels(b)
+        cv2.rectangle(img, (c0 - 1, r0 - 1), (c1 + 1, r1 + 1), color, 1)
+        ty = r0 - 6 if r0 > 20 else r1 + 16
+        cv2.putText(img, str(int(i)), (c0, ty), cv2.FONT_HERSHEY_SIMPLEX, 0.45, color, 1, cv2.LINE_AA)
+
+
 def _room_rects(seq: Sequence) -> list[np.ndarray]:
     """Room then obstacle rectangles (x_min, y_min, x_max, y_max) from ``sequence.yaml``'s trajectory, if any."""
     traj = ((seq.meta or {}).get("config") or {}).get("trajectory")
@@ -245,11 +261,7 @@ class Viewer:
         img = event_image(ev, self.width, self.height, self._buf)
         mid = 0.5 * (t_start_us + t_end)
         ids, boxes = self.boxes_at(mid) if self.cfg.boxes else (np.zeros(0, np.int64), np.zeros((0, 4)))
-        for i, b in zip(ids, boxes):
-            c0, r0, c1, r1 = box_pixels(b)
-            cv2.rectangle(img, (c0 - 1, r0 - 1), (c1 + 1, r1 + 1), BOX_BGR, 1)
-            ty = r0 - 6 if r0 > 20 else r1 + 16
-            cv2.putText(img, str(int(i)), (c0, ty), cv2.FONT_HERSHEY_SIMPLEX, 0.45, BOX_BGR, 1, cv2.LINE_AA)
+        draw_boxes(img, ids, boxes)
         n_on = int(np.count_nonzero(ev["p"])) if len(ev) else 0
         label = (f"{self.seq.name}  t = {t_start_us / 1e3:.1f}-{t_end / 1e3:.1f} ms  "
                  f"{len(ev):,} events (ON {n_on:,}, OFF {len(ev) - n_on:,})  {len(ids)} LED boxes")

@@ -75,6 +75,7 @@ class Sequence:
     def __init__(self, path: Path, calibration: Calibration | None = None) -> None:
         self.path = path
         self._events: EventSource | None = None
+        self._sources: Any = None  # the h5py dataset of gt/event_source.hdf5, opened on first use
         self._calib_given = calibration
         self.notes: list[str] = []  # decisions the loader took about this folder, for ``info``
         self.events_path: Path = path / layout.EVENTS
@@ -118,10 +119,28 @@ class Sequence:
         return seq
 
     def close(self) -> None:
-        """Close the event file."""
+        """Close the event file (and the ground-truth source labels)."""
         if self._events is not None:
             self._events.close()
             self._events = None
+        if self._sources is not None:
+            self._sources.file.close()
+            self._sources = None
+
+    def event_sources(self, i0: int, i1: int) -> np.ndarray | None:
+        """(i1 - i0,) int32 ground-truth source of events ``i0:i1`` (``gt/event_source.hdf5``: LED id >= 0,
+        -1 scene edge, -2 noise, -3 hot pixel), or None when the folder has no labels (real data)."""
+        if self._sources is None:
+            p = self.path / layout.GT_EVENT_SOURCE
+            if not p.is_file():
+                return None
+            import h5py
+
+            try:
+                self._sources = h5py.File(p, "r")["source"]
+            except (OSError, KeyError) as exc:
+                raise EvlcError(f"{p}: not a readable event-source file ({exc})") from None
+        return np.asarray(self._sources[int(i0):int(i1)], np.int32)
 
     def __enter__(self) -> "Sequence":
         return self

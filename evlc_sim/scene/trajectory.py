@@ -502,8 +502,15 @@ def _check(cond: bool, msg: str) -> None:
         raise EvlcError(f"trajectory: {msg}")
 
 
-def _hand(cfg: HandConfig, rng: np.random.Generator, walking: bool) -> tuple[list[Signal], list[Signal]]:
-    """Position and angle perturbation signals (drawn in a fixed order from ``rng``)."""
+def hand_perturbations(cfg: HandConfig, rng: np.random.Generator,
+                       walking: bool) -> tuple[list[Signal], list[Signal]]:
+    """Position and angle perturbation signals of a hand-held recorder (drawn in a fixed order from ``rng``).
+
+    Returns:
+        ``([position], [angles])``: signals ``t_s (N,) -> (value (N, 3), derivative (N, 3))``, the
+        position in world metres (sway, plus the gait bounce when ``walking``) and the (yaw, pitch, roll)
+        perturbation in radians (tremor and sway).
+    """
     tremor = _Sines.random(rng, 3, np.radians(cfg.tremor_rms_deg), cfg.tremor_hz)
     sway_ang = _Sines.random(rng, 3, np.radians(cfg.sway_rms_deg), cfg.sway_hz)
     sway_pos = _Sines.random(rng, 3, cfg.sway_rms_m, cfg.sway_hz)
@@ -547,7 +554,7 @@ def make_trajectory(cfg: TrajectoryConfig, duration_s: float, rng: np.random.Gen
         T[:3, 3] = eye
         return StaticTrajectory(T @ invert(body_from_cam))
 
-    pos_pert, ang_pert = _hand(cfg.hand, rng, walking=cfg.kind in WALKING_KINDS)
+    pos_pert, ang_pert = hand_perturbations(cfg.hand, rng, walking=cfg.kind in WALKING_KINDS)
     if cfg.kind == "translation-z":
         _check(cfg.start_distance_m > 0 and cfg.end_distance_m > 0 and cfg.start_distance_m != cfg.end_distance_m,
                f"start_distance_m and end_distance_m must be positive and differ, got {cfg.start_distance_m}, "

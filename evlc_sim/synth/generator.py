@@ -105,13 +105,9 @@ class SequenceGenerator:
         rng_sensor, rng_tx, rng_pose, rng_readout, rng_noise, rng_traj = (
             np.random.default_rng(s) for s in seeds[:6])
         #: The true cameras (rendering, projection); ``errors.calibration`` is what ``calibration.yaml`` says.
-        self.calibration: Calibration = default_calibration(cfg.calibration)
+        #: The event camera has the sensor's resolution (a smaller one is a binned readout, same field of view).
+        self.calibration: Calibration = default_calibration(cfg.calibration, (cfg.sensor.width, cfg.sensor.height))
         cam = self.calibration.event
-        if (cam.width, cam.height) != (cfg.sensor.width, cfg.sensor.height):
-            raise EvlcError(
-                f"sensor resolution {cfg.sensor.width}x{cfg.sensor.height} differs from the event camera "
-                f"{cam.width}x{cam.height}"
-            )
         self.t_end_us = int(round(cfg.duration_s * 1e6))
         self.scene = build_scene(cfg.scenario, cfg.scene, cfg.static, cfg.lux, cfg.protocol.num_bits)
         if trajectory is None:
