@@ -90,6 +90,8 @@ def _skew_many(phi: np.ndarray) -> np.ndarray:
 def exp_so3_many(phi: np.ndarray) -> np.ndarray:
     """(N, 3, 3) rotation matrices exp(phi^) of (N, 3) rotation vectors (Rodrigues, vectorised)."""
     phi = np.asarray(phi, np.float64).reshape(-1, 3)
+    if len(phi) == 1:  # (a live trajectory asks for one pose at a time: fewer NumPy calls)
+        return exp_so3(phi[0])[None]
     a, b, _, _ = _so3_coefficients(np.linalg.norm(phi, axis=1))
     K = _skew_many(phi)
     return np.eye(3) + a[:, None, None] * K + b[:, None, None] * (K @ K)
