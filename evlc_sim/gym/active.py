@@ -47,13 +47,13 @@ from ..config import from_dict
 from ..errors import EvlcError
 from ..events import EVENT_DTYPE
 from ..geometry import exp_so3_many
-from ..scene.scenario import build_scene, tripod_pose
+from ..scene.scenario import build_scene
 from ..scene.trajectory import HandConfig
 from ..synth.config import resolve_config
 from ..synth.generator import SequenceGenerator
-from .render import render_window
+from .render import last_trigger_boxes, render_window
 from .replay import score_pose
-from .spaces import EventPacker
+from .spaces import EventPacker, pack_annotations, pack_labels
 from .trajectory import TwistTrajectory
 
 
@@ -82,6 +82,7 @@ class ActiveConfig:
         leave_penalty: subtracted when the camera leaves the room.
         lost_steps: terminate after this many steps in a row without a decoded LED (0: never).
         max_events, max_triggers, intrinsics: observation layout (:class:`~evlc_sim.gym.spaces.EventPacker`).
+        max_boxes: LED box slots of ``info["annotations"]``.
         overrides: further ``key.sub=value`` settings of the sequence config (as ``evlc-sim generate --set``).
     """
 
@@ -106,6 +107,7 @@ class ActiveConfig:
     lost_steps: int = 0
     max_events: int = 1 << 18
     max_triggers: int = 16
+    max_boxes: int = 256
     intrinsics: bool = True
     overrides: tuple[str, ...] = ()
 
@@ -150,8 +152,8 @@ class ActiveEnv(gym.Env):
         self.calibration = default_calibration(sc.calibration, (sc.sensor.width, sc.sensor.height))
         self.camera = self.calibration.event
         scene = build_scene(sc.scenario, sc.scene, sc.static, sc.lux, sc.protocol.num_bits)
-        self.start_T_world_cam = tripod_pose(scene, sc.static)
-        self.led_map = {l.led_id: np.asarray(l.position, np.float64) for l in scene.leds}
+        self.start_T_world_cam = scene.tripod_pose(sc.static)
+        self.led_map = {led.led_id: np.asarray(led.position, np.float64) for led in scene.leds}
         close = getattr(scene, "close", None)
         if close is not None:
             close()
@@ -195,27 +197,27 @@ class ActiveEnv(gym.Env):
         self._steps = 0
         ev = np.zeros(0, EVENT_DTYPE)
         obs, _ = self.packer.pack(ev, 0, 0, np.zeros(0, np.int64))
-        info = self._info(0, 0, ev, None, 0, set())
-        info.update(has_estimate=None, error_l1_m=None, error_m=None, error_deg=None, left_room=False,
-                    action_latency_us=0.0)
-        self._last = {"events": ev, "t0": 0, "t1": 0, "boxes": info["visible"], "T_gt": info["gt_T_world_cam"],
-                      "decoded": set()}
+        info = self._info(0, 0, ev, np.zeros(0, np.int32), 0, set())
+        self._last = {"events": ev, "t0": 0, "t1": 0, "boxes": last_trigger_boxes(info["annotations"]),
+                      "T_gt": info["gt_T_world_cam"], "decoded": set()}
         return obs, info
 
-    def _info(self, t0: int, t1: int, events: np.ndarray, source: np.ndarray | None, dropped: int,
+    def _info(self, t0: int, t1: int, events: np.ndarray, source: np.ndarray, dropped: int,
               decoded: set[int]) -> dict[str, Any]:
-        gen = self._gen
+        """The window's ``info`` (see ``docs/gym.md``): span, GT pose at its end, LED boxes, labels, decodes."""
+        gen, c = self._gen, self.config
         ann = gen.annotations()
         new = slice(self._n_ann, len(ann))
         self._n_ann = len(ann)
-        t_gt = max(t1 - 1, 0)
+        fr = ann.frame[new]
         return {
-            "window": self._steps, "t_span_us": (t0, t1), "events_total": len(events), "events_dropped": dropped,
-            "gt_T_world_cam": self.trajectory.camera_pose(np.array([float(t_gt)]))[0],
-            "visible": (ann.led_id[new].copy(), ann.box[new].copy()),
+            "window": self._steps, "t_span_us": np.array([t0, t1], np.int64),
+            "events_total": len(events), "events_dropped": dropped,
+            "gt_T_world_cam": self.trajectory.camera_pose(np.array([float(max(t1 - 1, 0))]))[0],
+            "annotations": pack_annotations(fr, gen.on_triggers_us[fr], ann.led_id[new], ann.box[new], c.max_boxes),
             "visible_leds": sorted(set(int(i) for i in ann.led_id[new])),
             "decoded_leds": sorted(decoded),
-            "labels": None if source is None else source[:len(events) - dropped].copy(),
+            "labels": pack_labels(source, c.max_events),
         }
 
     def step(self, action):
@@ -250,8 +252,8 @@ class ActiveEnv(gym.Env):
             reward -= c.leave_penalty
         truncated = gen.done and not terminated
         info.update(scored, left_room=left, action_latency_us=float(applied - t0))
-        self._last = {"events": out.events, "t0": t0, "t1": t1, "boxes": info["visible"], "T_gt": T_gt,
-                      "decoded": decoded}
+        self._last = {"events": out.events, "t0": t0, "t1": t1, "boxes": last_trigger_boxes(info["annotations"]),
+                      "T_gt": T_gt, "decoded": decoded}
         return obs, float(reward), terminated, truncated, info
 
     def render(self):

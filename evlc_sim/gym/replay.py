@@ -12,18 +12,11 @@ windows of the median frame interval to the last event. So an agent asked for a 
 every window is asked at every evaluation time of ``evlc-sim localize``. With ``window_us`` set, windows
 are that long from the same start.
 
-``info`` (about the window of the observation it comes with; deterministic, new objects every call):
-
-| key | meaning |
-|---|---|
-| ``window`` | index of the observed window |
-| ``t_span_us`` | its ``[t0, t1)`` |
-| ``is_frame`` | whether ``t1 - 1`` is a frame time (an evaluation time of ``evlc-sim localize``) |
-| ``events_total``, ``events_dropped`` | events in the window, events left out of the observation |
-| ``gt_T_world_cam`` | (4, 4) GT world-from-event-camera pose at ``t1 - 1`` (None without GT) |
-| ``annotations`` | the LED boxes of the window's ON triggers: ``trigger_index``, ``trigger_us``, ``led_id``, ``box`` (CVAT) |
-| ``labels`` | (n_events,) int32 GT source per observed event (synthetic only: LED id, -1 scene, -2 noise, -3 hot pixel), else None |
-| ``has_estimate``, ``error_l1_m``, ``error_m``, ``error_deg`` | the scored action (the previous window), None at reset or without GT/estimate |
+``info`` describes the window of the observation it comes with (its span, the GT pose at its end, its
+LED boxes as fixed-size arrays, the GT source of each observed event for synthetic sequences) and, after
+a step, the scored action (``has_estimate``; ``error_l1_m``, ``error_m``, ``error_deg`` when there is an
+estimate and GT). Keys without a value are left out, so vector environments mask them. The table is in
+``docs/gym.md``.
 """
 
 from __future__ import annotations
@@ -40,8 +33,8 @@ from ..errors import EvlcError
 from ..events import EVENT_DTYPE
 from ..io.sequence import Sequence
 from ..pipeline.metrics import location_errors
-from .render import render_window
-from .spaces import EventPacker, action_pose, pose_action_space
+from .render import last_trigger_boxes, render_window
+from .spaces import EventPacker, action_pose, pack_annotations, pack_labels, pose_action_space
 
 #: Window length when the sequence has no frame times (the paper's 40 fps).
 DEFAULT_WINDOW_US = 25_000
@@ -55,6 +48,7 @@ class ReplayConfig:
         window_us: window length; None: the frame intervals of ``evlc-sim localize`` (module docstring).
         max_events: event slots per observation.
         max_triggers: trigger slots per observation.
+        max_boxes: LED box slots of ``info["annotations"]``.
         intrinsics: include the event camera's ``K`` and ``dist`` in the observation.
         frames: include the latest frame-camera image (the sequence must have a video).
         labels: put the GT event sources of synthetic sequences in ``info["labels"]``.
@@ -66,6 +60,7 @@ class ReplayConfig:
     window_us: int | None = None
     max_events: int = 1 << 19
     max_triggers: int = 16
+    max_boxes: int = 256
     intrinsics: bool = True
     frames: bool = False
     labels: bool = True
@@ -75,8 +70,8 @@ class ReplayConfig:
     def __post_init__(self) -> None:
         if self.window_us is not None and self.window_us <= 0:
             raise ValueError(f"window_us must be positive, got {self.window_us}")
-        if self.max_events <= 0 or self.max_triggers <= 0:
-            raise ValueError("max_events and max_triggers must be positive")
+        if self.max_events <= 0 or self.max_triggers <= 0 or self.max_boxes <= 0:
+            raise ValueError("max_events, max_triggers and max_boxes must be positive")
 
 
 def window_bounds(seq: Sequence, window_us: int | None = None) -> np.ndarray:
@@ -110,9 +105,11 @@ def rotation_error_deg(R_est: np.ndarray, R_gt: np.ndarray) -> float:
     return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
 
 
-def score_pose(T_est: np.ndarray | None, T_gt: np.ndarray | None, penalty_m: float) -> tuple[float, dict[str, Any]]:
-    """Reward and the ``info`` error keys of a pose estimate against the GT (either may be None)."""
-    out: dict[str, Any] = {"has_estimate": T_est is not None, "error_l1_m": None, "error_m": None, "error_deg": None}
+def score_pose(T_est: np.ndarray | None, T_gt: np.ndarray | None,
+               penalty_m: float) -> tuple[float, dict[str, Any]]:
+    """Reward and the ``info`` keys of a pose estimate against the GT (either may be None): ``has_estimate``,
+    and ``error_l1_m``, ``error_m`` (metres), ``error_deg`` when both poses are there."""
+    out: dict[str, Any] = {"has_estimate": T_est is not None}
     if T_gt is None:
         return 0.0, out
     if T_est is None:
@@ -198,19 +195,21 @@ class ReplayEnv(gym.Env):
         obs, dropped = self.packer.pack(events, t0, t1, trig, frame, frame_t)
         fr, ids, boxes = self._ann
         c0, c1 = np.searchsorted(fr, [a, b])
-        labels = None
+        info: dict[str, Any] = {
+            "window": k, "t_span_us": np.array([t0, t1], np.int64), "is_frame": (t1 - 1) in self._frame_set,
+            "events_total": len(events), "events_dropped": dropped,
+            "annotations": pack_annotations(fr[c0:c1], self._on[fr[c0:c1]], ids[c0:c1], boxes[c0:c1],
+                                            self.config.max_boxes),
+        }
+        T_gt = self._gt(t1 - 1)
+        if T_gt is not None:
+            info["gt_T_world_cam"] = T_gt
         if self.config.labels:
             labels = self.seq.event_sources(i0, i0 + len(events) - dropped)
-        info = {
-            "window": k, "t_span_us": (t0, t1), "is_frame": (t1 - 1) in self._frame_set,
-            "events_total": len(events), "events_dropped": dropped,
-            "gt_T_world_cam": self._gt(t1 - 1),
-            "annotations": {"trigger_index": fr[c0:c1].copy(), "trigger_us": self._on[fr[c0:c1]].copy(),
-                            "led_id": ids[c0:c1].copy(), "box": boxes[c0:c1].copy()},
-            "labels": labels,
-        }
-        self._last = {"events": events, "t0": t0, "t1": t1, "boxes": (ids[c0:c1], boxes[c0:c1]),
-                      "T_gt": info["gt_T_world_cam"], "T_est": None, "error": None}
+            if labels is not None:
+                info["labels"] = pack_labels(labels, self.config.max_events)
+        self._last = {"events": events, "t0": t0, "t1": t1, "boxes": last_trigger_boxes(info["annotations"]),
+                      "T_gt": T_gt, "T_est": None, "error": None}
         return obs, info
 
     # -- gymnasium API ------------------------------------------------------------------------------
@@ -225,9 +224,7 @@ class ReplayEnv(gym.Env):
 
             self._video = VideoFrames(self.seq.video_path)
         self._k = 0
-        obs, info = self._observe(0)
-        info.update(has_estimate=None, error_l1_m=None, error_m=None, error_deg=None)
-        return obs, info
+        return self._observe(0)
 
     def step(self, action):
         if self._last is None:
@@ -237,17 +234,16 @@ class ReplayEnv(gym.Env):
         T_est = action_pose(action)
         t_eval = int(self.bounds[self._k + 1]) - 1
         reward, scored = score_pose(T_est, self._gt(t_eval), self.config.no_estimate_penalty_m)
-        scored_state = dict(self._last, T_est=T_est, error=scored["error_l1_m"])
+        scored_state = dict(self._last, T_est=T_est, error=scored.get("error_l1_m"))
         self._k += 1
         terminated = self._k >= self.n_windows
         if terminated:
             t_end = int(self.bounds[-1])
             obs, _ = self.packer.pack(np.zeros(0, EVENT_DTYPE), t_end, t_end, np.zeros(0, np.int64))
-            info = {"window": self._k, "t_span_us": (t_end, t_end), "is_frame": False, "events_total": 0,
-                    "events_dropped": 0, "gt_T_world_cam": None,
-                    "annotations": {"trigger_index": np.zeros(0, np.int64), "trigger_us": np.zeros(0, np.int64),
-                                    "led_id": np.zeros(0, np.int64), "box": np.zeros((0, 4))},
-                    "labels": None}
+            none = np.zeros(0, np.int64)
+            info = {"window": self._k, "t_span_us": np.array([t_end, t_end], np.int64), "is_frame": False,
+                    "events_total": 0, "events_dropped": 0,
+                    "annotations": pack_annotations(none, none, none, np.zeros((0, 4)), self.config.max_boxes)}
         else:
             obs, info = self._observe(self._k)
         info.update(scored)

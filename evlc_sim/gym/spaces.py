@@ -29,6 +29,7 @@ estimate; ``T_world_cam`` is then ignored).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
@@ -125,6 +126,39 @@ class EventPacker:
             obs["frame"] = np.zeros(self.frame_shape, np.uint8) if frame is None else np.array(frame, np.uint8)
             obs["frame_t_us"] = np.array(frame_t_us, np.int64)
         return obs, len(events) - n
+
+
+#: ``info["labels"]`` entry of an empty event slot (the labels are LED ids >= 0, -1 scene, -2 noise, -3 hot pixel).
+LABEL_PAD = -9
+
+
+def pack_labels(labels: np.ndarray, max_events: int) -> np.ndarray:
+    """(max_events,) int32 GT sources aligned with the observation's event slots, :data:`LABEL_PAD` after."""
+    out = np.full(max_events, LABEL_PAD, np.int32)
+    n = min(len(labels), max_events)
+    out[:n] = labels[:n]
+    return out
+
+
+def pack_annotations(trigger_index: np.ndarray, trigger_us: np.ndarray, led_id: np.ndarray, box: np.ndarray,
+                     max_boxes: int) -> dict[str, Any]:
+    """LED boxes as fixed-shape arrays (vector environments stack them): the first ``n`` entries are valid.
+
+    Returns:
+        ``{"n", "dropped", "trigger_index" (B,) int64, "trigger_us" (B,) int64, "led_id" (B,) int64,
+        "box" (B, 4) float64}`` with ``B = max_boxes``, padded with -1 (indices, ids) and 0.
+    """
+    n = min(len(led_id), max_boxes)
+    out: dict[str, Any] = {"n": n, "dropped": len(led_id) - n}
+    for key, v, fill in (("trigger_index", trigger_index, -1), ("trigger_us", trigger_us, -1),
+                         ("led_id", led_id, -1)):
+        a = np.full(max_boxes, fill, np.int64)
+        a[:n] = v[:n]
+        out[key] = a
+    b = np.zeros((max_boxes, 4))
+    b[:n] = box[:n]
+    out["box"] = b
+    return out
 
 
 def observed_events(obs: dict[str, np.ndarray]) -> np.ndarray:
