@@ -8,6 +8,8 @@ Run ``python -m evaluate.bench [--quick] [--out DIR]``. It prints a table and wr
 * LED synthesis: events/s of the generator's steps on the static scenario's analytic wall (LEDs, noise,
   readout; no rendering or frames) on one core, as a multiple of real time, with the generator's set-up
   included, and on all of numba's threads;
+* gymnasium environments (:mod:`evaluate.bench_gym`): ``Replay-v0`` steps per second against reading the
+  same windows, ``Active-v0`` live steps per second at 320x180 and 1280x720 against the bare generator;
 * HDF5: write and windowed-read throughput of the sequence writer/reader against a plain h5py read of the
   same datasets (``--only io`` adds a real-layout file and Prophesee RAW EVT 3.0: write, decode, windowed
   read, against the ``evt3`` package's decoder when installed);
@@ -299,15 +301,21 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m evaluate.bench", description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="small sizes (about half a minute)")
     ap.add_argument("--out", default="bench_results", metavar="DIR", help="folder for bench.json")
-    ap.add_argument("--only", choices=["all", "io", "scaleout"], default="all",
+    ap.add_argument("--only", choices=["all", "io", "scaleout", "gym"], default="all",
                     help="io: only the HDF5 / RAW figures (written to bench_io.json); scaleout: only the Dask "
-                         "suite figures (bench_scaleout.json)")
+                         "suite figures (bench_scaleout.json); gym: only the environments (bench_gym.json)")
     add_results_args(ap, "bench, or bench-io with --only io")
     args = ap.parse_args(argv)
     if args.only == "scaleout":
         from evaluate import bench_scaleout
 
         return bench_scaleout.main(["--out", args.out] + (["--quick"] if args.quick else []))
+    from evaluate import bench_gym
+
+    if args.only == "gym":  # (its own section of docs/results.md, bench-gym)
+        extra = ["--results"] if args.results else []
+        extra += ["--results-file", str(args.results_file)] if args.results_file else []
+        return bench_gym.main((["--quick"] if args.quick else []) + ["--out", args.out] + extra)
     n = 2_000_000 if args.quick else 20_000_000
     repeat = 2 if args.quick else 3
     print(f"building a {n / 1e6:.0f} M-event stream ...", flush=True)
@@ -321,6 +329,7 @@ def main(argv: list[str] | None = None) -> int:
         "decoder": bench_decoder(ev, repeat),
         "synthesis": bench_synthesis(0.2 if args.quick else 1.0, repeat),
         "hdf5": bench_hdf5(ev[: n // 2], 1 if args.quick else 2),
+        "gym": bench_gym.bench_gym(args.quick),
     }
     from evaluate.bench_scaleout import bench_scaleout, print_rows
 
@@ -336,6 +345,7 @@ def main(argv: list[str] | None = None) -> int:
           f"plain h5py {h['plain_h5py_read_mev_s']:.1f} M/s, ratio {h['read_vs_plain_h5py']:.2f}")
     print(f"{'HDF5 write':<44}{h['write_mev_s']:>10.1f} M/s  {h['bytes_per_event']:.2f} bytes/event on disk")
     print_rows(results["scaleout"], 44)
+    bench_gym.print_gym_rows(results["gym"], 44)
     print()
     write_json(args.out, "bench.json", results)
     write_results_if_asked(args, ap.prog, argv, "bench", results_markdown(results))

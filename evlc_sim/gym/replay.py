@@ -144,7 +144,8 @@ class ReplayEnv(gym.Env):
         self.led_map = self.seq.led_map
         self._frame_set = set(int(t) for t in self.seq.frame_times_us)
         self._on = self.seq.on_triggers_us
-        self._has_gt = self.seq.gt_poses is not None
+        # GT at every window's last microsecond, interpolated once.
+        self._gt_ends = self.seq.gt_camera_pose(self.bounds[1:] - 1) if self.seq.gt_poses is not None else None
         ann = self.seq.annotations
         order = np.argsort(ann.frame, kind="stable")
         self._ann = (ann.frame[order], ann.led_id[order], ann.box[order])
@@ -177,8 +178,9 @@ class ReplayEnv(gym.Env):
         i0, i1 = ev.index_at(t0), ev.index_at(t1)
         return ev.read(i0, i1), t0, t1, i0, i1
 
-    def _gt(self, t_us: int) -> np.ndarray | None:
-        return self.seq.gt_camera_pose(np.array([t_us]))[0] if self._has_gt else None
+    def _gt(self, k: int) -> np.ndarray | None:
+        """GT world-from-camera pose at the end of window ``k`` (a copy), or None."""
+        return None if self._gt_ends is None else self._gt_ends[k].copy()
 
     def _observe(self, k: int) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         events, t0, t1, i0, i1 = self._window(k)
@@ -201,7 +203,7 @@ class ReplayEnv(gym.Env):
             "annotations": pack_annotations(fr[c0:c1], self._on[fr[c0:c1]], ids[c0:c1], boxes[c0:c1],
                                             self.config.max_boxes),
         }
-        T_gt = self._gt(t1 - 1)
+        T_gt = self._gt(k)
         if T_gt is not None:
             info["gt_T_world_cam"] = T_gt
         if self.config.labels:
@@ -232,8 +234,7 @@ class ReplayEnv(gym.Env):
         if self._k >= self.n_windows:
             raise EvlcError("Replay-v0: the episode has terminated; call reset()")
         T_est = action_pose(action)
-        t_eval = int(self.bounds[self._k + 1]) - 1
-        reward, scored = score_pose(T_est, self._gt(t_eval), self.config.no_estimate_penalty_m)
+        reward, scored = score_pose(T_est, self._gt(self._k), self.config.no_estimate_penalty_m)
         scored_state = dict(self._last, T_est=T_est, error=scored.get("error_l1_m"))
         self._k += 1
         terminated = self._k >= self.n_windows
