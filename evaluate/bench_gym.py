@@ -1,7 +1,7 @@
 """Benchmark of the gymnasium environments: replay and live steps per second.
 
-Run ``python -m evaluate.bench_gym [--quick]`` (``python -m evaluate.bench`` runs it too). Figures, each with a
-baseline measured in the same run:
+Run ``python -m evaluate.bench_gym [--quick]`` (``python -m evaluate.bench`` runs it too). Figures, each
+with a baseline measured in the same run:
 
 * ``Replay-v0``: steps per second through a generated sequence (the static scenario on the analytic wall,
   low sensitivity, 25 ms windows, "no estimate" actions), against reading the same windows with
@@ -103,7 +103,8 @@ def print_gym_rows(res: dict, width: int) -> None:
           f"{r['x_real_time']:.2f}x real time")
     for key in ("live_320x180", "live_1280x720"):
         s = res[key]
-        print(f"{'Active-v0 steps, ' + str(s['width']) + 'x' + str(s['height']):<{width}}{s['steps_per_s']:>10.1f} /s  "
+        name = f"Active-v0 steps, {s['width']}x{s['height']}"
+        print(f"{name:<{width}}{s['steps_per_s']:>10.1f} /s  "
               f"bare generator {s['generator_steps_per_s']:.1f} /s, ratio {s['env_vs_generator']:.2f}; "
               f"{s['x_real_time']:.2f}x real time")
 

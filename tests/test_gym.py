@@ -22,7 +22,7 @@ SHORT = {"episode_s": 0.15, "width": 320, "height": 180}
 
 @pytest.fixture(scope="module")
 def wall_sequence(tmp_path_factory):
-    """0.3 s of the static scenario on the analytic wall, low sensitivity, written by ``evlc-sim generate``."""
+    """0.3 s of the static scenario on the analytic wall, low sensitivity, by ``evlc-sim generate``."""
     out = tmp_path_factory.mktemp("gym") / "wall"
     assert main(["generate", "--duration", "0.3", "--sensitivity", "low", "--set", "scene.backend=analytic",
                  "--out", str(out), "--quiet"]) == 0

@@ -19,8 +19,8 @@ import gymnasium
 
 from .active import ActiveConfig, ActiveEnv
 from .replay import ReplayConfig, ReplayEnv
-from .spaces import (LABEL_PAD, EventPacker, action_pose, observed_events, pack_annotations, pack_labels, pose_action,
-                     pose_action_space)
+from .spaces import (LABEL_PAD, EventPacker, action_pose, observed_events, pack_annotations, pack_labels,
+                     pose_action, pose_action_space)
 from .trajectory import TwistTrajectory
 
 NAMESPACE = "evlc_sim"
@@ -38,5 +38,5 @@ def _register() -> None:
 _register()
 
 __all__ = ["REPLAY_ID", "ACTIVE_ID", "LABEL_PAD", "ActiveConfig", "ActiveEnv", "ReplayConfig", "ReplayEnv",
-           "EventPacker", "TwistTrajectory", "action_pose", "observed_events", "pack_annotations", "pack_labels",
-           "pose_action", "pose_action_space"]
+           "EventPacker", "TwistTrajectory", "action_pose", "observed_events", "pack_annotations",
+           "pack_labels", "pose_action", "pose_action_space"]

@@ -25,7 +25,8 @@ GT_BGR = (255, 80, 255)
 TEXT_BGR = (230, 230, 230)
 
 
-def _project(led_map: Mapping[int, np.ndarray], T_world_cam: np.ndarray, cam: CameraCalibration) -> np.ndarray:
+def _project(led_map: Mapping[int, np.ndarray], T_world_cam: np.ndarray,
+             cam: CameraCalibration) -> np.ndarray:
     """(L, 2) pixels of the LED map seen from ``T_world_cam`` (NaN behind the camera)."""
     if not led_map:
         return np.zeros((0, 2))
@@ -79,8 +80,9 @@ def render_window(events: np.ndarray, cam: CameraCalibration, *,
     for led_id, u, v in detections:
         c = (int(round(u)), int(round(v)))
         cv2.circle(img, c, 2, DETECTION_BGR, -1, cv2.LINE_AA)
-        cv2.putText(img, str(int(led_id)), (c[0] + 4, c[1] - 4), cv2.FONT_HERSHEY_SIMPLEX, scale, DETECTION_BGR, 1,
-                    cv2.LINE_AA)
+        cv2.putText(img, str(int(led_id)), (c[0] + 4, c[1] - 4), cv2.FONT_HERSHEY_SIMPLEX, scale,
+                    DETECTION_BGR, 1, cv2.LINE_AA)
     if text:
-        cv2.putText(img, text, (6, 14 if small else 22), cv2.FONT_HERSHEY_SIMPLEX, scale, TEXT_BGR, 1, cv2.LINE_AA)
+        cv2.putText(img, text, (6, 14 if small else 22), cv2.FONT_HERSHEY_SIMPLEX, scale, TEXT_BGR, 1,
+                    cv2.LINE_AA)
     return np.ascontiguousarray(img[:, :, ::-1])

@@ -145,7 +145,8 @@ class ReplayEnv(gym.Env):
         self._frame_set = set(int(t) for t in self.seq.frame_times_us)
         self._on = self.seq.on_triggers_us
         # GT at every window's last microsecond, interpolated once.
-        self._gt_ends = self.seq.gt_camera_pose(self.bounds[1:] - 1) if self.seq.gt_poses is not None else None
+        has_gt = self.seq.gt_poses is not None
+        self._gt_ends = self.seq.gt_camera_pose(self.bounds[1:] - 1) if has_gt else None
         ann = self.seq.annotations
         order = np.argsort(ann.frame, kind="stable")
         self._ann = (ann.frame[order], ann.led_id[order], ann.box[order])
@@ -244,7 +245,8 @@ class ReplayEnv(gym.Env):
             none = np.zeros(0, np.int64)
             info = {"window": self._k, "t_span_us": np.array([t_end, t_end], np.int64), "is_frame": False,
                     "events_total": 0, "events_dropped": 0,
-                    "annotations": pack_annotations(none, none, none, np.zeros((0, 4)), self.config.max_boxes)}
+                    "annotations": pack_annotations(none, none, none, np.zeros((0, 4)),
+                                                    self.config.max_boxes)}
         else:
             obs, info = self._observe(self._k)
         info.update(scored)

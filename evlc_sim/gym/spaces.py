@@ -18,8 +18,8 @@ Observation (a ``Dict``), for a ``W x H`` sensor, ``M = max_events``, ``K = max_
 | ``t_span_us`` | (2,) int64 | the window ``[t0, t1)`` |
 | ``triggers_us`` | (K,) int64 | ON trigger times in the window |
 | ``n_triggers`` | () int64 | valid entries |
-| ``K``, ``dist`` | (3, 3), (5,) float64 | event-camera intrinsics and OpenCV distortion (``intrinsics=True``) |
-| ``frame``, ``frame_t_us`` | (FH, FW) uint8, () int64 | latest frame-camera image and its time, -1 before the first (``frames=True``) |
+| ``K``, ``dist`` | (3, 3), (5,) float64 | event-camera intrinsics, distortion (``intrinsics=True``) |
+| ``frame``, ``frame_t_us`` | (FH, FW) uint8, () int64 | latest frame, its time (-1: none yet; ``frames``) |
 
 The pose action (``Replay-v0``): ``{"has_estimate": Discrete(2), "T_world_cam": Box((4, 4), float64)}``,
 the agent's world-from-event-camera pose at the window's last microsecond (``has_estimate = 0``: no
@@ -123,12 +123,13 @@ class EventPacker:
             obs["K"] = self.camera.K
             obs["dist"] = self.camera.dist_array.copy()
         if self.frame_shape is not None:
-            obs["frame"] = np.zeros(self.frame_shape, np.uint8) if frame is None else np.array(frame, np.uint8)
+            blank = frame is None
+            obs["frame"] = np.zeros(self.frame_shape, np.uint8) if blank else np.array(frame, np.uint8)
             obs["frame_t_us"] = np.array(frame_t_us, np.int64)
         return obs, len(events) - n
 
 
-#: ``info["labels"]`` entry of an empty event slot (the labels are LED ids >= 0, -1 scene, -2 noise, -3 hot pixel).
+#: ``info["labels"]`` entry of an empty event slot (labels: LED id >= 0, -1 scene, -2 noise, -3 hot pixel).
 LABEL_PAD = -9
 
 

@@ -19,11 +19,11 @@ a rendered (MuJoCo) scene renders its next keyframe up to ``scene_events.max_key
 ahead, and the motion up to that keyframe is the held twist: an action then takes effect up to one
 keyframe interval late (:attr:`TwistTrajectory.latency_us` reports the delay of the latest action).
 
-**Hand shake** (optional): the hand-held perturbations of :func:`~evlc_sim.scene.trajectory.hand_perturbations`
-(slow sway of position and angle, hand tremor) on top of the integrated motion: the position offset is
-added to the camera centre, the three angle perturbations are applied as a rotation vector about the
-camera's own axes, ``R = R_integrated exp(a(t)^)``, with the exact angular velocity
-``w = w_integrated + R J_r(a) a_dot``.
+**Hand shake** (optional): the hand-held perturbations of
+:func:`~evlc_sim.scene.trajectory.hand_perturbations` (slow sway of position and angle, hand tremor) on top
+of the integrated motion: the position offset is added to the camera centre, the three angle perturbations
+are applied as a rotation vector about the camera's own axes, ``R = R_integrated exp(a(t)^)``, with the
+exact angular velocity ``w = w_integrated + R J_r(a) a_dot``.
 """
 
 from __future__ import annotations
@@ -33,11 +33,11 @@ import threading
 import numpy as np
 
 from ..errors import EvlcError
-from ..geometry import exp_so3_many, invert, so3_right_jacobian
-from ..scene.trajectory import HandConfig, Signal, hand_perturbations
+from ..geometry import exp_so3_many, so3_right_jacobian
+from ..scene.trajectory import CameraTrajectory, HandConfig, Signal, hand_perturbations
 
 
-class TwistTrajectory:
+class TwistTrajectory(CameraTrajectory):
     """Camera motion integrated from piecewise-constant twists (see the module docstring).
 
     Args:
@@ -49,15 +49,12 @@ class TwistTrajectory:
     Thread-safe: a renderer thread may ask for poses while the environment adds segments.
     """
 
-    is_static = False
-
     def __init__(self, T_world_cam0: np.ndarray, body_from_cam: np.ndarray, hand: HandConfig | None = None,
                  rng: np.random.Generator | None = None) -> None:
         T0 = np.asarray(T_world_cam0, np.float64)
         if T0.shape != (4, 4):
             raise EvlcError(f"TwistTrajectory: the start pose must be 4x4, got {T0.shape}")
-        self.body_from_cam = np.asarray(body_from_cam, np.float64)
-        self._cam_from_body = invert(self.body_from_cam)
+        super().__init__(body_from_cam)
         # Segments (the first n of these arrays): start (us), rotation and centre there, world twist.
         self._n = 1
         self._t = np.zeros(64)
@@ -161,18 +158,3 @@ class TwistTrajectory:
     def camera_pose(self, t_us: np.ndarray) -> np.ndarray:
         """(N, 4, 4) world-from-camera poses."""
         return self.camera_pose_twist(t_us)[0]
-
-    def pose_twist(self, t_us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Body poses (N, 4, 4) and body twists (N, 6) in one evaluation."""
-        T, tw = self.camera_pose_twist(t_us)
-        r = T[:, :3, :3] @ self._cam_from_body[:3, 3]  # camera centre -> body origin, world frame
-        tw[:, 3:] += np.cross(tw[:, :3], r)
-        return T @ self._cam_from_body, tw
-
-    def pose(self, t_us: np.ndarray) -> np.ndarray:
-        """(N, 4, 4) world-from-body poses at (N,) times in microseconds."""
-        return self.camera_pose(t_us) @ self._cam_from_body
-
-    def twist(self, t_us: np.ndarray) -> np.ndarray:
-        """(N, 6) body twists: world angular velocity (rad/s), body-origin velocity (m/s)."""
-        return self.pose_twist(t_us)[1]

@@ -415,7 +415,42 @@ class StaticTrajectory:
         return np.zeros((len(np.atleast_1d(np.asarray(t_us))), 6))
 
 
-class HandHeldTrajectory:
+class CameraTrajectory:
+    """A trajectory designed for the camera: subclasses give :meth:`camera_pose_twist`, the body's poses and
+    twists follow from the mounting.
+
+    Args:
+        body_from_cam: (4, 4) ``T_body_cam``.
+    """
+
+    is_static = False
+
+    def __init__(self, body_from_cam: np.ndarray) -> None:
+        self.body_from_cam = np.asarray(body_from_cam, np.float64)
+        self._cam_from_body = invert(self.body_from_cam)
+
+    def camera_pose_twist(self, t_us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover
+        """(N, 4, 4) ``T_world_cam`` and (N, 6) camera twist (world angular velocity, camera-centre velocity)."""
+        raise NotImplementedError
+
+    def pose_twist(self, t_us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Both :meth:`pose` and :meth:`twist` in one evaluation."""
+        T, tw = self.camera_pose_twist(t_us)
+        r = T[:, :3, :3] @ self._cam_from_body[:3, 3]  # camera centre -> body origin, world frame
+        tw[:, 3:] += np.cross(tw[:, :3], r)
+        return T @ self._cam_from_body, tw
+
+    def pose(self, t_us: np.ndarray) -> np.ndarray:
+        """(N, 4, 4) world-from-body poses at (N,) times in microseconds."""
+        T, _ = self.camera_pose_twist(t_us)
+        return T @ self._cam_from_body
+
+    def twist(self, t_us: np.ndarray) -> np.ndarray:
+        """(N, 6) body twists: world angular velocity (rad/s), body-origin velocity (m/s)."""
+        return self.pose_twist(t_us)[1]
+
+
+class HandHeldTrajectory(CameraTrajectory):
     """Camera centre ``eye(t)`` and angles ``angles(t)`` (yaw, pitch, roll), mapped to the body.
 
     Args:
@@ -424,13 +459,10 @@ class HandHeldTrajectory:
         body_from_cam: (4, 4) ``T_body_cam``.
     """
 
-    is_static = False
-
     def __init__(self, eye: Signal, angles: Signal, body_from_cam: np.ndarray) -> None:
+        super().__init__(body_from_cam)
         self.eye = eye
         self.angles = angles
-        self.body_from_cam = np.asarray(body_from_cam, np.float64)
-        self._cam_from_body = invert(self.body_from_cam)
 
     def camera_pose_twist(self, t_us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(N, 4, 4) ``T_world_cam`` and (N, 6) camera twist (world angular velocity, camera-centre velocity)."""
@@ -443,20 +475,6 @@ class HandHeldTrajectory:
         T[:, 3, 3] = 1.0
         w = angular_velocity(a[:, 0], a[:, 1], a_dot)
         return T, np.concatenate([w, v], axis=1)
-
-    def pose_twist(self, t_us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Both :meth:`pose` and :meth:`twist` in one evaluation."""
-        T, tw = self.camera_pose_twist(t_us)
-        r = T[:, :3, :3] @ self._cam_from_body[:3, 3]  # camera centre -> body origin, world frame
-        tw[:, 3:] += np.cross(tw[:, :3], r)
-        return T @ self._cam_from_body, tw
-
-    def pose(self, t_us: np.ndarray) -> np.ndarray:
-        T, _ = self.camera_pose_twist(t_us)
-        return T @ self._cam_from_body
-
-    def twist(self, t_us: np.ndarray) -> np.ndarray:
-        return self.pose_twist(t_us)[1]
 
 
 def camera_pose(traj: Trajectory, t_us: np.ndarray, body_from_cam: np.ndarray) -> np.ndarray:
