@@ -100,7 +100,7 @@ def decoder_rows(d: dict) -> list[list[str]]:
 
 
 def results_markdown(results: dict) -> str:
-    """The ``docs/results.md`` table of a full run (decoder, LED synthesis, HDF5)."""
+    """The ``docs/results.md`` table of a full run (decoder, LED synthesis, HDF5, gymnasium envs)."""
     rows = decoder_rows(results["decoder"])
     for sens, r in results["synthesis"].items():
         rows.append([f"LED synthesis, static {sens}, 1 core", f"{r['mev_s']:.2f} M events/s",
@@ -119,6 +119,10 @@ def results_markdown(results: dict) -> str:
         from evaluate.bench_scaleout import results_rows
 
         rows += results_rows(results["scaleout"])
+    if "gym" in results:
+        from evaluate.bench_gym import gym_rows
+
+        rows += gym_rows(results["gym"])
     return markdown_table(["figure", "value", "baseline in the same run"], rows)
 
 

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from evaluate._report import add_results_args, markdown_table, write_json, write_results_if_asked
+
 WINDOW_S = 0.025
 
 
@@ -95,32 +97,40 @@ def bench_gym(quick: bool = False) -> dict:
             "live_1280x720": _live(1280, 720, n // 2)}
 
 
-def print_gym_rows(res: dict, width: int) -> None:
-    """One row per figure, in the table format of ``evaluate.bench``."""
+def gym_rows(res: dict) -> list[list[str]]:
+    """``[figure, value, baseline]`` rows of a run (the printed table and ``docs/results.md``)."""
     r = res["replay"]
-    print(f"{'Replay-v0 steps (25 ms windows)':<{width}}{r['steps_per_s']:>10.1f} /s  "
-          f"reading the windows alone {r['read_windows_per_s']:.0f} /s, ratio {r['env_vs_read']:.2f}; "
-          f"{r['x_real_time']:.2f}x real time")
+    rows = [["Replay-v0 steps (25 ms windows)", f"{r['steps_per_s']:.1f} steps/s",
+             f"reading the windows alone {r['read_windows_per_s']:.0f} /s, ratio {r['env_vs_read']:.2f}; "
+             f"{r['x_real_time']:.2f}x real time"]]
     for key in ("live_320x180", "live_1280x720"):
         s = res[key]
-        name = f"Active-v0 steps, {s['width']}x{s['height']}"
-        print(f"{name:<{width}}{s['steps_per_s']:>10.1f} /s  "
-              f"bare generator {s['generator_steps_per_s']:.1f} /s, ratio {s['env_vs_generator']:.2f}; "
-              f"{s['x_real_time']:.2f}x real time")
+        rows.append([f"Active-v0 steps, {s['width']}x{s['height']}", f"{s['steps_per_s']:.1f} steps/s",
+                     f"bare generator {s['generator_steps_per_s']:.1f} /s, "
+                     f"ratio {s['env_vs_generator']:.2f}; "
+                     f"{s['x_real_time']:.2f}x real time"])
+    return rows
+
+
+def print_gym_rows(res: dict, width: int) -> None:
+    """One row per figure, in the table format of ``evaluate.bench``."""
+    for fig, value, base in gym_rows(res):
+        print(f"{fig:<{width}}{value:>16}  {base}")
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m evaluate.bench_gym", description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="short runs (about half a minute)")
     ap.add_argument("--out", default="bench_results", metavar="DIR", help="folder for bench_gym.json")
+    add_results_args(ap, "bench-gym")
     args = ap.parse_args(argv)
-    from evaluate._report import write_json
-
     res = bench_gym(args.quick)
-    print(f"\n{'figure':<44}{'value':>14}  {'baseline / ratio':<40}")
+    print(f"\n{'figure':<44}{'value':>16}  {'baseline / ratio':<40}")
     print_gym_rows(res, 44)
     print()
     write_json(args.out, "bench_gym.json", res)
+    write_results_if_asked(args, ap.prog, argv, "bench-gym",
+                           markdown_table(["figure", "value", "baseline in the same run"], gym_rows(res)))
     return 0
 
 
