@@ -223,15 +223,14 @@ def _localize(path: str, args: argparse.Namespace | None = None, out: str | None
               progress: bool = False) -> dict:
     from .io.atomic import atomic_write_text
     from .io.sequence import Sequence
-    from .pipeline.localize import LocalizeConfig, decoder_config_for, localize_sequence
+    from .pipeline.localize import localize_config, localize_sequence
 
     with Sequence.open(path) as seq:
         if args is not None:
-            dec = decoder_config_for(seq, args.tolerance, args.gate, args.num_bits)
-            cfg = LocalizeConfig(decoder=dec, method=args.method, warp=args.warp, lookback_us=args.lookback_us,
-                                 ransac=args.ransac)
+            cfg = localize_config(seq, method=args.method, warp=args.warp, gate=args.gate, tolerance=args.tolerance,
+                                  num_bits=args.num_bits, lookback_us=args.lookback_us, ransac=args.ransac)
         else:
-            cfg = LocalizeConfig(decoder=decoder_config_for(seq))
+            cfg = localize_config(seq)
         res = localize_sequence(seq, cfg, progress=progress)
     if out:
         atomic_write_text(Path(out), json.dumps(res, indent=1) + "\n")

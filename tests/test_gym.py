@@ -12,8 +12,9 @@ import evlc_sim.gym  # noqa: F401  (registers the ids)
 from evlc_sim import EvlcError
 from evlc_sim.calibration import default_calibration
 from evlc_sim.cli import main
-from evlc_sim.gym import LABEL_PAD, TwistTrajectory, observed_events, pose_action
+from evlc_sim.gym import LABEL_PAD, ReferenceAgent, TwistTrajectory, observed_events, pose_action, run_reference
 from evlc_sim.io.sequence import Sequence
+from evlc_sim.pipeline.localize import localize_config, localize_sequence
 from real_layout import make_real
 
 #: A short Active-v0 episode at the reduced resolution.
@@ -174,6 +175,51 @@ def test_replay_on_the_real_release_layout(wall_sequence, real_wall):
             assert np.allclose(i_r["gt_T_world_cam"], i_s["gt_T_world_cam"], atol=1e-6)
 
 
+# -- the reference agent ----------------------------------------------------------------------------------
+
+def _without_clock(rec):
+    if isinstance(rec, dict):
+        return {k: _without_clock(v) for k, v in rec.items() if k != "wall_ms"}
+    return rec
+
+
+@pytest.mark.parametrize("method", ["baseline", "cmax"])
+def test_reference_agent_through_replay_gives_the_cli_numbers(wall_sequence, method):
+    env = gymnasium.make("evlc_sim/Replay-v0", sequence=str(wall_sequence))
+    agent = ReferenceAgent.for_env(env, method=method, lookback_us=20_000)
+    res = run_reference(env, agent)
+    env.close()
+    with Sequence.open(wall_sequence) as seq:
+        ref = localize_sequence(seq, localize_config(seq, method=method, lookback_us=20_000))
+    s, r = res["summary"], ref["summary"]
+    assert s["detection_rate"] == r["detection_rate"] > 0.9 and s["annotation_boxes"] == r["annotation_boxes"]
+    assert s["frames"] == r["frames"] and s["frames_with_pose"] == r["frames_with_pose"] > 0
+    for key in ("error_l1_m", "error_m"):
+        assert s[key] == r[key]
+    assert s["leds_decoded"] == r["leds_decoded"]
+    assert [_without_clock(f) for f in res["frames"]] == [_without_clock(f) for f in ref["frames"]]
+    # The reward of each frame window is minus the CLI's L1 error of that frame.
+    frame_errors = [-f["error_l1_m"] for f in ref["frames"] if "error_l1_m" in f]
+    assert all(any(abs(x - e) < 1e-12 for x in res["rewards"]) for e in frame_errors)
+
+
+def test_reference_agent_on_the_real_release_layout(real_wall, tmp_path, capsys):
+    env = gymnasium.make("evlc_sim/Replay-v0", sequence=str(real_wall))
+    agent = ReferenceAgent.for_env(env)
+    res = run_reference(env, agent)
+    env.close()
+    s = res["summary"]
+    assert s["detection_rate"] > 0.9 and s["frames_with_pose"] == s["frames"] - 1  # no decodes at the first
+    assert s["error_l1_m"]["median"] < 0.01
+    # the CLI on the same folder gives the same numbers
+    out = tmp_path / "loc.json"
+    assert main(["localize", str(real_wall), "--out", str(out), "--quiet"]) == 0
+    import json
+
+    ref = json.loads(out.read_text())["summary"]
+    assert ref["detection_rate"] == s["detection_rate"] and ref["error_l1_m"] == s["error_l1_m"]
+
+
 # -- the twist-integrated trajectory ---------------------------------------------------------------------
 
 def test_twist_trajectory_twist_is_the_derivative_of_the_pose():
@@ -307,4 +353,21 @@ def test_active_vectorised_sync_and_render():
     env.step(np.zeros(6, np.float32))
     img = env.render()
     assert img.shape == (180, 320, 3) and np.any(np.all(img == (60, 220, 60), axis=2))
+    env.close()
+
+
+def test_active_pose_reward_of_the_built_in_pipeline():
+    env = gymnasium.make("evlc_sim/Active-v0", reward_decoded_leds=0.0, reward_pose_error=1.0, **SHORT)
+    env.reset(seed=0)
+    got = []
+    for _ in range(4):
+        _, r, _, _, info = env.step(np.zeros(6, np.float32))
+        got.append((r, info))
+    # The first window has no full word yet for SQPnP; then a pose within centimetres (320x180).
+    assert any(i["has_estimate"] for _, i in got)
+    for r, i in got:
+        if i["has_estimate"]:
+            assert r == -i["error_l1_m"] and i["error_l1_m"] < 0.1
+        else:
+            assert r == -1.0
     env.close()

@@ -4,6 +4,7 @@
   synthetic, window by window; the action is a pose estimate, the reward minus its L1 location error.
 * ``evlc_sim/Active-v0`` (:class:`~evlc_sim.gym.active.ActiveEnv`): a live synthetic episode whose camera
   moves by the actions' twists.
+* :class:`~evlc_sim.gym.agent.ReferenceAgent`: the pipeline of ``evlc-sim localize`` as a policy.
 
 Example::
 
@@ -18,6 +19,7 @@ from __future__ import annotations
 import gymnasium
 
 from .active import ActiveConfig, ActiveEnv
+from .agent import ReferenceAgent, run_reference
 from .replay import ReplayConfig, ReplayEnv
 from .spaces import (LABEL_PAD, EventPacker, action_pose, observed_events, pack_annotations, pack_labels,
                      pose_action, pose_action_space)
@@ -37,6 +39,6 @@ def _register() -> None:
 
 _register()
 
-__all__ = ["REPLAY_ID", "ACTIVE_ID", "LABEL_PAD", "ActiveConfig", "ActiveEnv", "ReplayConfig", "ReplayEnv",
-           "EventPacker", "TwistTrajectory", "action_pose", "observed_events", "pack_annotations",
-           "pack_labels", "pose_action", "pose_action_space"]
+__all__ = ["REPLAY_ID", "ACTIVE_ID", "LABEL_PAD", "ActiveConfig", "ActiveEnv", "ReferenceAgent", "ReplayConfig",
+           "ReplayEnv", "EventPacker", "TwistTrajectory", "action_pose", "observed_events", "pack_annotations",
+           "pack_labels", "pose_action", "pose_action_space", "run_reference"]

@@ -51,6 +51,7 @@ from ..scene.scenario import build_scene
 from ..scene.trajectory import HandConfig
 from ..synth.config import resolve_config
 from ..synth.generator import SequenceGenerator
+from .agent import ReferenceAgent
 from .render import last_trigger_boxes, render_window
 from .replay import score_pose
 from .spaces import EventPacker, pack_annotations, pack_labels
@@ -81,6 +82,9 @@ class ActiveConfig:
         no_estimate_penalty_m: the pose term without an estimate.
         leave_penalty: subtracted when the camera leaves the room.
         lost_steps: terminate after this many steps in a row without a decoded LED (0: never).
+        pipeline_method: the built-in pipeline's method ("baseline" or "cmax", as ``evlc-sim localize``).
+        pipeline_pose: estimate the pipeline's pose every step (``info`` errors); always on when
+            ``reward_pose_error`` is not 0 or ``render_mode`` is "rgb_array".
         max_events, max_triggers, intrinsics: observation layout (:class:`~evlc_sim.gym.spaces.EventPacker`).
         max_boxes: LED box slots of ``info["annotations"]``.
         overrides: further ``key.sub=value`` settings of the sequence config (as ``evlc-sim generate --set``).
@@ -105,6 +109,8 @@ class ActiveConfig:
     no_estimate_penalty_m: float = 1.0
     leave_penalty: float = 10.0
     lost_steps: int = 0
+    pipeline_method: str = "baseline"
+    pipeline_pose: bool = False
     max_events: int = 1 << 18
     max_triggers: int = 16
     max_boxes: int = 256
@@ -191,7 +197,7 @@ class ActiveEnv(gym.Env):
         self.trajectory = TwistTrajectory(T0, self.camera.body_from_cam, HandConfig() if c.hand_shake else None,
                                           hand_rng)
         self._gen = SequenceGenerator(replace(self.seq_config, seed=gen_seed), self.trajectory)
-        self._pipeline = _DecodedLeds(self.seq_config, self.camera, self.led_map)
+        self._pipeline = self._make_pipeline()
         self._n_ann = 0
         self._lost = 0
         self._steps = 0
@@ -199,7 +205,7 @@ class ActiveEnv(gym.Env):
         obs, _ = self.packer.pack(ev, 0, 0, np.zeros(0, np.int64))
         info = self._info(0, 0, ev, np.zeros(0, np.int32), 0, set())
         self._last = {"events": ev, "t0": 0, "t1": 0, "boxes": last_trigger_boxes(info["annotations"]),
-                      "T_gt": info["gt_T_world_cam"], "decoded": set()}
+                      "T_gt": info["gt_T_world_cam"], "decoded": set(), "T_est": None, "detections": []}
         return obs, info
 
     def _info(self, t0: int, t1: int, events: np.ndarray, source: np.ndarray, dropped: int,
@@ -232,14 +238,21 @@ class ActiveEnv(gym.Env):
         out = gen.step(t0 + c.window_us)
         t1 = out.t1_us
         self._steps += 1
-        decoded = self._pipeline.decoded(out.events)
         on = gen.on_triggers_us
         trig = on[(on >= t0) & (on < t1)]
         obs, dropped = self.packer.pack(out.events, t0, t1, trig)
+        # The built-in pipeline sees what the agent sees (the packed window).
+        agent = self._pipeline
+        T_est = None
+        if self._needs_pose:
+            agent.act(obs)
+            T_est = agent.last_estimate.T_world_cam if agent.last_estimate is not None else None
+        else:
+            agent.observe(obs)
+        decoded = agent.decoded_leds(obs)
         info = self._info(t0, t1, out.events, out.source, dropped, decoded)
         T_gt = info["gt_T_world_cam"]
         reward = c.reward_decoded_leds * len(decoded)
-        T_est = None
         pose_reward, scored = score_pose(T_est, T_gt, c.no_estimate_penalty_m)
         if c.reward_pose_error:
             reward += c.reward_pose_error * pose_reward
@@ -252,8 +265,10 @@ class ActiveEnv(gym.Env):
             reward -= c.leave_penalty
         truncated = gen.done and not terminated
         info.update(scored, left_room=left, action_latency_us=float(applied - t0))
+        est = agent.last_estimate if self._needs_pose else None
         self._last = {"events": out.events, "t0": t0, "t1": t1, "boxes": last_trigger_boxes(info["annotations"]),
-                      "T_gt": T_gt, "decoded": decoded}
+                      "T_gt": T_gt, "decoded": decoded, "T_est": T_est,
+                      "detections": [(o.led_id, o.u, o.v) for o in est.leds] if est is not None else []}
         return obs, float(reward), terminated, truncated, info
 
     def render(self):
@@ -262,8 +277,17 @@ class ActiveEnv(gym.Env):
         s = self._last
         text = (f"t = {s['t0'] / 1e3:.0f}-{s['t1'] / 1e3:.0f} ms  {len(s['events']):,} ev  "
                 f"decoded {len(s['decoded'])}")
-        return render_window(s["events"], self.camera, boxes=s["boxes"], led_map=self.led_map, T_gt=s["T_gt"],
-                             text=text)
+        return render_window(s["events"], self.camera, boxes=s["boxes"], detections=s["detections"],
+                             led_map=self.led_map, T_estimate=s["T_est"], T_gt=s["T_gt"], text=text)
+
+    def _make_pipeline(self) -> ReferenceAgent:
+        c = self.config
+        return ReferenceAgent.for_env(self, method=c.pipeline_method)
+
+    @property
+    def _needs_pose(self) -> bool:
+        c = self.config
+        return c.pipeline_pose or c.reward_pose_error != 0 or self.render_mode == "rgb_array"
 
     def _close_generator(self) -> None:
         if self._gen is not None:
@@ -272,20 +296,3 @@ class ActiveEnv(gym.Env):
 
     def close(self) -> None:
         self._close_generator()
-
-
-class _DecodedLeds:
-    """The time-map decoder over an episode: the LEDs of the scene decoded in each window."""
-
-    def __init__(self, cfg, cam, led_map) -> None:
-        from ..pipeline.decoder import DecoderConfig, TimeMapDecoder
-
-        self._dec = TimeMapDecoder(cam.width, cam.height, DecoderConfig(cfg.protocol.base_period_us,
-                                                                        num_bits=cfg.protocol.num_bits))
-        self._known = set(led_map)
-
-    def decoded(self, events: np.ndarray) -> set[int]:
-        if len(events) == 0:
-            return set()
-        _, ids = self._dec.decode_sparse(events)
-        return set(int(i) for i in np.unique(ids)) & self._known

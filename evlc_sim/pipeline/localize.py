@@ -57,6 +57,7 @@ __all__ = [
     "choose_warp",
     "decoder_config_for",
     "frame_record",
+    "localize_config",
     "localize_sequence",
 ]
 
@@ -90,6 +91,16 @@ def _intervals(seq: Sequence, loc: Localizer, block: int) -> Iterator[tuple[int,
         i_b = ev_file.index_at(t_b + 1)  # events with t <= t_b
         yield t_b, reader.take(i_prev, i_b)
         i_prev = i_b
+
+
+def localize_config(seq: Sequence, *, method: str = "baseline", warp: str = "auto", gate: str = "paper",
+                    tolerance: float = 0.1, num_bits: int | None = None, lookback_us: int = 25000,
+                    ransac: bool = False) -> LocalizeConfig:
+    """The pipeline parameters of ``evlc-sim localize``'s options on a sequence (the decoder's word length
+    and base period from the sequence, see :func:`decoder_config_for`)."""
+    dec = decoder_config_for(seq, tolerance, gate, num_bits)
+    return LocalizeConfig(decoder=dec, method=method, warp=warp, lookback_us=lookback_us,  # type: ignore[arg-type]
+                          ransac=ransac)
 
 
 def frame_record(est: LocalizationEstimate, gt_position_m: np.ndarray | None = None) -> dict[str, Any]:
