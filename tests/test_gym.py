@@ -12,7 +12,8 @@ import evlc_sim.gym  # noqa: F401  (registers the ids)
 from evlc_sim import EvlcError
 from evlc_sim.calibration import default_calibration
 from evlc_sim.cli import main
-from evlc_sim.gym import LABEL_PAD, ReferenceAgent, TwistTrajectory, observed_events, pose_action, run_reference
+from evlc_sim.gym import (LABEL_PAD, ReferenceAgent, TwistTrajectory, observed_events, pose_action,
+                          run_reference)
 from evlc_sim.io.sequence import Sequence
 from evlc_sim.pipeline.localize import localize_config, localize_sequence
 from real_layout import make_real

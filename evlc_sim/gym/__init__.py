@@ -39,6 +39,7 @@ def _register() -> None:
 
 _register()
 
-__all__ = ["REPLAY_ID", "ACTIVE_ID", "LABEL_PAD", "ActiveConfig", "ActiveEnv", "ReferenceAgent", "ReplayConfig",
-           "ReplayEnv", "EventPacker", "TwistTrajectory", "action_pose", "observed_events", "pack_annotations",
+__all__ = ["REPLAY_ID", "ACTIVE_ID", "LABEL_PAD", "ActiveConfig", "ActiveEnv", "ReferenceAgent",
+           "ReplayConfig", "ReplayEnv", "EventPacker", "TwistTrajectory", "action_pose", "observed_events",
+           "pack_annotations",
            "pack_labels", "pose_action", "pose_action_space", "run_reference"]

@@ -3,20 +3,18 @@
 Every step the action, a bounded camera twist, starts a new segment of the episode's
 :class:`~evlc_sim.gym.trajectory.TwistTrajectory` (optionally with the hand-shake model on top), and the
 :class:`~evlc_sim.synth.generator.SequenceGenerator` synthesises the next window (default 25 ms) from it:
-LED emission, sensor, noise and readout as in ``evlc-sim generate``. The built-in pipeline (the time-map
-decoder and, when the reward or the renderer needs a pose, detection and SQPnP) runs on the window's events.
+LED emission, sensor, noise and readout as in ``evlc-sim generate``. The built-in pipeline, a
+:class:`~evlc_sim.gym.agent.ReferenceAgent` (the time-map decoder and, when the reward, ``info`` or the
+renderer needs a pose, detection and SQPnP), runs on the observation the agent gets.
 
 Action: ``Box(-1, 1, (6,), float32)``, ``[wx, wy, wz, vx, vy, vz]`` in the event camera's frame (x right,
 y down, z forward), scaled by ``max_angular_rad_s`` and ``max_linear_m_s`` (values outside [-1, 1] are
 clipped). Observation: as ``Replay-v0`` (:mod:`evlc_sim.gym.spaces`, without frames).
 
-Reward (weights are options; all terms are per step):
-
-| term | value |
-|---|---|
-| ``reward_decoded_leds`` x | the number of distinct LEDs of the scene decoded in the window |
-| ``reward_pose_error`` x | minus the L1 location error of the built-in pipeline's pose at the window's end (``-no_estimate_penalty_m`` without one) |
-| ``leave_penalty`` | subtracted once when the camera leaves the room (the episode then terminates) |
+Reward (per step; the weights are options): ``reward_decoded_leds`` times the number of distinct LEDs of
+the scene decoded in the window, plus ``reward_pose_error`` times minus the L1 location error of the
+built-in pipeline's pose at the window's end (``-no_estimate_penalty_m`` without one), minus
+``leave_penalty`` once when the camera leaves the room (tables in ``docs/gym.md``).
 
 Termination: the camera centre leaves the room (``room_m``, default: a box of ``room_half_m`` around the
 start), or, with ``lost_steps > 0``, no LED was decoded for that many steps in a row. Truncation: the
@@ -151,7 +149,7 @@ class ActiveEnv(gym.Env):
             "static", c.sensitivity, c.lux, c.episode_s, 0,
             overrides=[f"scene.backend={c.backend}", f"sensor.width={c.width}", f"sensor.height={c.height}",
                        "frame_camera.enabled=false", f"window_us={c.window_us}", *c.overrides])
-        # The start pose and the LED map, from the scene (built once; each episode's generator builds its own).
+        # The start pose and the LED map, from the scene (built once; each episode's generator has its own).
         from ..calibration import default_calibration
 
         sc = self.seq_config
@@ -194,11 +192,10 @@ class ActiveEnv(gym.Env):
         hand_rng = np.random.default_rng(int(rng.integers(0, 2**63 - 1)))
         T0 = self._start_pose()
         c = self.config
-        self.trajectory = TwistTrajectory(T0, self.camera.body_from_cam, HandConfig() if c.hand_shake else None,
-                                          hand_rng)
+        hand = HandConfig() if c.hand_shake else None
+        self.trajectory = TwistTrajectory(T0, self.camera.body_from_cam, hand, hand_rng)
         self._gen = SequenceGenerator(replace(self.seq_config, seed=gen_seed), self.trajectory)
         self._pipeline = self._make_pipeline()
-        self._n_ann = 0
         self._lost = 0
         self._steps = 0
         ev = np.zeros(0, EVENT_DTYPE)
@@ -210,17 +207,18 @@ class ActiveEnv(gym.Env):
 
     def _info(self, t0: int, t1: int, events: np.ndarray, source: np.ndarray, dropped: int,
               decoded: set[int]) -> dict[str, Any]:
-        """The window's ``info`` (see ``docs/gym.md``): span, GT pose at its end, LED boxes, labels, decodes."""
+        """The window's ``info`` (``docs/gym.md``): span, GT pose at its end, LED boxes, labels, decodes."""
         gen, c = self._gen, self.config
-        ann = gen.annotations()
-        new = slice(self._n_ann, len(ann))
-        self._n_ann = len(ann)
+        # The boxes of the ON triggers in [t0, t1) (a rendered scene makes them up to a keyframe ahead).
+        ann, on = gen.annotations(), gen.on_triggers_us
+        k0, k1 = np.searchsorted(on, [t0, t1])
+        new = slice(*np.searchsorted(ann.frame, [k0, k1]))
         fr = ann.frame[new]
         return {
             "window": self._steps, "t_span_us": np.array([t0, t1], np.int64),
             "events_total": len(events), "events_dropped": dropped,
             "gt_T_world_cam": self.trajectory.camera_pose(np.array([float(max(t1 - 1, 0))]))[0],
-            "annotations": pack_annotations(fr, gen.on_triggers_us[fr], ann.led_id[new], ann.box[new], c.max_boxes),
+            "annotations": pack_annotations(fr, on[fr], ann.led_id[new], ann.box[new], c.max_boxes),
             "visible_leds": sorted(set(int(i) for i in ann.led_id[new])),
             "decoded_leds": sorted(decoded),
             "labels": pack_labels(source, c.max_events),
@@ -266,8 +264,9 @@ class ActiveEnv(gym.Env):
         truncated = gen.done and not terminated
         info.update(scored, left_room=left, action_latency_us=float(applied - t0))
         est = agent.last_estimate if self._needs_pose else None
-        self._last = {"events": out.events, "t0": t0, "t1": t1, "boxes": last_trigger_boxes(info["annotations"]),
-                      "T_gt": T_gt, "decoded": decoded, "T_est": T_est,
+        self._last = {"events": out.events, "t0": t0, "t1": t1, "T_gt": T_gt, "decoded": decoded,
+                      "T_est": T_est,
+                      "boxes": last_trigger_boxes(info["annotations"]),
                       "detections": [(o.led_id, o.u, o.v) for o in est.leds] if est is not None else []}
         return obs, float(reward), terminated, truncated, info
 

@@ -1,4 +1,4 @@
-"""The reference agent: the localization pipeline of ``evlc-sim localize`` as a policy (observation -> action).
+"""The reference agent: the localization pipeline of ``evlc-sim localize`` as a policy.
 
 :class:`ReferenceAgent` drives a :class:`~evlc_sim.pipeline.localizer.Localizer` with the observations of an
 environment: each observation's events are fed as one window (one CMax motion window), the decodes of the
@@ -32,7 +32,7 @@ class ReferenceAgent:
         camera: the event camera.
         led_map: LED id -> (3,) world position, metres.
         cfg: pipeline parameters (``evlc-sim localize``'s; see :meth:`for_env`).
-        warp: the CMax warp ("flow" or "rotation"), needed with ``method = "cmax"`` when ``cfg.warp`` is "auto".
+        warp: the CMax warp ("flow" or "rotation"); needed with ``method = "cmax"`` and ``cfg.warp = "auto"``.
         warp_reason: why this warp (for reports).
 
     Attributes:
@@ -61,8 +61,8 @@ class ReferenceAgent:
         u = env.unwrapped
         seq = getattr(u, "seq", None)
         if seq is not None:  # Replay-v0
-            cfg = localize_config(seq, method=method, warp=warp, gate=gate, tolerance=tolerance, num_bits=num_bits,
-                                  lookback_us=lookback_us, ransac=ransac)
+            cfg = localize_config(seq, method=method, warp=warp, gate=gate, tolerance=tolerance,
+                                  num_bits=num_bits, lookback_us=lookback_us, ransac=ransac)
             used, why = choose_warp(seq, warp) if method == "cmax" else (None, "baseline")
         else:  # Active-v0: the episode's protocol
             proto = u.seq_config.protocol
