@@ -80,8 +80,9 @@ def render_window(events: np.ndarray, cam: CameraCalibration, *,
     for led_id, u, v in detections:
         c = (int(round(u)), int(round(v)))
         cv2.circle(img, c, 2, DETECTION_BGR, -1, cv2.LINE_AA)
-        cv2.putText(img, str(int(led_id)), (c[0] + 4, c[1] - 4), cv2.FONT_HERSHEY_SIMPLEX, scale,
-                    DETECTION_BGR, 1, cv2.LINE_AA)
+        # (below the point: the box's ID is above it)
+        cv2.putText(img, str(int(led_id)), (c[0] + 4, c[1] + (10 if small else 16)), cv2.FONT_HERSHEY_SIMPLEX,
+                    scale, DETECTION_BGR, 1, cv2.LINE_AA)
     if text:
         cv2.putText(img, text, (6, 14 if small else 22), cv2.FONT_HERSHEY_SIMPLEX, scale, TEXT_BGR, 1,
                     cv2.LINE_AA)
