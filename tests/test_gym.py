@@ -7,6 +7,8 @@ import gymnasium
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import evlc_sim.gym  # noqa: F401  (registers the ids)
 from evlc_sim import EvlcError
@@ -174,6 +176,49 @@ def test_replay_on_the_real_release_layout(wall_sequence, real_wall):
         assert ("gt_T_world_cam" in i_r) == ("gt_T_world_cam" in i_s)
         if "gt_T_world_cam" in i_s:
             assert np.allclose(i_r["gt_T_world_cam"], i_s["gt_T_world_cam"], atol=1e-6)
+
+
+def test_replay_frames_are_the_latest_video_frame(real_wall, tmp_path):
+    import shutil
+
+    import cv2
+
+    dst = tmp_path / "with_video"
+    shutil.copytree(real_wall, dst)
+    (dst / "basler0").mkdir()
+    vw = cv2.VideoWriter(str(dst / "basler0" / "cam.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), 40, (64, 48), False)
+    for k in range(12):
+        vw.write(np.full((48, 64), 20 * k, np.uint8))
+    vw.release()
+    env = gymnasium.make("evlc_sim/Replay-v0", sequence=str(dst), frames=True)
+    steps = _run_episode(env, lambda obs: pose_action(None))
+    with Sequence.open(dst) as seq:
+        ft = np.asarray(seq.frame_times_us)
+    for o, _, _ in steps[:-1]:
+        t1 = int(o["t_span_us"][1])
+        k = int(np.searchsorted(ft, t1)) - 1
+        assert o["frame"].shape == (48, 64) and int(o["frame_t_us"]) == (ft[k] if k >= 0 else -1)
+        if k >= 0:
+            assert abs(float(o["frame"].mean()) - 20 * k) < 3  # (lossy MPEG-4)
+    env.close()
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 300), st.integers(1, 200), st.integers(0, 2**40))
+def test_packing_keeps_the_first_events_in_order(n, m, seed):
+    from evlc_sim.events import EVENT_DTYPE
+    from evlc_sim.gym import EventPacker
+
+    rng = np.random.default_rng(seed)
+    ev = np.zeros(n, EVENT_DTYPE)
+    ev["x"], ev["y"] = rng.integers(0, 1280, n), rng.integers(0, 720, n)
+    ev["p"], ev["t"] = rng.integers(0, 2, n), np.sort(rng.integers(0, 2**45, n))
+    packer = EventPacker(1280, 720, m, 4)
+    obs, dropped = packer.pack(ev, 5, 10, np.array([6, 7, 8, 9, 9], np.int64))
+    assert obs in packer.space() and dropped == max(n - m, 0)
+    assert observed_events(obs).tobytes() == ev[:m].tobytes()
+    assert int(obs["n_triggers"]) == 4 and np.array_equal(obs["triggers_us"], [6, 7, 8, 9])
+    assert not obs["t_us"][min(n, m):].any() and not obs["x"][min(n, m):].any()
 
 
 # -- the reference agent ----------------------------------------------------------------------------------
