@@ -186,7 +186,8 @@ def test_replay_frames_are_the_latest_video_frame(real_wall, tmp_path):
     dst = tmp_path / "with_video"
     shutil.copytree(real_wall, dst)
     (dst / "basler0").mkdir()
-    vw = cv2.VideoWriter(str(dst / "basler0" / "cam.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), 40, (64, 48), False)
+    vw = cv2.VideoWriter(str(dst / "basler0" / "cam.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), 40, (64, 48),
+                         False)
     for k in range(12):
         vw.write(np.full((48, 64), 20 * k, np.uint8))
     vw.release()

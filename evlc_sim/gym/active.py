@@ -41,6 +41,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ..calibration import default_calibration
 from ..config import from_dict
 from ..errors import EvlcError
 from ..events import EVENT_DTYPE
@@ -150,17 +151,12 @@ class ActiveEnv(gym.Env):
             overrides=[f"scene.backend={c.backend}", f"sensor.width={c.width}", f"sensor.height={c.height}",
                        "frame_camera.enabled=false", f"window_us={c.window_us}", *c.overrides])
         # The start pose and the LED map, from the scene (built once; each episode's generator has its own).
-        from ..calibration import default_calibration
-
         sc = self.seq_config
         self.calibration = default_calibration(sc.calibration, (sc.sensor.width, sc.sensor.height))
         self.camera = self.calibration.event
         scene = build_scene(sc.scenario, sc.scene, sc.static, sc.lux, sc.protocol.num_bits)
         self.start_T_world_cam = scene.tripod_pose(sc.static)
         self.led_map = {led.led_id: np.asarray(led.position, np.float64) for led in scene.leds}
-        close = getattr(scene, "close", None)
-        if close is not None:
-            close()
         p0 = self.start_T_world_cam[:3, 3]
         self.room_m = np.asarray(c.room_m if c.room_m is not None else
                                  (*(p0 - c.room_half_m), *(p0 + c.room_half_m)), np.float64)
