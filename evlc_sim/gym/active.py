@@ -152,6 +152,8 @@ class ActiveEnv(gym.Env):
                        "frame_camera.enabled=false", f"window_us={c.window_us}", *c.overrides])
         # The start pose and the LED map, from the scene (built once; each episode's generator has its own).
         sc = self.seq_config
+        #: The true cameras; ``camera`` and ``led_map`` are what the current episode reports (they differ
+        #: only with an error budget, ``overrides=["errors.profile=realistic"]``).
         self.calibration = default_calibration(sc.calibration, (sc.sensor.width, sc.sensor.height))
         self.camera = self.calibration.event
         scene = build_scene(sc.scenario, sc.scene, sc.static, sc.lux, sc.protocol.num_bits)
@@ -189,8 +191,12 @@ class ActiveEnv(gym.Env):
         T0 = self._start_pose()
         c = self.config
         hand = HandConfig() if c.hand_shake else None
-        self.trajectory = TwistTrajectory(T0, self.camera.body_from_cam, hand, hand_rng)
+        self.trajectory = TwistTrajectory(T0, self.calibration.event.body_from_cam, hand, hand_rng)
         self._gen = SequenceGenerator(replace(self.seq_config, seed=gen_seed), self.trajectory)
+        # What the episode's files would report (the error budget, if any): the agents' camera and LED map.
+        self.camera = self._gen.errors.calibration.event
+        self.led_map = self._gen.reported_led_map()
+        self.packer = replace(self.packer, camera=self.camera if c.intrinsics else None)
         self._pipeline = self._make_pipeline()
         self._lost = 0
         self._steps = 0
