@@ -418,3 +418,15 @@ def test_active_pose_reward_of_the_built_in_pipeline():
         else:
             assert r == -1.0
     env.close()
+
+
+def test_active_agents_see_what_the_episode_reports():
+    """With an error budget, the observed intrinsics and the LED map are the reported ones, the GT the true."""
+    env = gymnasium.make("evlc_sim/Active-v0", overrides=["errors.profile=realistic"], **SHORT)
+    obs, info = env.reset(seed=4)
+    u = env.unwrapped
+    true_map = {led.led_id: np.asarray(led.position) for led in u.generator.scene.leds}
+    assert np.array_equal(obs["K"], u.camera.K) and not np.allclose(u.camera.K, u.calibration.event.K)
+    assert set(u.led_map) == set(true_map) and not all(np.allclose(u.led_map[i], true_map[i]) for i in true_map)
+    assert np.allclose(info["gt_T_world_cam"], u.start_T_world_cam)
+    env.close()

@@ -171,6 +171,11 @@ class ActiveEnv(gym.Env):
         self.trajectory: TwistTrajectory | None = None
         self._last: dict[str, Any] | None = None
 
+    @property
+    def generator(self) -> SequenceGenerator | None:
+        """The current episode's generator (None before the first reset)."""
+        return self._gen
+
     # -- episode -----------------------------------------------------------------------------------
     def _start_pose(self) -> np.ndarray:
         c, rng = self.config, self.np_random
