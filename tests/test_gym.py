@@ -9,16 +9,15 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from real_layout import make_real
 
 import evlc_sim.gym  # noqa: F401  (registers the ids)
 from evlc_sim import EvlcError
 from evlc_sim.calibration import default_calibration
 from evlc_sim.cli import main
-from evlc_sim.gym import (LABEL_PAD, ReferenceAgent, TwistTrajectory, observed_events, pose_action,
-                          run_reference)
+from evlc_sim.gym import LABEL_PAD, ReferenceAgent, TwistTrajectory, observed_events, pose_action, run_reference
 from evlc_sim.io.sequence import Sequence
 from evlc_sim.pipeline.localize import localize_config, localize_sequence
-from real_layout import make_real
 
 #: A short Active-v0 episode at the reduced resolution.
 SHORT = {"episode_s": 0.15, "width": 320, "height": 180}
@@ -348,7 +347,7 @@ def test_active_generator_asks_for_no_time_beyond_the_step():
     env = gymnasium.make("evlc_sim/Active-v0", **SHORT)
     env.reset(seed=0)
     traj = env.unwrapped.trajectory
-    for k in range(5):
+    for _ in range(5):
         _, _, _, _, info = env.step(np.array([0, 0.5, 0, 0.2, 0, 0], np.float32))
         assert traj.committed_us < info["t_span_us"][1] and info["action_latency_us"] == 0.0
     env.close()
@@ -380,11 +379,14 @@ def test_active_turning_away_from_the_leds_and_back():
 def test_active_leaving_the_room_terminates():
     env = gymnasium.make("evlc_sim/Active-v0", max_linear_m_s=4.0, room_half_m=0.2, **SHORT)
     env.reset(seed=0)
-    for k in range(5):
+    steps = 0
+    for _ in range(5):
         _, r, term, trunc, info = env.step(np.array([0, 0, 0, 0, 0, -1.0], np.float32))
+        steps += 1
         if term:
             break
-    assert term and not trunc and info["left_room"] and k == 2 and r < 0
+    # 0.2 m at 4 m/s: out of the room in the third 25 ms step
+    assert term and not trunc and info["left_room"] and steps == 3 and r < 0
     env.close()
 
 

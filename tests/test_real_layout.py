@@ -7,12 +7,12 @@ import warnings
 
 import numpy as np
 import pytest
+from real_layout import make_real
 
 from evlc_sim import EvlcError
 from evlc_sim.cli import main
 from evlc_sim.io.cvat import read_cvat
 from evlc_sim.io.sequence import Sequence
-from real_layout import make_real
 
 
 @pytest.fixture(scope="module")

@@ -21,8 +21,16 @@ import gymnasium
 from .active import ActiveConfig, ActiveEnv
 from .agent import ReferenceAgent, run_reference
 from .replay import ReplayConfig, ReplayEnv
-from .spaces import (LABEL_PAD, EventPacker, action_pose, observed_events, pack_annotations, pack_labels,
-                     pose_action, pose_action_space)
+from .spaces import (
+    LABEL_PAD,
+    EventPacker,
+    action_pose,
+    observed_events,
+    pack_annotations,
+    pack_labels,
+    pose_action,
+    pose_action_space,
+)
 from .trajectory import TwistTrajectory
 
 NAMESPACE = "evlc_sim"

@@ -51,7 +51,7 @@ class ReferenceAgent:
     @classmethod
     def for_env(cls, env, *, method: str = "baseline", warp: str = "auto", gate: str = "paper",
                 tolerance: float = 0.1, num_bits: int | None = None, lookback_us: int = 25000,
-                ransac: bool = False) -> "ReferenceAgent":
+                ransac: bool = False) -> ReferenceAgent:
         """An agent for an ``evlc_sim`` environment with the options of ``evlc-sim localize``.
 
         On ``Replay-v0`` the decoder settings and the ``auto`` warp come from the sequence as the CLI takes
