@@ -29,7 +29,6 @@ import json
 import os
 import shutil
 import socket
-import sys
 import time
 import traceback
 import uuid
@@ -43,6 +42,7 @@ import numpy as np
 from .errors import EvlcError
 from .io.atomic import atomic_write_text
 from .progress import RunProgress
+
 
 def worker_env(threads: int = 1) -> dict[str, str]:
     """Environment of a worker process: ``threads`` threads for numba's parallel kernels, OpenMP, the BLAS

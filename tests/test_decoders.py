@@ -1,19 +1,16 @@
 """The decoder interface: built-ins, module:factory, registered plugins, and the docs' example decoder."""
 
-import sys
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from reference import ideal_led_events
 
 from evlc_sim import EvlcError, Sequence
-from evlc_sim.pipeline.decoders import (BUILTIN, Decoder, Detections, TimeMapPlugin, load_decoder,
-                                        registered_decoders)
+from evlc_sim.pipeline.decoders import BUILTIN, Decoder, Detections, TimeMapPlugin, load_decoder, registered_decoders
 from evlc_sim.pipeline.scoring import GroundTruth, run_decoder, score_detections
-from evlc_sim.events import make_events
 from evlc_sim.sim.protocol import ProtocolConfig, Transmitter, word_duration_us
-from reference import ideal_led_events
 
 
 def test_builtins_and_module_factory_load_as_decoders():
