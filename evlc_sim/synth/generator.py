@@ -29,7 +29,7 @@ from ..scene.trajectory import StaticTrajectory, Trajectory, make_trajectory
 from ..sim.noise import NoiseModel
 from ..sim.protocol import make_transmitters
 from ..sim.readout import Readout
-from ..sim.sensor import LedInput, SensorModel, check_sensor_config
+from ..sim.sensor import LedInput, ScenePairPass, SensorModel, check_sensor_config
 from .annotations import TriggerAnnotator
 from .budget import MotionCapture, draw_errors
 from .config import SequenceConfig
@@ -108,7 +108,6 @@ class SequenceGenerator:
         #: The event camera has the sensor's resolution (a smaller one is a binned readout, same field of view).
         self.calibration: Calibration = default_calibration(cfg.calibration, (cfg.sensor.width, cfg.sensor.height))
         cam = self.calibration.event
-        self.t_end_us = int(round(cfg.duration_s * 1e6))
         self.scene = build_scene(cfg.scenario, cfg.scene, cfg.static, cfg.lux, cfg.protocol.num_bits)
         if trajectory is None:
             trajectory = self._make_trajectory(rng_traj)
@@ -118,8 +117,8 @@ class SequenceGenerator:
         self.leds = LedDriver(make_transmitters(self.scene.leds, cfg.transmitters, rng_tx), cfg.protocol)
         rng_errors = np.random.default_rng(seeds[7])
         #: What the files report against the world (calibration, LED map, motion-capture clock).
-        self.errors = draw_errors(cfg.errors, self.calibration, len(self.scene.leds), rng_errors)
-        self.mocap = MotionCapture(self.errors, cfg.pose_rate_hz, cfg.pose_noise_m, rng_pose, rng_errors)
+        errors = draw_errors(cfg.errors, self.calibration, len(self.scene.leds), rng_errors)
+        self.mocap = MotionCapture(errors, cfg.pose_rate_hz, cfg.pose_noise_m, rng_pose, rng_errors)
         self.sensor = SensorModel(cfg.sensor, rng_sensor)
         noise = NoiseModel(cfg.noise, cfg.sensor.width, cfg.sensor.height, cfg.sensor.theta_on_log,
                            cfg.sensor.theta_off_log, cfg.footprint_update_us, rng_noise)
@@ -131,7 +130,8 @@ class SequenceGenerator:
         occluded = (self.scene.occluded if self.sampler is None else
                     KeyframeOcclusion(sched.renderer, self.sampler.depth_view, self.scene.positions))
         self.geometry = LedGeometry(self.scene, self.rig, cam, cfg.optics, occluded)
-        self._pair: list[LedPixels] = []  # the LED pixels of each sample interval of the open pair
+        # The open keyframe interval: the LED pixels of each of its sample intervals and the sensor's pass.
+        self._pair: tuple[list[LedPixels], ScenePairPass] | None = None
         trig_t, trig_k = trigger_edges(cfg.trigger_rate_hz, cfg.trigger_offset_us, self.t_end_us)
         self.annotator = TriggerAnnotator(self.geometry, trig_t[trig_k == 1], self.rig.is_static)
         self.frame_cam: FrameWorker | None = None
@@ -156,6 +156,16 @@ class SequenceGenerator:
         return make_trajectory(cfg.trajectory, cfg.duration_s, rng, cam.body_from_cam)
 
     # -- parts, by their public names ---------------------------------------------------------------------
+    @property
+    def t_end_us(self) -> int:
+        """End of the sequence (us): ``duration_s`` rounded to the microsecond."""
+        return int(round(self.cfg.duration_s * 1e6))
+
+    @property
+    def errors(self):
+        """The sequence's error draws (:class:`evlc_sim.synth.budget.ErrorDraws`): what its files report."""
+        return self.mocap.draws
+
     @property
     def trajectory(self) -> Trajectory:
         """The recorder's motion (world-from-body)."""
@@ -250,12 +260,12 @@ class SequenceGenerator:
         or the constant scene)."""
         w0 = time.perf_counter()
         scene_lux = None if j is not None else self.schedule.scene_lux  # (None: the open pair's pass)
-        pix, cptr, cled, cw = self._pair[j] if j is not None else self.geometry.pixels(a, scene_lux)
+        pix, cptr, cled, cw = self._pair[0][j] if j is not None else self.geometry.pixels(a, scene_lux)
         w1 = time.perf_counter()
         eptr, et, elev, level0 = self.leds.edges(a, b)
         inp = LedInput(pix, cptr, cled, cw, eptr, et, elev, level0, self.leds.led_ids)
         if j is not None:
-            ev, src = self._scene_pass.process(inp, a, b)
+            ev, src = self._pair[1].process(inp, a, b)
         else:
             ev, src = self.sensor.process(inp, scene_lux, a, b, None)
         w2 = time.perf_counter()
@@ -280,16 +290,16 @@ class SequenceGenerator:
         # The darkest scene over the interval bounds the reach of every LED's rays in it.
         floor = float(pair.lux.min()) if pair.lux.size else np.inf
         self.geometry.interval_floor_lux = max(min(float(sp.view0.min()), floor), 1e-3)
-        self._pair = []
+        pixels: list[LedPixels] = []
         t = pair.t_us
         self.rig.cache_poses(t[:-1].astype(np.float64))  # one trajectory evaluation for the interval's poses
         for j, (tj, view) in enumerate(sp.pair_views()):
-            self._pair.append(self.geometry.pixels(tj, view))
+            pixels.append(self.geometry.pixels(tj, view))
             self.annotator.annotate(int(t[j]), int(t[j + 1]), view)
-        led_pix = (np.unique(np.concatenate([g[0] for g in self._pair]))
-                   if self._pair else np.zeros(0, np.int64))
+        led_pix = (np.unique(np.concatenate([g[0] for g in pixels]))
+                   if pixels else np.zeros(0, np.int64))
         w1 = time.perf_counter()
-        self._scene_pass = self.sensor.begin_scene_pair(pair.t_us, pair.pix, pair.lux, led_pix, sp.view0, pair.use,
+        self._pair = pixels, self.sensor.begin_scene_pair(pair.t_us, pair.pix, pair.lux, led_pix, sp.view0, pair.use,
                                                         pair.pat)
         self.timing["led_geometry_s"] += w1 - w0
         self.timing["sensor_s"] += time.perf_counter() - w1
