@@ -19,6 +19,8 @@ EVENT_WIDTH, EVENT_HEIGHT = 1280, 720
 FRAME_WIDTH, FRAME_HEIGHT = 1280, 1024
 EVENT_PITCH_M = 4.86e-6
 FRAME_PITCH_M = 4.8e-6
+#: Largest image side accepted (event coordinates are stored as uint16).
+MAX_IMAGE_SIDE = 65535
 
 
 @dataclass(frozen=True)
@@ -44,6 +46,28 @@ class CameraCalibration:
     T_body_cam: tuple[tuple[float, ...], ...] = field(
         default=((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0))
     )
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 1 <= v <= MAX_IMAGE_SIDE:
+                raise ValueError(f"{name} must be an integer 1..{MAX_IMAGE_SIDE} pixels, got {v!r}")
+        for name in ("fx", "fy"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive focal length in pixels, got {v!r}")
+        for name, side in (("cx", self.width), ("cy", self.height)):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and -side <= v <= 2 * side):
+                raise ValueError(f"{name} = {v!r} is not a principal point of a {self.width}x{self.height} image")
+        if len(self.dist) != 5 or not np.all(np.isfinite(np.asarray(self.dist, np.float64))):
+            raise ValueError(f"dist must be five finite numbers (k1, k2, p1, p2, k3), got {list(self.dist)}")
+        T = np.asarray(self.T_body_cam, np.float64)
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+            raise ValueError("T_body_cam must be a 4x4 matrix of finite numbers")
+        R = T[:3, :3]
+        if np.abs(R.T @ R - np.eye(3)).max() > 1e-3 or np.linalg.det(R) <= 0 or np.abs(T[3] - [0, 0, 0, 1]).max() > 1e-9:
+            raise ValueError("T_body_cam must be a rigid transform (a rotation, a translation, last row 0 0 0 1)")
 
     @property
     def K(self) -> np.ndarray:
@@ -121,11 +145,14 @@ class Calibration:
 
         try:
             cams = {k: dict(data[k]) for k in ("event", "frame")}
-        except (KeyError, TypeError):
-            raise EvlcError(f"{where}: needs 'event' and 'frame' camera entries") from None
+        except (KeyError, TypeError, ValueError):
+            raise EvlcError(f"{where}: needs 'event' and 'frame' camera entries (mappings)") from None
         out = {}
         for k, c in cams.items():
-            T = np.asarray(c.get("T_body_cam", np.eye(4)), dtype=float)
+            try:
+                T = np.asarray(c.get("T_body_cam", np.eye(4)), dtype=float)
+            except (TypeError, ValueError):
+                raise EvlcError(f"{where}: {k}.T_body_cam must be a 4x4 matrix of numbers") from None
             if T.shape != (4, 4):
                 raise EvlcError(f"{where}: {k}.T_body_cam must be 4x4, got shape {T.shape}")
             c["T_body_cam"] = tuple(tuple(float(v) for v in row) for row in T)

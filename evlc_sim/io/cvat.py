@@ -85,8 +85,11 @@ def write_cvat(path: Path, ann: Annotations, *, n_frames: int, width: int, heigh
 def read_cvat(path: Path) -> Annotations:
     """Read the visible boxes (``outside="0"``) of a CVAT-for-video XML file.
 
+    Checks: CVAT XML with an ``<annotations>`` root, labels ``LED-<id>``, every visible box with an integer
+    ``frame >= 0`` and finite coordinates with ``xtl <= xbr`` and ``ytl <= ybr``.
+
     Raises:
-        EvlcError: if the file is not CVAT XML or a label is not ``LED-<id>``.
+        EvlcError: naming the file, the track and the box that break a check.
     """
     try:
         root = ET.parse(path).getroot()
@@ -104,10 +107,15 @@ def read_cvat(path: Path) -> Annotations:
             if b.get("outside", "0") == "1":
                 continue
             try:
-                boxes.append([float(b.get(k)) for k in ("xtl", "ytl", "xbr", "ybr")])
-                frames.append(int(b.get("frame")))
+                box = [float(b.get(k)) for k in ("xtl", "ytl", "xbr", "ybr")]
+                frame = int(b.get("frame"))
             except (TypeError, ValueError):
                 raise EvlcError(f"{path}: a box of {label} lacks frame or coordinates") from None
+            if frame < 0 or not all(np.isfinite(box)) or box[0] > box[2] or box[1] > box[3]:
+                raise EvlcError(f"{path}: the box of {label} at frame {frame} is not a box (frame >= 0, finite "
+                                f"xtl <= xbr, ytl <= ybr): {box}")
+            boxes.append(box)
+            frames.append(frame)
             ids.append(led)
     start = root.findtext("meta/task/start_frame")
     try:

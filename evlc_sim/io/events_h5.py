@@ -139,6 +139,8 @@ _H5_ERRORS = (OSError, KeyError, ValueError, TypeError, RuntimeError, UnicodeDec
 SCAN_CHUNK = 1 << 22
 #: Largest fraction of out-of-range events that is skipped with a warning instead of refusing the file.
 MAX_BAD_FRACTION = 0.01
+#: Largest fraction of events stamped below the running maximum before a file is refused as not time-ordered.
+MAX_BACKWARDS_FRACTION = 0.5
 
 
 def _damaged(path: Path, what: str, exc: BaseException) -> EvlcError:
@@ -215,29 +217,93 @@ class EventsFile(EventSource):
         writer = writer.decode(errors="replace") if isinstance(writer, bytes) else str(writer)
         self.native = (writer.startswith("evlc-sim") and isinstance(f.get("ms_to_idx"), h5py.Dataset)
                        and all(self._ds[k].dtype == _FIELD_DTYPES[k] for k in FIELDS))
+        self.scanned = not self.native
         if self.native:
-            self._ms = np.asarray(f["ms_to_idx"][()])
-            self._ms_t0 = 0
-            self.n_backwards = int(f.attrs.get("n_backwards", 0))
-            if self._ms.ndim != 1 or self._ms.dtype.kind not in "iu" or len(self._ms) == 0 \
-                    or int(self._ms[-1]) > self.n_events or np.any(np.diff(self._ms.astype(np.int64)) < 0):
-                raise EvlcError(f"{self.path}: /ms_to_idx is not a valid millisecond index; the file is corrupt")
-            self._t_max = int(f.attrs["t_max_us"]) if "t_max_us" in f.attrs else None
+            w, h = (np.asarray(f.attrs.get(k, -1)).ravel() for k in ("width", "height"))
+            if w.dtype.kind not in "iu" or h.dtype.kind not in "iu" or w.size != 1 or h.size != 1:
+                raise EvlcError(f"{self.path}: the width and height attributes are not integers; the file is damaged")
+            if (int(w[0]), int(h[0])) != (self.width, self.height):
+                raise EvlcError(f"{self.path}: the event file was written for a {int(w[0])}x{int(h[0])} sensor, the "
+                                f"calibration says {self.width}x{self.height}; give the calibration of this "
+                                "recording (calibration.yaml or --calibration FILE)")
+            cached = cached_index(self.path, self._scan_key(), None, self.notes, "event scan")
+            problem = None if cached is not None else self._native_problem()
+            if cached is not None or problem is not None:
+                if problem is not None:
+                    self.notes.append(f"written by evlc-sim but {problem}; the file was scanned and indexed like "
+                                      "a foreign one")
+                self.native = False
+                self.notes.append("event dtypes as found: " + ", ".join(f"{k} {v}" for k, v in self.dtypes.items()))
+                self._scan(progress, cached)
+            else:
+                self._ms = np.asarray(f["ms_to_idx"][()])
+                self._ms_t0 = 0
+                self.n_backwards = int(f.attrs.get("n_backwards", 0))
+                self._t_max = int(f.attrs["t_max_us"]) if "t_max_us" in f.attrs else None
         else:
             self.notes.append("event dtypes as found: " + ", ".join(f"{k} {v}" for k, v in self.dtypes.items()))
             self._scan(progress)
+        self._indexed()
+
+    def _indexed(self) -> None:
+        """Reading decisions once the index is known; the count of backwards stamps is noted."""
         self._filter = self.n_out_of_range > 0
         if self.n_backwards:
             msg = (f"{self.n_backwards:,} events have timestamps below an earlier event's (out-of-order "
                    "stamps); kept in file order, windows use the running maximum of t")
             self.notes.append(msg)
             if not self.native:
-                warnings.warn(f"{self.path}: {msg}", stacklevel=3)
+                warnings.warn(f"{self.path}: {msg}", stacklevel=4)
+
+    def _native_problem(self) -> str | None:
+        """What makes the root attributes or ``/ms_to_idx`` of an evlc-sim file inconsistent with its data
+        (checked on the attributes, the first and last events and 64 sampled index entries), or None."""
+        f, n = self._f, self.n_events
+        try:
+            ms = np.asarray(f["ms_to_idx"][()])
+            n_back = int(f.attrs.get("n_backwards", 0))
+            t_max = int(f.attrs["t_max_us"]) if "t_max_us" in f.attrs else None
+        except (TypeError, ValueError, OverflowError) as exc:
+            return f"a root attribute or /ms_to_idx is not a number ({exc})"
+        if ms.ndim != 1 or ms.dtype.kind not in "iu" or len(ms) == 0 or int(ms.min()) < 0 or int(ms.max()) > n \
+                or np.any(np.diff(ms.astype(np.int64)) < 0):
+            return "/ms_to_idx is not a valid millisecond index"
+        if not 0 <= n_back <= n:
+            return f"its n_backwards attribute ({n_back}) is impossible"
+        if not n:
+            return None
+        t = self._field("t", 0, 1)[0], self._field("t", n - 1, n)[0]
+        if t_max is None or t_max < max(t) or (n_back == 0 and t_max != t[1]) or t[0] < 0:
+            return f"its t_max_us attribute ({t_max}) does not match the events (first t {t[0]}, last t {t[1]})"
+        if n_back == 0 and t[0] > t[1]:
+            return "its timestamps go back in time although n_backwards is 0"
+        if len(ms) < t_max // 1000 + 1:
+            return f"/ms_to_idx has {len(ms)} entries but the events reach {t_max} us"
+        for k in np.unique(np.linspace(0, len(ms) - 1, 64).astype(np.int64)):
+            i = int(ms[k])
+            if (i < n and self._field("t", i, i + 1)[0] < 1000 * k) or (i > 0 and self._field("t", i - 1, i)[0] >= 1000 * k):
+                return f"/ms_to_idx[{k}] = {i} does not point at the first event of millisecond {k}"
+        return None
+
+    def verify(self, progress: bool = True) -> None:
+        """Read every event once (in chunks) and check it, if that has not been done: an evlc-sim file is then
+        indexed like a foreign one (stored beside it and reused), so damaged chunks, coordinates outside the
+        sensor and backwards timestamps are found and counted (``evlc-sim info`` calls this)."""
+        if self.scanned:
+            return
+        self.native = False
+        self._scan(progress)
+        self._indexed()
 
     # ------------------------------------------------------------------ scan of foreign files
-    def _scan(self, progress: bool) -> None:
-        res = cached_index(self.path, [self.n_events, self.width, self.height], lambda: self._scan_file(progress),
-                           self.notes, "millisecond index")
+    def _scan_key(self) -> list[int]:
+        return [self.n_events, self.width, self.height]
+
+    def _scan(self, progress: bool, res: dict[str, np.ndarray] | None = None) -> None:
+        self.scanned = True
+        if res is None:
+            res = cached_index(self.path, self._scan_key(), lambda: self._scan_file(progress), self.notes,
+                               "millisecond index")
         self._ms = res["ms_to_idx"]
         self._ms_t0 = int(res["t0_us"])
         self._t_max = int(res["t_max"]) if self.n_events else None
@@ -257,6 +323,13 @@ class EventsFile(EventSource):
         elif self.n_events:
             self.notes.append(f"x/y: x is the column, y the row (max x {x_max}, max y {y_max} fit {W}x{H})"
                               if not n_bad else f"x/y: x is the column, y the row (max x {x_max}, max y {y_max})")
+        if self.n_events and int(res["t_min"]) < 0:
+            raise EvlcError(f"{self.path}: negative timestamps (down to {int(res['t_min'])} us); event times are "
+                            "microseconds from the start of the recording: the file is damaged or not an E-VLC file")
+        if self.n_backwards > MAX_BACKWARDS_FRACTION * self.n_events:
+            raise EvlcError(f"{self.path}: {self.n_backwards:,} of {self.n_events:,} events have a timestamp below an "
+                            "earlier event's: the events are not in arrival order (reversed or shuffled?); sort "
+                            "them by t, or convert the recording again")
         if n_bad:
             if n_bad > MAX_BAD_FRACTION * self.n_events:
                 raise EvlcError(
@@ -366,6 +439,7 @@ class EventsFile(EventSource):
         if self.native:
             for k in FIELDS:
                 out[k] = self._field(k, i0, i1)
+            self._check_block(out, i0)
             return out
         xs, ys = ("y", "x") if self.swap_xy else ("x", "y")
         x = self._field(xs, i0, i1)
@@ -382,12 +456,35 @@ class EventsFile(EventSource):
         out["p"] = p if p.dtype == np.bool_ else p > 0
         return out[keep] if self._filter else out
 
+    def _check_block(self, ev: np.ndarray, i0: int) -> None:
+        """The streaming check of an evlc-sim file read without a scan: coordinates inside the sensor,
+        polarity 0/1, t >= 0 and, if the file says none go backwards, non-decreasing t in the block."""
+        x, y, t, p = ev["x"], ev["y"], ev["t"], ev["p"]
+        bad = None
+        if int(x.max()) >= self.width or int(y.max()) >= self.height:
+            k = int(np.flatnonzero((x >= self.width) | (y >= self.height))[0])
+            bad = f"event {i0 + k:,} at x = {int(x[k])}, y = {int(y[k])} lies outside the {self.width}x{self.height} sensor"
+        elif int(p.max()) > 1:
+            bad = f"event {i0 + int(np.argmax(p > 1)):,} has polarity {int(p.max())} (0 or 1 expected)"
+        elif int(t.min()) < 0:
+            bad = f"event {i0 + int(np.argmax(t < 0)):,} has a negative timestamp"
+        elif self.n_backwards == 0 and len(t) > 1 and np.any(t[1:] < t[:-1]):
+            k = int(np.flatnonzero(t[1:] < t[:-1])[0]) + 1
+            bad = f"event {i0 + k:,} goes back in time (t = {int(t[k])} after {int(t[k - 1])} us) although the file says none do"
+        if bad:
+            raise EvlcError(f"{self.path}: {bad}: the file is damaged. Run `evlc-sim info` on its sequence once to scan "
+                            "and index it (then such events are skipped or counted, or the file is refused), or "
+                            "generate or convert it again")
+
     def triggers(self) -> tuple[np.ndarray, np.ndarray]:
         """All trigger edges: (M,) int64 times in us and (M,) uint8 types (1 = ON); empty if absent.
 
         Raises:
             EvlcError: if the trigger datasets are unreadable, non-numeric or of different lengths.
         """
+        for k in ("trigger/t", "trigger/type"):
+            if k in self._f and not isinstance(self._f.get(k), h5py.Dataset):
+                raise EvlcError(f"{self.path}: /{k} is not a dataset; the file is damaged or not an E-VLC event file")
         if not isinstance(self._f.get("trigger/t"), h5py.Dataset):
             return np.zeros(0, np.int64), np.zeros(0, np.uint8)
         try:

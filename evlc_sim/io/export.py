@@ -25,6 +25,7 @@ from ..calibration import Calibration, CameraCalibration
 from ..errors import EvlcError
 from .atomic import atomic_write_text
 from .cvat import Annotations, write_cvat
+from .files import read_text, regular_file
 
 
 def tum_lines(t_us: np.ndarray, T_world_cam: np.ndarray) -> str:
@@ -172,9 +173,9 @@ def _from_kalibr(d: dict[str, Any], where: str) -> CameraCalibration:
         T = np.asarray(d.get("T_body_cam", np.eye(4)), np.float64)
         if T.shape != (4, 4):
             raise ValueError(f"T_body_cam has shape {T.shape}")
-    except (KeyError, TypeError, ValueError) as exc:
-        raise EvlcError(f"{where}: not a Kalibr camera entry ({exc})") from None
-    return CameraCalibration(w, h, fx, fy, cx, cy, dist, tuple(tuple(float(v) for v in r) for r in T))
+        return CameraCalibration(w, h, fx, fy, cx, cy, dist, tuple(tuple(float(v) for v in r) for r in T))
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise EvlcError(f"{where}: not a usable Kalibr camera entry ({exc})") from None
 
 
 def read_calibration_file(path: str | Path) -> Calibration:
@@ -189,10 +190,10 @@ def read_calibration_file(path: str | Path) -> Calibration:
     from ..calibration import default_calibration
 
     path = Path(path)
+    if not regular_file(path, "calibration file"):
+        raise EvlcError(f"{path}: no such calibration file")
     try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise EvlcError(f"{path}: cannot read the calibration file ({exc})") from None
+        data = yaml.safe_load(read_text(path, "calibration file"))
     except yaml.YAMLError as exc:
         raise EvlcError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
     if not isinstance(data, dict):
@@ -205,10 +206,13 @@ def read_calibration_file(path: str | Path) -> Calibration:
     if "cam1" in data:
         fr = _from_kalibr(data["cam1"], f"{path}: cam1")
         if "T_body_cam" not in data["cam1"] and "T_cn_cnm1" in data["cam1"]:
-            T10 = np.asarray(data["cam1"]["T_cn_cnm1"], np.float64)
-            T = ev.body_from_cam @ np.linalg.inv(T10)
-            fr = CameraCalibration(fr.width, fr.height, fr.fx, fr.fy, fr.cx, fr.cy, fr.dist,
-                                   tuple(tuple(float(v) for v in r) for r in T))
+            try:
+                T10 = np.asarray(data["cam1"]["T_cn_cnm1"], np.float64).reshape(4, 4)
+                T = ev.body_from_cam @ np.linalg.inv(T10)
+                fr = CameraCalibration(fr.width, fr.height, fr.fx, fr.fy, fr.cx, fr.cy, fr.dist,
+                                       tuple(tuple(float(v) for v in r) for r in T))
+            except (TypeError, ValueError, np.linalg.LinAlgError) as exc:
+                raise EvlcError(f"{path}: cam1.T_cn_cnm1 is not a usable rigid transform ({exc})") from None
     else:
         fr = default_calibration().frame
     return Calibration(ev, fr)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import zipfile
+import zlib
 from collections.abc import Iterator
 from functools import cached_property
 from pathlib import Path
@@ -15,6 +17,7 @@ from ..calibration import Calibration, default_calibration
 from ..errors import EvlcError
 from . import layout
 from .cvat import Annotations, read_cvat
+from .files import read_text, regular_file
 from .raw import RawFile
 from .source import EventSource, open_events
 
@@ -22,23 +25,78 @@ from .source import EventSource, open_events
 def read_led_maps(folder: Path) -> dict[int, np.ndarray]:
     """Read every ``references/*.json`` LED map (E-VLC format) and merge them (``aruco_board.json`` aside).
 
+    Checks: a JSON object ``{"LED": {"<id>": [x, y, z]}}``, IDs non-negative integers below 2^32 written once
+    (also across files), coordinates three finite numbers (metres).
+
     Raises:
-        EvlcError: if a file is not JSON of the form ``{"LED": {"<id>": [x, y, z]}}``.
+        EvlcError: naming the file and the entry that breaks a check.
     """
     out: dict[int, np.ndarray] = {}
+    form = '{"LED": {"<id>": [x, y, z]}}'
     for path in sorted(folder.glob("*.json")):
         if path.name == Path(layout.ARUCO_BOARD).name:  # the ArUco board's pose (synthetic), not an LED map
             continue
+        if not regular_file(path, "LED map"):
+            continue
         try:
-            data = json.loads(path.read_text())
-            for k, v in data["LED"].items():
+            data = json.loads(read_text(path, "LED map"))
+        except ValueError as exc:
+            raise EvlcError(f"{path}: not valid JSON ({exc}); an LED map is {form}") from None
+        leds = data.get("LED") if isinstance(data, dict) else None
+        if not isinstance(leds, dict):
+            raise EvlcError(f"{path}: not an LED map: expected {form}")
+        for k, v in leds.items():
+            try:
+                led = int(k)
+            except ValueError:
+                led = -1
+            if led < 0 or led >= 2**32 or str(k).strip() != str(k):
+                raise EvlcError(f"{path}: LED ID {k!r} is not a non-negative integer; an LED map is {form}")
+            try:
                 xyz = np.asarray(v, dtype=np.float64)
-                if xyz.shape != (3,):
-                    raise ValueError(f"LED {k} has {xyz.size} coordinates")
-                out[int(k)] = xyz
-        except (ValueError, KeyError, TypeError, AttributeError) as exc:
-            raise EvlcError(f"{path}: not an LED map {{\"LED\": {{\"<id>\": [x, y, z]}}}} ({exc})") from None
+            except (TypeError, ValueError):
+                xyz = np.zeros(0)
+            if xyz.shape != (3,) or isinstance(v, str):
+                raise EvlcError(f"{path}: LED {k} must have three coordinates [x, y, z] in metres, got {v!r}")
+            if not np.all(np.isfinite(xyz)):
+                raise EvlcError(f"{path}: LED {k} has non-finite coordinates {v!r}; give its position in metres")
+            if led in out:
+                raise EvlcError(f"{path}: LED {led} is given twice (as {k!r} and before); keep one entry")
+            out[led] = xyz
     return out
+
+
+def _check_meta(p: Path, data: dict[str, Any]) -> None:
+    """Refuse a ``sequence.yaml`` whose fields that readers use have the wrong type or range."""
+    cfg = data.get("config")
+    if cfg is None:
+        return
+    if not isinstance(cfg, dict):
+        raise EvlcError(f"{p}: 'config' must be a mapping of the resolved config, got {type(cfg).__name__}")
+
+    def bad(key: str, value: Any, want: str) -> EvlcError:
+        return EvlcError(f"{p}: config.{key} = {value!r}; expected {want} (the file is damaged or not written "
+                         "by evlc-sim: regenerate it, or delete sequence.yaml to read the folder as real data)")
+
+    def number(v: Any) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
+
+    for key in ("protocol", "trajectory"):
+        if key in cfg and not isinstance(cfg[key], dict):
+            raise bad(key, cfg[key], "a mapping")
+    proto = cfg.get("protocol") or {}
+    if "num_bits" in proto and not (isinstance(proto["num_bits"], int) and not isinstance(proto["num_bits"], bool)
+                                    and 1 <= proto["num_bits"] <= 32):
+        raise bad("protocol.num_bits", proto["num_bits"], "an integer 1..32")
+    if "base_period_us" in proto and not (number(proto["base_period_us"]) and proto["base_period_us"] >= 1):
+        raise bad("protocol.base_period_us", proto["base_period_us"], "a number >= 1 (us)")
+    for key in ("scenario", "sensitivity"):
+        if key in cfg and not isinstance(cfg[key], str):
+            raise bad(key, cfg[key], "a name")
+    if "lux" in cfg and not (number(cfg["lux"]) and cfg["lux"] > 0):
+        raise bad("lux", cfg["lux"], "a positive number")
+    if "seed" in cfg and not (isinstance(cfg["seed"], int) and not isinstance(cfg["seed"], bool) and cfg["seed"] >= 0):
+        raise bad("seed", cfg["seed"], "a non-negative integer")
 
 
 #: Names tried, in order, for the time and the pose arrays of a foreign pose ``.npz``.
@@ -50,7 +108,7 @@ def _find_one(folder: Path, patterns: tuple[str, ...]) -> Path | None:
     """The single file matching the first pattern that matches anything (in ``folder`` and one level down)."""
     for pat in patterns:
         hits = sorted(p for p in list(folder.glob(pat)) + list(folder.glob(f"*/{pat}"))
-                      if p.is_file() and not p.name.startswith(".tmp-") and not p.name.endswith(".evlc-index.npz"))
+                      if not p.is_dir() and regular_file(p) and not p.name.startswith(".tmp-") and not p.name.endswith(".evlc-index.npz"))
         if len(hits) == 1:
             return hits[0]
         if len(hits) > 1:
@@ -80,13 +138,15 @@ class Sequence:
         self.events_path: Path = path / layout.EVENTS
 
     @classmethod
-    def open(cls, path: str | Path, *, calibration: str | Path | Calibration | None = None) -> "Sequence":
+    def open(cls, path: str | Path, *, calibration: str | Path | Calibration | None = None,
+             check: bool = True) -> "Sequence":
         """Open a sequence folder.
 
         Args:
             path: the folder (``<seq>/prophesee0/events.hdf5`` or a ``.raw`` in it or in ``prophesee0/``).
             calibration: a calibration file (evlc-sim ``calibration.yaml`` or Kalibr-like camchain) or a
                 :class:`Calibration`, overriding the folder's.
+            check: read and check every small file at once (:meth:`check`).
 
         Raises:
             EvlcError: if the folder does not exist, holds no event file, or its event file is unusable.
@@ -102,9 +162,9 @@ class Sequence:
         seq = cls(path, calib)
         if calibration is not None and not isinstance(calibration, Calibration):
             seq.notes.append(f"calibration from {calibration}")
-        if not (path / layout.EVENTS).is_file():
+        if not regular_file(path / layout.EVENTS, "event file"):
             raws = sorted(p for p in list(path.glob("prophesee0/*.raw")) or list(path.glob("*.raw"))
-                          if not p.name.startswith(".tmp-"))
+                          if not p.name.startswith(".tmp-") and regular_file(p, "RAW file"))
             if not raws:
                 hint = " (an unfinished evlc-sim output?)" if path.name.startswith(".tmp-") else ""
                 raise EvlcError(f"{path}: not a sequence folder: {layout.EVENTS} is missing and there is no .raw "
@@ -114,8 +174,30 @@ class Sequence:
                                 f"{layout.EVENTS}; keep one, or convert one with evlc-sim convert")
             seq.events_path = raws[0]
             seq.notes.append(f"events read from {raws[0].relative_to(path)} ({layout.EVENTS} is absent)")
-        seq.events  # open now, so a corrupt event file is reported at open time
+        try:
+            seq.events  # open now, so a corrupt event file is reported at open time
+            if check:
+                seq.check()
+        except BaseException:
+            seq.close()
+            raise
         return seq
+
+    def check(self) -> None:
+        """Read and check every small file now (metadata, calibration, triggers, frame times and video, LED
+        map, poses, annotations) and their consistency, so that a bad file is refused before any long work.
+
+        Raises:
+            EvlcError: naming the first file that fails a check (see docs/format.md, "What the readers check").
+        """
+        self.meta
+        self.calibration
+        self.triggers
+        self.frame_times_us
+        self.video_frame_count
+        self.led_map
+        self.annotations
+        self.gt_poses
 
     def close(self) -> None:
         """Close the event file."""
@@ -135,18 +217,23 @@ class Sequence:
 
     @cached_property
     def meta(self) -> dict[str, Any] | None:
-        """``sequence.yaml`` (synthetic sequences), or None."""
+        """``sequence.yaml`` (synthetic sequences), or None.
+
+        Checks: a YAML mapping; ``config`` (if present) a mapping whose ``protocol``, ``trajectory`` and the
+        fields the readers use (``scenario``, ``sensitivity``, ``lux``, ``seed``, ``protocol.num_bits``,
+        ``protocol.base_period_us``) have the right types and ranges.
+        """
         p = self.path / layout.SEQUENCE
-        if not p.is_file():
+        if not regular_file(p, "sequence.yaml"):
             return None
         try:
-            data = yaml.safe_load(p.read_text())
+            data = yaml.safe_load(read_text(p, "sequence.yaml"))
         except yaml.YAMLError as exc:
             raise EvlcError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
         if not isinstance(data, dict):
             raise EvlcError(f"{p}: not an evlc-sim sequence.yaml (expected a mapping)")
+        _check_meta(p, data)
         return data
-
     @property
     def is_synthetic(self) -> bool:
         return self.meta is not None
@@ -157,7 +244,7 @@ class Sequence:
         if self._calib_given is not None:
             return self._calib_given
         p = self.path / layout.CALIBRATION
-        if not p.is_file():
+        if not regular_file(p, "calibration"):
             self.notes.append("no calibration.yaml: using the documented default calibration "
                               "(evlc_sim.calibration.default_calibration; give --calibration FILE to override)")
             return default_calibration()
@@ -209,36 +296,51 @@ class Sequence:
     def video_path(self) -> Path | None:
         """The frame video (``basler0/frames.mp4``, else the one ``.mp4`` in the folder), or None."""
         p = self.path / layout.FRAMES_MP4
-        return p if p.is_file() else _find_one(self.path, ("*.mp4",))
+        return p if regular_file(p, "frame video") else _find_one(self.path, ("*.mp4",))
 
     @cached_property
     def video_frame_count(self) -> int | None:
-        """Frames in the video (from its container), or None without a video."""
+        """Frames in the video (from its container), or None without a readable video (noted)."""
         if self.video_path is None:
             return None
         import cv2
 
         cap = cv2.VideoCapture(str(self.video_path))
         try:
-            if not cap.isOpened():
-                self.notes.append(f"{self.video_path.name}: cannot be opened as a video; frames ignored")
+            n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) if cap.isOpened() else 0
+            if n <= 0 or not cap.read()[0]:
+                self.notes.append(f"{self.video_path.name}: cannot be read as a video (empty or damaged); frames "
+                                  "ignored")
                 return None
-            return int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+            return n
         finally:
             cap.release()
 
     @cached_property
     def frame_times_us(self) -> np.ndarray:
-        """(F,) int64 frame timestamps: the file if present, else every third ON trigger."""
+        """(F,) int64 frame timestamps: the file if present, else every third ON trigger.
+
+        Checks on ``basler0/timestamps.txt``: text, one integer (us) per line, at least one, in
+        ``[0, 2^62)``, strictly increasing.
+        """
         p = self.path / layout.FRAME_TIMES
-        if p.is_file():
-            text = p.read_text()
-            if not text.strip():
-                return np.zeros(0, np.int64)
+        if regular_file(p, "frame timestamp file"):
+            vals = read_text(p, "frame timestamp file").split()
+            if not vals:
+                raise EvlcError(f"{p}: holds no timestamp; write one integer (us) per line, or delete the file to "
+                                "take the frame times from the triggers")
             try:
-                return np.array([int(v) for v in text.split()], dtype=np.int64)
+                t = [int(v) for v in vals]
             except ValueError as exc:
                 raise EvlcError(f"{p}: expected one integer timestamp (us) per line ({exc})") from None
+            if min(t) < 0 or max(t) >= 2**62:
+                raise EvlcError(f"{p}: timestamps must be in 0..2^62 us, found {min(t)}..{max(t)}")
+            times = np.array(t, dtype=np.int64)
+            if len(times) > 1 and np.any(np.diff(times) <= 0):
+                k = int(np.flatnonzero(np.diff(times) <= 0)[0])
+                raise EvlcError(f"{p}: timestamps must be strictly increasing; line {k + 2} ({times[k + 1]}) is not "
+                                f"after line {k + 1} ({times[k]})")
+            return times
         times = self.on_triggers_us[0::3]
         if len(times):
             self.notes.append("frame times: the first of every three ON triggers (E-VLC convention)")
@@ -261,25 +363,74 @@ class Sequence:
     def pose_path(self) -> Path | None:
         """``gt_pose.npz``, else the one ``.npz`` in the folder, or None."""
         p = self.path / layout.GT_POSE
-        return p if p.is_file() else _find_one(self.path, ("*.npz",))
+        return p if regular_file(p, "pose file") else _find_one(self.path, ("*.npz",))
 
     @cached_property
     def gt_poses(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """``(t_us, T_world_body)``: (P,) int64 and (P, 4, 4) float64, or None without a pose file."""
+        """``(t_us, T_world_body)``: (P,) int64 and (P, 4, 4) float64, or None without a pose file.
+
+        Checks (synthetic and foreign files alike): numeric arrays of matching lengths; matrices that are
+        NaN, infinite or not rigid transforms (zero matrices, scaled rotations) dropped and counted; times
+        finite, within 2^62 us, sorted if they are not, repeated times dropped; at least one pose left.
+        """
         p = self.pose_path
         if p is None:
+            self.notes.append("no pose file (gt_pose.npz or one .npz): no ground truth")
             return None
         try:
-            with np.load(p) as z:
+            with np.load(p, allow_pickle=False) as z:
                 arrays = {k: np.asarray(z[k]) for k in z.files}
-        except (ValueError, OSError, EOFError) as exc:
-            raise EvlcError(f"{p}: not a readable .npz file ({exc})") from None
+        except (ValueError, OSError, EOFError, KeyError, RuntimeError, zipfile.BadZipFile, zlib.error) as exc:
+            raise EvlcError(f"{p}: not a readable .npz file ({type(exc).__name__}: {exc}); the pose file is "
+                            "truncated or corrupt: copy it again") from None
         if self.is_synthetic and "t_us" in arrays and "T_world_body" in arrays:
             t, T = arrays["t_us"], arrays["T_world_body"]
             if t.ndim != 1 or T.shape != (len(t), 4, 4):
-                raise EvlcError(f"{p}: t_us and T_world_body have shapes {t.shape} and {T.shape}")
-            return t.astype(np.int64), T.astype(np.float64)
+                raise EvlcError(f"{p}: t_us and T_world_body have shapes {t.shape} and {T.shape}; expected (P,) "
+                                "and (P, 4, 4)")
+            for k, v in (("t_us", t), ("T_world_body", T)):
+                if v.dtype.kind not in "iuf":
+                    raise EvlcError(f"{p}: {k} has dtype {v.dtype}; expected numbers")
+            return self._clean_poses(p, t.astype(np.float64), T.astype(np.float64), "poses")
         return self._foreign_poses(p, arrays)
+
+    def _clean_poses(self, p: Path, t: np.ndarray, T: np.ndarray, how: str) -> tuple[np.ndarray, np.ndarray]:
+        """Drop unusable poses (noted), sort by time, refuse what cannot be repaired (see :attr:`gt_poses`)."""
+        n = len(T)
+        if n == 0:
+            raise EvlcError(f"{p}: the pose file holds no pose; remove it or export the poses again")
+        finite = np.all(np.isfinite(T), axis=(1, 2))
+        R = np.where(finite[:, None, None], T[:, :3, :3], np.eye(3))
+        ortho = np.abs(np.einsum("nji,njk->nik", R, R) - np.eye(3)).max(axis=(1, 2)) < 1e-2
+        rigid = finite & ortho & (np.linalg.det(R) > 0) \
+            & np.all(np.abs(np.where(finite[:, None], T[:, 3], 0) - [0, 0, 0, 1]) < 1e-6, axis=1)
+        t_ok = np.isfinite(t)
+        if np.any(np.abs(t[t_ok]) > 2.0 ** 62):
+            raise EvlcError(f"{p}: pose times beyond 2^62 us; the pose file is corrupt")
+        keep = rigid & t_ok
+        if not np.all(keep):
+            parts = [f"{int((~finite).sum())} hold NaN or inf (lost tracking)" if not finite.all() else "",
+                     f"{int((finite & ~rigid).sum())} are not rigid transforms" if not rigid[finite].all() else "",
+                     f"{int((~t_ok).sum())} have a NaN or infinite time" if not t_ok.all() else ""]
+            self.notes.append(f"{how}: {int((~keep).sum())} of {n} matrices dropped ({', '.join(x for x in parts if x)})")
+        t, T = t[keep], T[keep]
+        if len(T) == 0:
+            raise EvlcError(f"{p}: no usable pose: every matrix is NaN, infinite or not a rigid transform, or has a "
+                            "bad time")
+        t = np.rint(t).astype(np.int64)
+        if len(t) > 1 and np.any(np.diff(t) < 0):
+            order = np.argsort(t, kind="stable")
+            t, T = t[order], T[order]
+            self.notes.append(f"{how}: times were not increasing; sorted")
+        if len(t) > 1 and np.any(np.diff(t) == 0):
+            first = np.concatenate([[True], np.diff(t) != 0])
+            self.notes.append(f"{how}: {int((~first).sum())} poses repeat an earlier time; dropped")
+            t, T = t[first], T[first]
+        ev = self.events
+        if ev.n_events and (t[-1] < ev.t_first_us - 1_000_000 or t[0] > ev.t_last_us + 1_000_000):
+            raise EvlcError(f"{p}: pose times {int(t[0])}..{int(t[-1])} us do not overlap the events' "
+                            f"{ev.t_first_us}..{ev.t_last_us} us; wrong time unit or clock offset in the pose file")
+        return t, T
 
     def _foreign_poses(self, p: Path, arrays: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         shapes = ", ".join(f"{k} {v.shape}" for k, v in arrays.items())
@@ -287,6 +438,8 @@ class Sequence:
                      and arrays[k].shape[1:] == (4, 4)), None)
         mkey = mkey or next((k for k, v in arrays.items() if v.ndim == 3 and v.shape[1:] == (4, 4)), None)
         if mkey is not None:
+            if arrays[mkey].dtype.kind not in "iuf":
+                raise EvlcError(f"{p}: pose matrices {mkey!r} have dtype {arrays[mkey].dtype}; expected numbers")
             T = arrays[mkey].astype(np.float64)
             how = f"key {mkey!r}"
         elif "R" in arrays and ("T" in arrays or "t" in arrays):
@@ -294,47 +447,40 @@ class Sequence:
             tr = tr.reshape(len(tr), -1) if tr.ndim >= 2 else tr
             if R.ndim != 3 or R.shape[1:] != (3, 3) or tr.shape != (len(R), 3):
                 raise EvlcError(f"{p}: R and T must be (P, 3, 3) and (P, 3); found {shapes}")
+            if R.dtype.kind not in "iuf" or tr.dtype.kind not in "iuf":
+                raise EvlcError(f"{p}: R and T must hold numbers; found {R.dtype} and {tr.dtype}")
             T = np.tile(np.eye(4), (len(R), 1, 1))
             T[:, :3, :3], T[:, :3, 3] = R, tr
             how = "keys 'R' (P,3,3) and 'T' (P,3)"
         else:
             raise EvlcError(f"{p}: no pose matrices found (arrays: {shapes}); expected a (P, 4, 4) array "
                             f"(e.g. {POSE_MATRIX_KEYS[0]}) or R (P, 3, 3) with T (P, 3)")
-        if not np.all(np.isfinite(T)):
-            bad = ~np.all(np.isfinite(T), axis=(1, 2))
-            self.notes.append(f"poses: {int(bad.sum())} of {len(T)} matrices hold NaN (lost tracking); dropped")
-        else:
-            bad = np.zeros(len(T), bool)
         tkey = next((k for k in POSE_TIME_KEYS if k in arrays and arrays[k].ndim == 1 and len(arrays[k]) == len(T)),
                     None)
         if tkey is not None:
+            if arrays[tkey].dtype.kind not in "iuf":
+                raise EvlcError(f"{p}: pose times {tkey!r} have dtype {arrays[tkey].dtype}; expected numbers")
             t = arrays[tkey].astype(np.float64)
-            step = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+            tf = t[np.isfinite(t)]
+            step = float(np.median(np.diff(tf))) if len(tf) > 1 else 0.0
             if 0 < step < 1.0:
                 t, unit = t * 1e6, "s"
             elif 1.0 <= step < 100:
                 t, unit = t * 1e3, "ms"
             else:
                 unit = "us"
-            t = np.rint(t).astype(np.int64)
             self.notes.append(f"poses: {len(T)} matrices from {how}, times from {tkey!r} read as {unit}")
         else:
             on = self.on_triggers_us
             if len(on) == len(T):
-                t = on.copy()
+                t = on.astype(np.float64)
                 self.notes.append(f"poses: {len(T)} matrices from {how}, no time array: one per ON trigger")
             else:
                 t0 = int(on[0]) if len(on) else int(self.events.t_first_us or 0)
-                t = t0 + np.arange(len(T), dtype=np.int64) * 10_000
+                t = t0 + np.arange(len(T), dtype=np.float64) * 10_000
                 self.notes.append(f"poses: {len(T)} matrices from {how}, no time array: assumed 100 Hz from "
                                   f"t = {t0} us")
-        t, T = t[~bad], T[~bad]
-        if len(t) > 1 and np.any(np.diff(t) < 0):
-            order = np.argsort(t, kind="stable")
-            t, T = t[order], T[order]
-            self.notes.append("poses: times were not increasing; sorted")
-        if len(T) == 0:
-            raise EvlcError(f"{p}: no usable pose (all matrices hold NaN)")
+        t, T = self._clean_poses(p, t, T, "poses")
         if self.led_map:
             span = float(np.median(np.linalg.norm(T[:, :3, 3], axis=1)))
             led_span = float(np.median([np.linalg.norm(v) for v in self.led_map.values()]))
@@ -424,7 +570,7 @@ class Sequence:
     def annotation_path(self) -> Path | None:
         """``annotation.yaml`` (CVAT XML), else the one ``*.xml`` / ``annotation*`` file, or None."""
         p = self.path / layout.ANNOTATION
-        return p if p.is_file() else _find_one(self.path, ("annotation*.y*ml", "annotation*.xml", "*.xml"))
+        return p if regular_file(p, "annotation file") else _find_one(self.path, ("annotation*.y*ml", "annotation*.xml", "*.xml"))
 
     @cached_property
     def annotations_raw(self) -> Annotations:
@@ -446,6 +592,12 @@ class Sequence:
             if self.annotation_path is None:
                 self.notes.append("no annotation file")
             return ann
+        leds = self.led_map
+        unknown = sorted(set(np.unique(ann.led_id).tolist()) - set(leds))
+        if leds and unknown:
+            raise EvlcError(f"{self.annotation_path}: boxes of LED {', '.join(map(str, unknown[:5]))} which the LED "
+                            f"map ({self.path / 'references'}) does not have (it has {', '.join(map(str, sorted(leds)))}); "
+                            "the annotations and the LED map belong to different recordings or one is damaged")
         n_on = len(self.on_triggers_us)
         f0 = int(ann.frame.min())
         off = 0
@@ -468,8 +620,14 @@ class Sequence:
         return out
 
     def summary(self) -> dict[str, Any]:
-        """Duration, event count and rate, LEDs, triggers, frames, annotations (for ``evlc-sim info``)."""
+        """Duration, event count and rate, LEDs, triggers, frames, annotations (for ``evlc-sim info``).
+
+        Every event is read and checked once (:meth:`EventSource.verify`; stored, so only the first time).
+        """
         ev = self.events
+        n_notes = len(ev.notes)
+        ev.verify()
+        self.notes.extend(ev.notes[n_notes:])
         t0, t1 = ev.t_first_us, ev.t_last_us
         dur_s = (t1 - t0) / 1e6 if ev.n_events > 1 else 0.0
         trig_t, trig_k = self.triggers
@@ -487,7 +645,7 @@ class Sequence:
             "triggers_on": int(np.sum(trig_k == 1)),
             "triggers_total": int(len(trig_t)),
             "frames": int(len(self.frame_times_us)),
-            "frames_video": self.video_path is not None,
+            "frames_video": self.video_frame_count is not None,
             "annotation_boxes": len(self.annotations),
             "gt_poses": 0 if self.gt_poses is None else int(len(self.gt_poses[0])),
         }

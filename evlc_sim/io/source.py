@@ -29,9 +29,11 @@ def index_path(path: Path) -> Path:
     return cache / f"{key}.npz"
 
 
-def cached_index(path: Path, key: list[int], build, notes: list[str], what: str = "index") -> dict[str, np.ndarray]:
+def cached_index(path: Path, key: list[int], build, notes: list[str], what: str = "index",
+                 ) -> dict[str, np.ndarray] | None:
     """Load the stored index of ``path`` if its ``key`` matches (file size, mtime, ...), else ``build()`` it
-    and store it (see :func:`index_path`); the outcome is appended to ``notes``."""
+    and store it (see :func:`index_path`); the outcome is appended to ``notes``. With ``build=None`` only
+    look: None when there is no matching stored index."""
     st = path.stat()
     key_arr = np.array([st.st_size, st.st_mtime_ns, *key], np.int64)
     ipath = index_path(path)
@@ -41,8 +43,10 @@ def cached_index(path: Path, key: list[int], build, notes: list[str], what: str 
                 if np.array_equal(z["key"], key_arr):
                     notes.append(f"{what} read from {ipath}")
                     return {k: z[k] for k in z.files}
-        except (OSError, ValueError, KeyError, EOFError):
+        except (OSError, ValueError, KeyError, EOFError, RuntimeError):
             pass
+    if build is None:
+        return None
     res = build()
     res["key"] = key_arr
     try:
@@ -168,9 +172,20 @@ class EventSource:
             t = np.maximum.accumulate(t)
         return lo + int(np.searchsorted(t, t_us, side="left"))
 
+    def verify(self, progress: bool = True) -> None:
+        """Read and check every event once if opening did not (see :meth:`EventsFile.verify`)."""
+
+    def _checked(self, t0_us: int, t1_us: int, ev: np.ndarray) -> np.ndarray:
+        """``ev``, after checking that a time-sorted file's window holds only its own times (a wrong index)."""
+        if self.n_backwards == 0 and len(ev) and (int(ev["t"][0]) < t0_us or int(ev["t"][-1]) >= t1_us):
+            raise EvlcError(f"{self.path}: the millisecond index does not match the timestamps (window {t0_us}.."
+                            f"{t1_us} us holds t = {int(ev['t'][0])}..{int(ev['t'][-1])}); the file is damaged: "
+                            "generate or convert it again")
+        return ev
+
     def window(self, t0_us: int, t1_us: int) -> np.ndarray:
         """Events with ``t0_us <= t < t1_us`` (by running maximum of ``t`` if stamps go backwards)."""
-        return self.read(self.index_at(t0_us), self.index_at(t1_us))
+        return self._checked(t0_us, t1_us, self.read(self.index_at(t0_us), self.index_at(t1_us)))
 
     def iter_windows(self, window_us: int, t0_us: int | None = None, t1_us: int | None = None,
                      ) -> Iterator[tuple[int, int, np.ndarray]]:
@@ -189,7 +204,7 @@ class EventSource:
         while a < stop:
             b = min(a + window_us, stop)
             i1 = self.index_at(b)
-            yield a, b, self.read(i0, i1)
+            yield a, b, self._checked(a, b, self.read(i0, i1))
             i0, a = i1, b
 
 
