@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -16,6 +17,29 @@ from .errors import EvlcError
 from .scene.scenario import SCENARIOS
 
 SENSITIVITIES = ["low", "medium", "high"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with usage errors on one line (``evlc-sim: error: ...``, exit 2), like user errors."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"evlc-sim: error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
+def _number(lo: float | None = None, *, low_open: bool = False, hi: float | None = None):
+    """An argparse type: a finite float, above ``lo`` (strictly with ``low_open``) and at most ``hi``."""
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if not math.isfinite(v) or (lo is not None and (v < lo or (low_open and v == lo))) \
+                or (hi is not None and v > hi):
+            rng = (f"{'>' if low_open else '>='} {lo:g}" if lo is not None else "finite") \
+                + (f" and <= {hi:g}" if hi is not None else "")
+            raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number {rng}")
+        return v
+    return parse
 
 
 def _add_generate_args(p: argparse.ArgumentParser, *, out_required: bool) -> None:
@@ -82,7 +106,7 @@ def _suite(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for tests and docs)."""
-    ap = argparse.ArgumentParser(prog="evlc-sim", description="Event-camera VLC simulation and E-VLC tools.")
+    ap = _Parser(prog="evlc-sim", description="Event-camera VLC simulation and E-VLC tools.")
     ap.add_argument("--version", action="version", version=f"evlc-sim {__version__}")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
@@ -190,7 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="localize results (default with --out: DIR/localization.json when present)")
     p.add_argument("--estimate-tum", default=None, metavar="FILE", help="estimated trajectory, TUM format")
     p.add_argument("--markers", default=None, metavar="FILE", help="LED map as Prophesee active-marker JSON")
-    p.add_argument("--marker-scale", type=float, default=1.0,
+    p.add_argument("--marker-scale", type=_number(0, low_open=True), default=1.0,
                    help="multiply marker coordinates (1 = metres, 1000 = millimetres as in Prophesee's samples)")
     p.add_argument("--cvat", default=None, metavar="FILE", help="annotations as CVAT-for-video 1.1 XML")
     p.add_argument("--kalibr", default=None, metavar="FILE", help="calibration as Kalibr-like camchain YAML")
@@ -245,10 +269,12 @@ def _print_report(summary: dict) -> None:
 
 def _localize(path: str, args: argparse.Namespace | None = None, out: str | None = None,
               progress: bool = False) -> dict:
-    from .io.atomic import atomic_write_text
+    from .io.atomic import atomic_write_text, check_output
     from .io.sequence import Sequence
     from .pipeline.localize import LocalizeConfig, decoder_config_for, localize_sequence
 
+    if out:
+        check_output(out)
     with Sequence.open(path) as seq:
         if args is not None:
             dec = decoder_config_for(seq, args.tolerance, args.gate, args.num_bits)
@@ -263,17 +289,35 @@ def _localize(path: str, args: argparse.Namespace | None = None, out: str | None
 
 
 def _export(args: argparse.Namespace) -> int:
-    from .io import export as ex
-    from .io.sequence import Sequence
+    from contextlib import nullcontext
+
+    from .io.atomic import check_output, staged_dir
 
     out = Path(args.out) if args.out else None
-    if out is not None:
-        if out.exists() and not out.is_dir():
-            raise EvlcError(f"--out {out} exists and is not a folder")
-        out.mkdir(parents=True, exist_ok=True)
+    given = {"tum": args.tum, "estimate_tum": args.estimate_tum, "markers": args.markers, "cvat": args.cvat,
+             "kalibr": args.kalibr}
+    if out is None and not any(given.values()):
+        raise EvlcError("nothing to export: give --out DIR or at least one of --tum, --estimate-tum, --markers, "
+                        "--cvat, --kalibr")
+    for k, v in given.items():
+        if v:
+            check_output(v, option="--" + k.replace("_", "-"))
+    with staged_dir(out) if out is not None else nullcontext(None) as stage:
+        _export_into(args, stage)
+    return 0
+
+
+def _export_into(args: argparse.Namespace, out: Path | None) -> None:
+    """The exports of ``evlc-sim export``; ``out`` is the (staged) --out folder or None."""
+    from .io import export as ex
+    from .io.atomic import atomic_write_text
+    from .io.sequence import Sequence
 
     def target(given: str | None, name: str) -> Path | None:
         return Path(given) if given else (out / name if out is not None else None)
+
+    def shown(p: Path) -> Path:
+        return Path(args.out) / p.name if out is not None and p.parent == out else p
 
     tum, est_tum = target(args.tum, "gt_event_cam.tum"), target(args.estimate_tum, "estimate_event_cam.tum")
     markers, cvat = target(args.markers, "active_markers.json"), target(args.cvat, "annotation.xml")
@@ -281,39 +325,30 @@ def _export(args: argparse.Namespace) -> int:
     estimate = Path(args.estimate) if args.estimate else None
     if estimate is None and est_tum is not None and (Path(args.sequence) / "localization.json").is_file():
         estimate = Path(args.sequence) / "localization.json"
-    if not any((tum, est_tum, markers, cvat, kalibr)):
-        raise EvlcError("nothing to export: give --out DIR or at least one of --tum, --estimate-tum, --markers, "
-                        "--cvat, --kalibr")
     with Sequence.open(args.sequence, calibration=args.calibration) as seq:
         if tum is not None:
             if seq.gt_poses is None and out is not None and not args.tum:
                 print("GT trajectory: skipped (no pose file)")
             else:
-                print(f"GT trajectory: {ex.export_gt_tum(seq, tum)} poses -> {tum}")
+                print(f"GT trajectory: {ex.export_gt_tum(seq, tum)} poses -> {shown(tum)}")
         if est_tum is not None:
             if estimate is None:
                 if args.estimate_tum:
                     raise EvlcError("--estimate-tum needs --estimate RESULTS.json (from evlc-sim localize --out)")
             else:
-                try:
-                    res = json.loads(estimate.read_text())
-                except (OSError, ValueError) as exc:
-                    raise EvlcError(f"{estimate}: cannot read localize results ({exc})") from None
+                res = ex.read_localize_results(estimate)
                 t, T, oriented = ex.estimate_poses(res, str(estimate))
-                from .io.atomic import atomic_write_text
-
                 atomic_write_text(est_tum, ex.tum_lines(t, T))
                 note = "" if oriented else " (positions only: identity orientation, use evo_ape -r trans_part)"
-                print(f"estimated trajectory: {len(t)} poses -> {est_tum}{note}")
+                print(f"estimated trajectory: {len(t)} poses -> {shown(est_tum)}{note}")
         if markers is not None:
             ex.write_active_markers(markers, seq.led_map, args.marker_scale)
-            print(f"LED map: {len(seq.led_map)} LEDs -> {markers}")
+            print(f"LED map: {len(seq.led_map)} LEDs -> {shown(markers)}")
         if cvat is not None:
-            print(f"annotations: {ex.export_cvat(seq, cvat)} boxes -> {cvat}")
+            print(f"annotations: {ex.export_cvat(seq, cvat)} boxes -> {shown(cvat)}")
         if kalibr is not None:
             ex.write_kalibr(kalibr, seq.calibration)
-            print(f"calibration -> {kalibr}")
-    return 0
+            print(f"calibration -> {shown(kalibr)}")
 
 
 def run(argv: list[str] | None = None) -> int:

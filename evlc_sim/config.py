@@ -1,7 +1,8 @@
 """Frozen dataclass configs loaded from YAML, strictly.
 
 Every component has a frozen dataclass config with defaults as field defaults. :func:`from_dict` builds one
-from a (possibly nested) mapping and rejects unknown keys with the list of valid ones; :func:`load_yaml`
+from a (possibly nested) mapping and rejects unknown keys with the list of valid ones, values of the wrong
+type, non-finite numbers and integers beyond int64 (ranges are the dataclasses' ``__post_init__``); :func:`load_yaml`
 reads a file; :func:`merge` layers mappings (defaults <- scenario <- sensitivity <- file <- CLI overrides);
 :func:`to_dict` gives the fully resolved mapping that every run writes next to its output.
 """
@@ -9,6 +10,7 @@ reads a file; :func:`merge` layers mappings (defaults <- scenario <- sensitivity
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from collections.abc import Mapping
@@ -21,6 +23,8 @@ import yaml
 from .errors import EvlcError
 
 T = TypeVar("T")
+#: Integers in configs are stored as int64.
+MAX_INT = 2**63
 
 
 def _coerce(value: Any, tp: Any, where: str) -> Any:
@@ -66,8 +70,11 @@ def _coerce(value: Any, tp: Any, where: str) -> Any:
             raise EvlcError(f"config {where}: expected true or false, got {value!r}")
         return value
     if tp is int:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or int(value) != value:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                or int(value) != value:
             raise EvlcError(f"config {where}: expected an integer, got {value!r}")
+        if not -MAX_INT <= int(value) < MAX_INT:
+            raise EvlcError(f"config {where}: {value!r} is out of range (|value| < 2^63)")
         return int(value)
     if tp is float:
         if isinstance(value, str):
@@ -78,6 +85,8 @@ def _coerce(value: Any, tp: Any, where: str) -> Any:
                 pass
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise EvlcError(f"config {where}: expected a number, got {value!r}")
+        if not math.isfinite(value):
+            raise EvlcError(f"config {where}: expected a finite number, got {value!r}")
         return float(value)
     if tp is str:
         if not isinstance(value, str):
@@ -118,6 +127,19 @@ def from_dict(cls: type[T], data: Mapping[str, Any] | None, *, _where: str = "")
         return cls(**kwargs)
     except (TypeError, ValueError) as exc:
         raise EvlcError(f"config {_where or cls.__name__}: {exc}") from None
+
+
+def check_min(cfg: Any, names: tuple[str, ...], low: float = 0.0, *, strict: bool = True, where: str = "") -> None:
+    """Refuse fields of ``cfg`` at or below (``strict``) or below ``low``, naming ``where.field``.
+
+    Raises:
+        EvlcError: for the first field out of range.
+    """
+    for name in names:
+        v = getattr(cfg, name)
+        if v < low or (strict and v == low):
+            raise EvlcError(f"config {where + '.' if where else ''}{name} must be {'>' if strict else '>='} {low:g}, "
+                            f"got {v}")
 
 
 def to_dict(cfg: Any) -> dict[str, Any]:

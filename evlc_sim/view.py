@@ -14,6 +14,7 @@ one window at a time, so memory stays bounded whatever the sequence length.
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from collections.abc import Iterator
@@ -24,7 +25,7 @@ import cv2
 import numpy as np
 
 from .errors import EvlcError
-from .io.atomic import atomic_path
+from .io.atomic import atomic_path, check_output
 from .io.sequence import Sequence
 
 #: BGR colours (OpenCV order): background, ON, OFF; a Metavision-like dark palette.
@@ -35,6 +36,9 @@ BOX_BGR = (60, 220, 60)
 #: Width of the trajectory panel in pixels (its height is the event camera's).
 PANEL_WIDTH = 480
 _TRIGGER_PERIOD_US = 1e6 / 120
+#: Largest time (ms) a view option may give (a year), and the highest video rate.
+MAX_TIME_MS = 365 * 86400e3
+MAX_FPS = 1000.0
 
 
 @dataclass(frozen=True)
@@ -54,6 +58,16 @@ class ViewConfig:
     window_ms: float = 10.0
     fps: float = 30.0
     boxes: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("t0_ms", "t1_ms", "window_ms", "fps"):
+            v = getattr(self, name)
+            if v is not None and not (math.isfinite(v) and abs(v) <= MAX_TIME_MS):
+                raise EvlcError(f"--{name.replace('_', '-')} must be a finite number of at most {MAX_TIME_MS:g}, "
+                                f"got {v}")
+        if self.window_ms <= 0 or not 0 < self.fps <= MAX_FPS:
+            raise EvlcError(f"--window-ms and --fps must be positive (--fps at most {MAX_FPS:g}), got {self.window_ms:g} and "
+                            f"{self.fps:g}")
 
 
 def event_image(events: np.ndarray, width: int, height: int, out: np.ndarray | None = None) -> np.ndarray:
@@ -189,8 +203,6 @@ class Viewer:
     """
 
     def __init__(self, seq: Sequence, cfg: ViewConfig) -> None:
-        if cfg.window_ms <= 0 or cfg.fps <= 0:
-            raise EvlcError(f"--window-ms and --fps must be positive, got {cfg.window_ms:g} and {cfg.fps:g}")
         self.seq = seq
         self.cfg = cfg
         cam = seq.calibration.event
@@ -297,6 +309,7 @@ def write_view(path: str | Path, out: str | Path, cfg: ViewConfig = ViewConfig()
         raise EvlcError(f"--out {out}: the file must end in .png (one frame) or .mp4 (a video)")
     if not out.parent.is_dir():
         raise EvlcError(f"--out {out}: folder {out.parent} does not exist")
+    check_output(out)
     with Sequence.open(path) as seq:
         viewer = Viewer(seq, cfg)
         w, h = viewer.frame_size

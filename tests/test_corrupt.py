@@ -112,8 +112,11 @@ def test_wrong_dtypes_and_shapes_in_hdf5(tmp_path):
     with h5py.File(p, "a") as h:
         del h["ms_to_idx"]
         h["ms_to_idx"] = np.array([5, 3, 10**9], np.uint64)
-    with pytest.raises(EvlcError, match="ms_to_idx"):
-        EventsFile(p)
+    # A corrupt index in a file written by evlc-sim is not trusted: the file is scanned like a foreign one.
+    with EventsFile(p) as f:
+        assert any("/ms_to_idx is not a valid millisecond index" in n and "scanned" in n for n in f.notes)
+        assert f.read(0, f.n_events).tobytes() == _ev(100).tobytes()
+        assert f.window(0, 2_000_000).tobytes() == _ev(100).tobytes()
     p2 = tmp_path / "badtrig.hdf5"
     with EventsWriter(p2, 1280, 720) as w:
         w.append(_ev(100))

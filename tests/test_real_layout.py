@@ -105,7 +105,9 @@ def test_missing_parts_and_not_a_sequence(static_sequence, tmp_path):
     assert "no annotation file" in notes and "no LED map" in notes and "default calibration" in notes
     dst3 = tmp_path / "badpose"
     make_real(static_sequence, dst3, pose="bad")
-    with Sequence.open(dst3) as s:
+    with pytest.raises(EvlcError, match="no pose matrices found"):  # refused at the door
+        Sequence.open(dst3)
+    with Sequence.open(dst3, check=False) as s:  # or when first used
         with pytest.raises(EvlcError, match="no pose matrices found"):
             s.gt_poses
     for bad in (tmp_path / "nothing", static_sequence / "references"):

@@ -8,11 +8,14 @@ order (the HDF5 side records ``n_backwards``).
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
+from ..calibration import MAX_IMAGE_SIDE
 from ..errors import EvlcError
-from .atomic import atomic_path
+from .atomic import atomic_path, check_output
+from .files import regular_file
 from .events_h5 import EventsFile, EventsWriter
 from .raw import RawFile, RawWriter
 
@@ -76,8 +79,14 @@ def convert(src: str | Path, dst: str | Path, width: int = 1280, height: int = 7
         EvlcError: for unknown suffixes, the same type on both sides, or an existing output.
     """
     src, dst = Path(src), Path(dst)
-    if dst.exists() and not overwrite:
+    if not regular_file(src, "input event file"):
+        raise EvlcError(f"{src}: no such event file")
+    for name, v in (("width", width), ("height", height)):
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= MAX_IMAGE_SIDE:
+            raise EvlcError(f"--{name} must be an integer 1..{MAX_IMAGE_SIDE} (pixels), got {v!r}")
+    if os.path.lexists(dst) and not overwrite:
         raise EvlcError(f"output {dst} already exists; choose another --out or pass --overwrite")
+    check_output(dst)
     if src.resolve() == dst.resolve():
         raise EvlcError(f"{src}: input and output are the same file")
     s, d = src.suffix.lower(), dst.suffix.lower()

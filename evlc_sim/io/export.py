@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -104,15 +105,40 @@ def estimate_poses(results: dict[str, Any], where: str = "results") -> tuple[np.
             else:
                 M[:3, 3] = np.asarray(f["position_m"], np.float64).reshape(3)
                 oriented = False
+            if not (np.all(np.isfinite(M)) and np.abs(M[:3, :3].T @ M[:3, :3] - np.eye(3)).max() < 1e-3):
+                raise ValueError(f"the pose at t_us {f['t_us']} is not a finite rigid transform")
             t.append(int(f["t_us"]))
             T.append(M)
-    except (KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError, OverflowError, AttributeError) as exc:
         raise EvlcError(f"{where}: not an evlc-sim localize result (frames with t_us and a pose: {exc})") from None
-    return np.asarray(t, np.int64), np.asarray(T, np.float64).reshape(-1, 4, 4), oriented
+    t_arr = np.asarray(t, np.int64)
+    if len(t_arr) > 1 and np.any(np.diff(t_arr) <= 0):
+        raise EvlcError(f"{where}: frame times are not strictly increasing; run evlc-sim localize --out again")
+    return t_arr, np.asarray(T, np.float64).reshape(-1, 4, 4), oriented
+
+
+def read_localize_results(path: str | Path) -> dict[str, Any]:
+    """The JSON written by ``evlc-sim localize --out``.
+
+    Raises:
+        EvlcError: if the file is missing, not text, not JSON or not a mapping.
+    """
+    path = Path(path)
+    if not regular_file(path, "localize results"):
+        raise EvlcError(f"{path}: no such file (write it with evlc-sim localize --out)")
+    try:
+        res = json.loads(read_text(path, "localize results"))
+    except ValueError as exc:
+        raise EvlcError(f"{path}: cannot read localize results ({exc})") from None
+    if not isinstance(res, dict):
+        raise EvlcError(f"{path}: not an evlc-sim localize result (a JSON object with 'frames')")
+    return res
 
 
 def write_active_markers(path: str | Path, leds: dict[int, np.ndarray], scale: float = 1.0) -> None:
     """Write the LED map as Prophesee's active-marker JSON (``scale`` multiplies coordinates)."""
+    if not (math.isfinite(scale) and scale > 0):
+        raise EvlcError(f"marker scale must be a positive finite number, got {scale}")
     data = {"active marker": [{"led": {"id": int(k), "xyz": [float(c) * scale for c in v]}}
                               for k, v in sorted(leds.items())]}
     atomic_write_text(path, json.dumps(data, indent=2) + "\n")

@@ -79,8 +79,9 @@ def header_evt(header: dict[str, str], path: Path, evt: str | None = None) -> st
         fmt = header.get("format", "").split(";")[0].strip().upper()
         evt = {"EVT3": "3.0", "EVT2": "2.0", "EVT21": "2.1"}.get(fmt) or header.get("evt")
     if evt is None:
-        raise EvlcError(f"{path}: the RAW header names no encoding ('% evt' or '% format'); give it explicitly "
-                        "(evt='3.0' or '2.0', or --evt on the command line)")
+        raise EvlcError(f"{path}: the RAW header names no encoding ('% evt' or '% format'); convert it with the "
+                        "encoding given, e.g. `evlc-sim convert FILE.raw --evt 3.0 --out events.hdf5` (or 2.0), "
+                        "or add a '% evt 3.0' header line")
     if evt not in ("3.0", "2.0"):
         raise EvlcError(f"{path}: RAW encoding EVT {evt} is not supported (only EVT 3.0 and EVT 2.0)")
     return evt

@@ -305,6 +305,14 @@ class Sequence:
             return None
         import cv2
 
+        try:
+            with open(self.video_path, "rb") as fh:
+                head = fh.read(12)
+        except OSError:
+            head = b""
+        if head[4:8] != b"ftyp":  # not an MP4/QuickTime container: do not let FFmpeg complain on stderr
+            self.notes.append(f"{self.video_path.name}: not an MP4 file (empty or damaged); frames ignored")
+            return None
         cap = cv2.VideoCapture(str(self.video_path))
         try:
             n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) if cap.isOpened() else 0

@@ -22,7 +22,7 @@ from ..scene.trajectory import Trajectory
 from ..synth.config import SequenceConfig
 from ..synth.generator import SequenceGenerator, WindowOutput
 from . import layout
-from .atomic import atomic_dir, atomic_path, atomic_write_text
+from .atomic import atomic_dir, atomic_path, atomic_write_text, check_sequence_output
 from .cvat import write_cvat
 from .events_h5 import EventsWriter
 
@@ -103,6 +103,7 @@ def write_sequence(cfg: SequenceConfig, out: str | Path, *, overwrite: bool = Fa
     Returns:
         Summary statistics (also stored in ``sequence.yaml``).
     """
+    check_sequence_output(out, overwrite=overwrite)  # before the synthesis, not after it
     with SequenceGenerator(cfg, trajectory) as gen:
         return _write(gen, cfg, Path(out), overwrite, progress, raw)
 

@@ -28,6 +28,7 @@ from typing import Literal
 import numpy as np
 
 from ..calibration import EVENT_HEIGHT, EVENT_WIDTH
+from ..config import check_min
 from ..errors import EvlcError
 from ..kernels import pixel as kp
 
@@ -175,9 +176,15 @@ def check_sensor_config(cfg: SensorConfig) -> None:
     """Raise EvlcError for physically meaningless settings."""
     if cfg.width <= 0 or cfg.height <= 0:
         raise EvlcError(f"sensor resolution must be positive, got {cfg.width}x{cfg.height}")
-    if cfg.latency_us < 0 or cfg.latency_jitter_us < 0:
-        raise EvlcError("sensor.latency_us and sensor.latency_jitter_us must be >= 0")
+    if not (0 <= cfg.latency_us <= 1e6 and 0 <= cfg.latency_jitter_us <= 1e6):
+        raise EvlcError("sensor.latency_us and sensor.latency_jitter_us must be in 0..1e6 us")
     if not 0.0 <= cfg.scene_band_frac < 1.0:
         raise EvlcError(f"sensor.scene_band_frac must be in [0, 1), got {cfg.scene_band_frac}")
     if cfg.scene_change_min_rel < 0:
         raise EvlcError(f"sensor.scene_change_min_rel must be >= 0, got {cfg.scene_change_min_rel}")
+    check_min(cfg, ("tau_at_ref_us", "tau_max_us", "e_ref_lux"), where="sensor")
+    check_min(cfg, ("e_dark_lux", "tau_exponent", "threshold_mismatch_frac", "threshold_noise_frac"), strict=False,
+              where="sensor")
+    if not cfg.tau_at_ref_us <= cfg.tau_max_us <= 1e7:
+        raise EvlcError(f"sensor: need tau_at_ref_us <= tau_max_us <= 1e7 us, got {cfg.tau_at_ref_us} and "
+                        f"{cfg.tau_max_us}")

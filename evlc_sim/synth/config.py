@@ -20,6 +20,11 @@ from ..sim.readout import ReadoutConfig
 from ..sim.sensor import SensorConfig
 from .budget import ErrorBudgetConfig
 
+#: Brightest scene accepted (direct sunlight is about 1e5 lux).
+MAX_LUX = 1e6
+#: Longest sequence accepted (the event index spans at most 24 h).
+MAX_DURATION_S = 86400.0
+
 Sensitivity = Literal["low", "medium", "high", "custom"]
 
 
@@ -80,8 +85,19 @@ class SequenceConfig:
     def __post_init__(self) -> None:
         if self.duration_s <= 0:
             raise ValueError(f"duration_s must be positive, got {self.duration_s}")
-        if self.lux <= 0:
-            raise ValueError(f"lux must be positive, got {self.lux}")
+        if not 0 < self.lux <= MAX_LUX:
+            raise ValueError(f"lux must be in (0, {MAX_LUX:g}], got {self.lux}")
+        if self.duration_s > MAX_DURATION_S:
+            raise ValueError(f"duration_s must be at most {MAX_DURATION_S} s (24 h), got {self.duration_s}")
+        if self.seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {self.seed}")
+        for name in ("trigger_rate_hz", "pose_rate_hz", "frame_every_n_triggers"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if self.trigger_rate_hz > 1e5 or self.pose_rate_hz > 1e5:
+            raise ValueError("trigger_rate_hz and pose_rate_hz must be at most 100 kHz")
+        if self.pose_noise_m < 0 or self.trigger_offset_us < 0:
+            raise ValueError("pose_noise_m and trigger_offset_us must be >= 0")
         if self.window_us <= 0 or self.footprint_update_us <= 0 or self.window_us % self.footprint_update_us:
             raise ValueError(
                 f"window_us ({self.window_us}) must be a positive multiple of footprint_update_us "
