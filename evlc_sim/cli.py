@@ -214,7 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="localize results (default with --out: DIR/localization.json when present)")
     p.add_argument("--estimate-tum", default=None, metavar="FILE", help="estimated trajectory, TUM format")
     p.add_argument("--markers", default=None, metavar="FILE", help="LED map as Prophesee active-marker JSON")
-    p.add_argument("--marker-scale", type=_number(0, low_open=True), default=1.0,
+    p.add_argument("--marker-scale", type=_number(0, low_open=True, hi=1e6), default=1.0,
                    help="multiply marker coordinates (1 = metres, 1000 = millimetres as in Prophesee's samples)")
     p.add_argument("--cvat", default=None, metavar="FILE", help="annotations as CVAT-for-video 1.1 XML")
     p.add_argument("--kalibr", default=None, metavar="FILE", help="calibration as Kalibr-like camchain YAML")

@@ -33,8 +33,13 @@ def check_output(path: str | Path, *, folder: bool = False, option: str = "--out
         parent = parent.parent
     if not parent.is_dir():
         raise EvlcError(f"{option} {path}: {parent} is not a folder; choose another {option}")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise EvlcError(f"{option} {path}: no permission to write in {parent}; choose another {option}")
+    try:  # a real probe: permission bits do not tell for root, read-only mounts or /proc
+        fd, probe = tempfile.mkstemp(prefix=".tmp-probe-", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise EvlcError(f"{option} {path}: cannot write in {parent} ({exc.strerror or exc}); choose another "
+                        f"{option}") from None
     return path
 
 

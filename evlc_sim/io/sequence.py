@@ -316,7 +316,7 @@ class Sequence:
         cap = cv2.VideoCapture(str(self.video_path))
         try:
             n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) if cap.isOpened() else 0
-            if n <= 0 or not cap.read()[0]:
+            if n <= 0:
                 self.notes.append(f"{self.video_path.name}: cannot be read as a video (empty or damaged); frames "
                                   "ignored")
                 return None

@@ -17,7 +17,7 @@ from ..sim.emission import LedOpticsConfig
 from ..sim.noise import NoiseConfig
 from ..sim.protocol import ProtocolConfig, TransmitterConfig
 from ..sim.readout import ReadoutConfig
-from ..sim.sensor import SensorConfig
+from ..sim.sensor import SensorConfig, check_sensor_config
 from .budget import ErrorBudgetConfig
 
 #: Brightest scene accepted (direct sunlight is about 1e5 lux).
@@ -98,6 +98,7 @@ class SequenceConfig:
             raise ValueError("trigger_rate_hz and pose_rate_hz must be at most 100 kHz")
         if self.pose_noise_m < 0 or self.trigger_offset_us < 0:
             raise ValueError("pose_noise_m and trigger_offset_us must be >= 0")
+        check_sensor_config(self.sensor)  # with the config, so a bad value is refused before any work
         if self.window_us <= 0 or self.footprint_update_us <= 0 or self.window_us % self.footprint_update_us:
             raise ValueError(
                 f"window_us ({self.window_us}) must be a positive multiple of footprint_update_us "
