@@ -302,6 +302,7 @@ class Sequence:
     def video_frame_count(self) -> int | None:
         """Frames in the video (from its container), or None without a readable video (noted)."""
         if self.video_path is None:
+            self.notes.append(f"no frame video ({layout.FRAMES_MP4} or one .mp4)")
             return None
         import cv2
 
