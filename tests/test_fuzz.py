@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import damage as D
 
@@ -136,6 +138,21 @@ def test_fuzz_fast_sample(static_sequence, baseline, tmp_path):
     assert kinds.count("error") > 10 and kinds.count("noted") >= 3
     assert seen["ev_bad_ms_to_idx"]["info"] in ("same", "noted")  # rescanned: the right result
     assert seen["calib_width_640"]["info"] == "error"  # sensor size of the events against the calibration
+
+
+@settings(max_examples=12, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(rel=st.sampled_from(D.FILES), frac=st.floats(0, 1), flips=st.lists(st.integers(0, 2**31), max_size=6))
+def test_fuzz_hypothesis_truncate_and_flip(static_sequence, baseline, tmp_path_factory, rel, frac, flips):
+    """Hypothesis picks the file, the truncation point and the flipped bytes; info and view judge them."""
+    def mutation(folder: Path, rng) -> None:
+        p = folder / rel
+        buf = bytearray(p.read_bytes())
+        for f in flips:
+            buf[f % max(len(buf), 1)] ^= 0xFF
+        p.write_bytes(bytes(buf[: int(frac * len(buf))]) if frac < 1 else bytes(buf))
+    tmp = tmp_path_factory.mktemp("hyp")
+    check_case(f"{rel}-{frac:.3f}", mutation, ("view", "info"), static_sequence, tmp, baseline)
 
 
 @pytest.mark.fuzz

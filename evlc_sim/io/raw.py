@@ -335,6 +335,7 @@ class RawWriter:
                 "serial_number": "00000000", "system_ID": "49"}
         head.update(header_extra or {})
         try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
             self._fh = open(self._tmp, "wb")
         except OSError as exc:
             raise EvlcError(f"{self.path}: cannot create ({exc})") from None

@@ -349,6 +349,14 @@ class Sequence:
                 k = int(np.flatnonzero(np.diff(times) <= 0)[0])
                 raise EvlcError(f"{p}: timestamps must be strictly increasing; line {k + 2} ({times[k + 1]}) is not "
                                 f"after line {k + 1} ({times[k]})")
+            n_video = self.video_frame_count
+            n_trig = len(self.on_triggers_us[0::3])
+            if n_video is not None and n_video != len(times):
+                self.notes.append(f"{layout.FRAME_TIMES} lists {len(times)} frames but the video has {n_video} "
+                                  "(one of them truncated?); frame k is matched to timestamp k")
+            elif n_video is None and n_trig and n_trig != len(times):
+                self.notes.append(f"{layout.FRAME_TIMES} lists {len(times)} frames, the triggers give {n_trig} "
+                                  "(every third ON trigger)")
             return times
         times = self.on_triggers_us[0::3]
         if len(times):
