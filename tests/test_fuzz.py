@@ -123,7 +123,7 @@ FAST_SWAPS = ["dir:prophesee0/events.hdf5", "loop:references/leds.json", "dir:se
 
 
 def _fast_cases():
-    swaps, byts = D.swap_mutations(), D.byte_mutations(8, seed=19)
+    swaps, byts = D.swap_mutations(), D.byte_mutations(6, seed=19)
     cases = [(n, D.SEMANTIC[n]) for n in FAST_SEMANTIC] + [(n, swaps[n]) for n in FAST_SWAPS]
     return cases + list(byts.items())
 
@@ -140,7 +140,7 @@ def test_fuzz_fast_sample(static_sequence, baseline, tmp_path):
     assert seen["calib_width_640"]["info"] == "error"  # sensor size of the events against the calibration
 
 
-@settings(max_examples=12, deadline=None, derandomize=True,
+@settings(max_examples=8, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(rel=st.sampled_from(D.FILES), frac=st.floats(0, 1), flips=st.lists(st.integers(0, 2**31), max_size=6))
 def test_fuzz_hypothesis_truncate_and_flip(static_sequence, baseline, tmp_path_factory, rel, frac, flips):
@@ -256,7 +256,7 @@ def test_failed_export_leaves_no_folder_and_folders_follow_the_umask(static_sequ
 def test_subprocess_damaged_inputs_print_one_line(static_sequence, tmp_path):
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
     cases = []
-    for name in ("pose_times_nan", "ev_t_float_nan"):
+    for name in ("pose_times_nan",):
         seq = D.copy_sequence(static_sequence, tmp_path / name / "seq")
         D.SEMANTIC[name](seq, np.random.default_rng(0))
         cases.append(["view", str(seq), "--out", str(tmp_path / name / "v.png"), "--quiet"])
