@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from ..calibration import CalibrationConfig
-from ..config import from_dict, load_yaml, merge, parse_override, preset
+from ..config import check_min, from_dict, load_yaml, merge, parse_override, preset
 from ..scene.frame_camera import FrameCameraConfig
 from ..scene.sampling import SceneEventsConfig
 from ..scene.scenario import Scenario, SceneConfig
@@ -91,13 +91,10 @@ class SequenceConfig:
             raise ValueError(f"duration_s must be at most {MAX_DURATION_S} s (24 h), got {self.duration_s}")
         if self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed}")
-        for name in ("trigger_rate_hz", "pose_rate_hz", "frame_every_n_triggers"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        check_min(self, ("trigger_rate_hz", "pose_rate_hz", "frame_every_n_triggers"))
+        check_min(self, ("pose_noise_m", "trigger_offset_us"), strict=False)
         if self.trigger_rate_hz > 1e5 or self.pose_rate_hz > 1e5:
             raise ValueError("trigger_rate_hz and pose_rate_hz must be at most 100 kHz")
-        if self.pose_noise_m < 0 or self.trigger_offset_us < 0:
-            raise ValueError("pose_noise_m and trigger_offset_us must be >= 0")
         check_sensor_config(self.sensor)  # with the config, so a bad value is refused before any work
         if self.window_us <= 0 or self.footprint_update_us <= 0 or self.window_us % self.footprint_update_us:
             raise ValueError(
