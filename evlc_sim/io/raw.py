@@ -79,8 +79,9 @@ def header_evt(header: dict[str, str], path: Path, evt: str | None = None) -> st
         fmt = header.get("format", "").split(";")[0].strip().upper()
         evt = {"EVT3": "3.0", "EVT2": "2.0", "EVT21": "2.1"}.get(fmt) or header.get("evt")
     if evt is None:
-        raise EvlcError(f"{path}: the RAW header names no encoding ('% evt' or '% format'); give it explicitly "
-                        "(evt='3.0' or '2.0', or --evt on the command line)")
+        raise EvlcError(f"{path}: the RAW header names no encoding ('% evt' or '% format'); convert it with the "
+                        "encoding given, e.g. `evlc-sim convert FILE.raw --evt 3.0 --out events.hdf5` (or 2.0), "
+                        "or add a '% evt 3.0' header line")
     if evt not in ("3.0", "2.0"):
         raise EvlcError(f"{path}: RAW encoding EVT {evt} is not supported (only EVT 3.0 and EVT 2.0)")
     return evt
@@ -334,6 +335,7 @@ class RawWriter:
                 "serial_number": "00000000", "system_ID": "49"}
         head.update(header_extra or {})
         try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
             self._fh = open(self._tmp, "wb")
         except OSError as exc:
             raise EvlcError(f"{self.path}: cannot create ({exc})") from None

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from ..calibration import CalibrationConfig
-from ..config import from_dict, load_yaml, merge, parse_override, preset
+from ..config import check_min, from_dict, load_yaml, merge, parse_override, preset
 from ..scene.frame_camera import FrameCameraConfig
 from ..scene.sampling import SceneEventsConfig
 from ..scene.scenario import Scenario, SceneConfig
@@ -17,8 +17,13 @@ from ..sim.emission import LedOpticsConfig
 from ..sim.noise import NoiseConfig
 from ..sim.protocol import ProtocolConfig, TransmitterConfig
 from ..sim.readout import ReadoutConfig
-from ..sim.sensor import SensorConfig
+from ..sim.sensor import SensorConfig, check_sensor_config
 from .budget import ErrorBudgetConfig
+
+#: Brightest scene accepted (direct sunlight is about 1e5 lux).
+MAX_LUX = 1e6
+#: Longest sequence accepted (the event index spans at most 24 h).
+MAX_DURATION_S = 86400.0
 
 Sensitivity = Literal["low", "medium", "high", "custom"]
 
@@ -80,8 +85,17 @@ class SequenceConfig:
     def __post_init__(self) -> None:
         if self.duration_s <= 0:
             raise ValueError(f"duration_s must be positive, got {self.duration_s}")
-        if self.lux <= 0:
-            raise ValueError(f"lux must be positive, got {self.lux}")
+        if not 0 < self.lux <= MAX_LUX:
+            raise ValueError(f"lux must be in (0, {MAX_LUX:g}], got {self.lux}")
+        if self.duration_s > MAX_DURATION_S:
+            raise ValueError(f"duration_s must be at most {MAX_DURATION_S} s (24 h), got {self.duration_s}")
+        if self.seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {self.seed}")
+        check_min(self, ("trigger_rate_hz", "pose_rate_hz", "frame_every_n_triggers"))
+        check_min(self, ("pose_noise_m", "trigger_offset_us"), strict=False)
+        if self.trigger_rate_hz > 1e5 or self.pose_rate_hz > 1e5:
+            raise ValueError("trigger_rate_hz and pose_rate_hz must be at most 100 kHz")
+        check_sensor_config(self.sensor)  # with the config, so a bad value is refused before any work
         if self.window_us <= 0 or self.footprint_update_us <= 0 or self.window_us % self.footprint_update_us:
             raise ValueError(
                 f"window_us ({self.window_us}) must be a positive multiple of footprint_update_us "
