@@ -24,9 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from evaluate._report import add_results_args, markdown_table, write_results_if_asked
-from evlc_sim.sim.emission import footprint_box
-from evlc_sim.events import SOURCE_NOISE
 from evlc_sim import SequenceGenerator, resolve_config
+from evlc_sim.events import SOURCE_NOISE
+from evlc_sim.sim.emission import footprint_box
 from evlc_sim.sim.noise import NoiseConfig, NoiseModel, background_rates_hz
 from evlc_sim.sim.sensor import SensorConfig
 

@@ -135,7 +135,7 @@ class Calibration:
         return {"format": "evlc-sim calibration 1", "event": self.event.to_dict(), "frame": self.frame.to_dict()}
 
     @staticmethod
-    def from_dict(data: dict[str, Any], *, where: str = "calibration") -> "Calibration":
+    def from_dict(data: dict[str, Any], *, where: str = "calibration") -> Calibration:
         """Parse the mapping written by :meth:`to_dict`.
 
         Raises:

@@ -286,7 +286,11 @@ class Viewer:
             yield int(t), self.render(int(t))
 
 
-def _progress(done: int, total: int, t_wall0: float, enabled: bool, _last: list[float] = [0.0]) -> None:
+_PROGRESS_LAST = [0.0]  # wall time of the last progress line (one view runs at a time)
+
+
+def _progress(done: int, total: int, t_wall0: float, enabled: bool) -> None:
+    _last = _PROGRESS_LAST
     now = time.perf_counter()
     if not enabled or (now - _last[0] < 0.2 and done < total):
         return

@@ -4,9 +4,9 @@ import cv2
 import numpy as np
 import pytest
 
-from evlc_sim.pipeline.aruco import ArucoBoardLocalizer, a1_board, localize_frames
 from evlc_sim.calibration import default_calibration
 from evlc_sim.geometry import exp_so3, invert, make_transform
+from evlc_sim.pipeline.aruco import ArucoBoardLocalizer, a1_board, localize_frames
 
 CAM = default_calibration().frame
 BOARD = a1_board()

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from evlc_sim.calibration import default_calibration
-from evlc_sim.pipeline.cmax import CMaxConfig, ContrastMaximizer, MotionCompensator
 from evlc_sim.geometry import exp_so3
+from evlc_sim.pipeline.cmax import CMaxConfig, ContrastMaximizer, MotionCompensator
 
 CAM = default_calibration().event
 T_US = 25_000

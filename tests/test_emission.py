@@ -5,11 +5,12 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
-
-from evlc_sim.sim.emission import LedOpticsConfig, footprint_box
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from reference import footprint, footprint_fast, psf_weights, streak_weights
+
 from evlc_sim import SequenceGenerator, resolve_config
+from evlc_sim.sim.emission import LedOpticsConfig, footprint_box
 
 W, H = 1280, 720
 UV = np.array([640.3, 360.7])

@@ -1,11 +1,11 @@
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from evlc_sim import EVENT_DTYPE, EvlcError
+from evlc_sim import EVENT_DTYPE, EvlcError, SequenceConfig, resolve_config
 from evlc_sim.config import from_dict, load_yaml, merge, parse_override, preset, to_dict
 from evlc_sim.events import check_events, make_events
-from evlc_sim import SequenceConfig, resolve_config
 
 
 def test_event_dtype_fields_and_units():

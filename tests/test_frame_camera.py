@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-
 import cv2
 import numpy as np
 import pytest
 
 from evlc_sim.calibration import default_calibration
-from evlc_sim.scene.frame_camera import FrameCamera, FrameCameraConfig, expose
 from evlc_sim.geometry import look_at
+from evlc_sim.scene.frame_camera import FrameCamera, FrameCameraConfig, expose
 from evlc_sim.scene.mujoco import MujocoScene
 from evlc_sim.scene.trajectory import twist_in_camera
 

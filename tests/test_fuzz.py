@@ -17,12 +17,11 @@ import sys
 import warnings
 from pathlib import Path
 
+import damage as D
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-import damage as D
 
 COMMANDS = ("localize", "view", "export", "info")
 #: Notes that say nothing about a repair (the index of a scanned file is stored or reused).

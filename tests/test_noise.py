@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from reference import noise_bins_reference
 
-from evlc_sim.events import SOURCE_HOT_PIXEL, SOURCE_NOISE, is_time_sorted
 from evlc_sim import SequenceGenerator, resolve_config
+from evlc_sim.events import SOURCE_HOT_PIXEL, SOURCE_NOISE, is_time_sorted
 from evlc_sim.kernels import noise as kn
 from evlc_sim.sim.noise import NoiseConfig, NoiseModel, background_rates_hz
 

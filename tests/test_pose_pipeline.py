@@ -1,8 +1,8 @@
 import numpy as np
 
 from evlc_sim.calibration import default_calibration
-from evlc_sim.pipeline.detection import LedObservation
 from evlc_sim.geometry import exp_so3, look_at, make_transform
+from evlc_sim.pipeline.detection import LedObservation
 from evlc_sim.pipeline.pose import estimate_pose
 
 
@@ -71,9 +71,9 @@ def test_localize_reports_cmax_motion_and_per_frame_records(static_sequence):
 
 
 def test_cmax_compensation_beats_the_baseline_on_a_rotating_camera(tmp_path):
-    from evlc_sim.synth.moving import write_moving_sequence
     from evlc_sim.io.sequence import Sequence
     from evlc_sim.pipeline.localize import LocalizeConfig, decoder_config_for, localize_sequence
+    from evlc_sim.synth.moving import write_moving_sequence
 
     out = tmp_path / "rot"
     write_moving_sequence(out, "rotation", "low", 1200, 0.35, 1,

@@ -2,12 +2,18 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from evlc_sim.pipeline.decoder import DecoderConfig, TimeMapDecoder
-from evlc_sim.events import make_events
-from evlc_sim.sim.protocol import (SYMBOL_START, ProtocolConfig, Transmitter, encode_symbols, word_duration_us,
-                               word_edges)
 from reference import ideal_led_events, prophesee_decode
+
+from evlc_sim.events import make_events
+from evlc_sim.pipeline.decoder import DecoderConfig, TimeMapDecoder
+from evlc_sim.sim.protocol import (
+    SYMBOL_START,
+    ProtocolConfig,
+    Transmitter,
+    encode_symbols,
+    word_duration_us,
+    word_edges,
+)
 
 
 def test_symbols_lsb_first_and_word_duration():

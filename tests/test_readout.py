@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from evlc_sim.events import is_time_sorted, make_events
 from evlc_sim import SequenceGenerator, resolve_config
+from evlc_sim.events import is_time_sorted, make_events
 from evlc_sim.sim.readout import Readout, ReadoutConfig
 
 

@@ -109,7 +109,7 @@ def test_missing_parts_and_not_a_sequence(static_sequence, tmp_path):
         Sequence.open(dst3)
     with Sequence.open(dst3, check=False) as s:  # or when first used
         with pytest.raises(EvlcError, match="no pose matrices found"):
-            s.gt_poses
+            _ = s.gt_poses
     for bad in (tmp_path / "nothing", static_sequence / "references"):
         bad.mkdir(exist_ok=True)
         with pytest.raises(EvlcError, match="not a sequence folder"):

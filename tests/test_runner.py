@@ -16,7 +16,12 @@ from evlc_sim.cli import main
 from evlc_sim.errors import EvlcError
 from evlc_sim.runner import Cluster, RunOptions, Unit, read_stamp, run_units, summary_table, unit_seed
 from evlc_sim.synth.suite import (
-    CellEntry, generate_unit, load_suite, plan_suite, run_suite, suite_units,
+    CellEntry,
+    generate_unit,
+    load_suite,
+    plan_suite,
+    run_suite,
+    suite_units,
 )
 
 TINY = """\

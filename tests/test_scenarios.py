@@ -9,8 +9,8 @@ import h5py
 import numpy as np
 import pytest
 
-from evlc_sim.config import configs_dir, load_yaml
 from evlc_sim import SequenceGenerator, resolve_config, write_sequence
+from evlc_sim.config import configs_dir, load_yaml
 from evlc_sim.io import layout
 from evlc_sim.io.sequence import Sequence
 from evlc_sim.scene.mujoco import scenes_dir

@@ -114,7 +114,7 @@ def test_pixel_major_pair_pass_gives_the_events_of_sample_by_sample_processing(o
     keyframe interval's scene pixels in one pixel-major pass and releases their events window by window.
     An LED-free run, so every event is a scene event; the two streams must be identical, event for event.
     """
-    from evlc_sim.sim.sensor import SensorConfig, SensorModel, Biases
+    from evlc_sim.sim.sensor import Biases, SensorConfig, SensorModel
 
     calib = small_camera(160)
     m = _motion()

@@ -5,11 +5,12 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from reference import brute_force_ramp_pixel
 
 from evlc_sim.events import SOURCE_SCENE, is_time_sorted
 from evlc_sim.sim.sensor import LedInput, SensorConfig, SensorModel
-from reference import brute_force_ramp_pixel
 
 
 def ramp_cfg(k2_hz=0.0, **kw):
@@ -89,7 +90,7 @@ def test_led_and_scene_share_one_state_and_stream():
     edges_l = np.array([1, 0, 1, 0], np.uint8)
     samples_t = [0.0, 400.0, 800.0, 1200.0]
     frames = []
-    for k, lux in enumerate([100.0, 1000.0, 1000.0, 50.0]):
+    for lux in [100.0, 1000.0, 1000.0, 50.0]:
         f = np.full(n, 100.0)
         f[[0, 1]] = lux
         frames.append(f)

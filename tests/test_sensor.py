@@ -2,13 +2,14 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from reference import brute_force_pixel
 
-from evlc_sim.events import is_time_sorted
 from evlc_sim import SequenceGenerator, resolve_config
+from evlc_sim.events import is_time_sorted
 from evlc_sim.kernels.pixel import S_R, S_V
 from evlc_sim.sim.sensor import SensorConfig, SensorModel
-from reference import brute_force_pixel
 
 
 def single_pixel_run(cfg, e_scene, e_led, t_edges, levels, t_end, windows=1, seed=0):
@@ -117,8 +118,9 @@ def test_generator_window_length_does_not_change_output():
 
 def test_preset_event_rates_ordered_and_decodable():
     """The issue's check: static, 1200 lux, 4 LEDs at 3 m, 2 s: High > Medium > Low, every ID decoded."""
-    from evlc_sim.pipeline.decoder import DecoderConfig, TimeMapDecoder
     from reference import prophesee_decode
+
+    from evlc_sim.pipeline.decoder import DecoderConfig, TimeMapDecoder
 
     rates = {}
     for sens in ("low", "medium", "high"):
@@ -197,9 +199,10 @@ def test_full_model_windowing_is_invisible(windows, seed, e_scene):
 @given(st.integers(0, 300), st.integers(1, 40), st.integers(1, 60), st.integers(0, 2**32 - 1))
 def test_emit_sorted_matches_reference(n, t_span, n_pix, seed):
     """Counting sort + in-bucket insertion sort = a stable sort by (t, pix, p), split at t1, records written."""
+    from reference import emit_sorted_reference
+
     from evlc_sim.events import EVENT_DTYPE
     from evlc_sim.kernels.emit import EventBuffers, emit_sorted
-    from reference import emit_sorted_reference
 
     rng = np.random.default_rng(seed)
     width = 7

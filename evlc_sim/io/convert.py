@@ -15,8 +15,8 @@ from pathlib import Path
 from ..calibration import MAX_IMAGE_SIDE
 from ..errors import EvlcError
 from .atomic import atomic_path, check_output
-from .files import regular_file
 from .events_h5 import EventsFile, EventsWriter
+from .files import regular_file
 from .raw import RawFile, RawWriter
 
 CHUNK_EVENTS = 1 << 21

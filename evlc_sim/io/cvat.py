@@ -38,7 +38,7 @@ class Annotations:
         return len(self.led_id)
 
     @staticmethod
-    def empty() -> "Annotations":
+    def empty() -> Annotations:
         return Annotations(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 4)))
 
 

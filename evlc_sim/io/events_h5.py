@@ -126,7 +126,7 @@ class EventsWriter:
         self._f.close()
         self._f = None
 
-    def __enter__(self) -> "EventsWriter":
+    def __enter__(self) -> EventsWriter:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -407,7 +407,7 @@ class EventsFile(EventSource):
         """Close the file."""
         self._f.close()
 
-    def __enter__(self) -> "EventsFile":
+    def __enter__(self) -> EventsFile:
         return self
 
     def __exit__(self, *exc) -> None:

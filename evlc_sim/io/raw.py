@@ -261,7 +261,7 @@ class RawFile(EventSource):
         """Drop the decoded-span cache."""
         self._cache.clear()
 
-    def __enter__(self) -> "RawFile":
+    def __enter__(self) -> RawFile:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -410,7 +410,7 @@ class RawWriter:
         if self._tmp.exists():
             self._tmp.unlink()
 
-    def __enter__(self) -> "RawWriter":
+    def __enter__(self) -> RawWriter:
         return self
 
     def __exit__(self, exc_type, *exc) -> None:

@@ -140,7 +140,7 @@ class Sequence:
 
     @classmethod
     def open(cls, path: str | Path, *, calibration: str | Path | Calibration | None = None,
-             check: bool = True) -> "Sequence":
+             check: bool = True) -> Sequence:
         """Open a sequence folder.
 
         Args:
@@ -176,7 +176,7 @@ class Sequence:
             seq.events_path = raws[0]
             seq.notes.append(f"events read from {raws[0].relative_to(path)} ({layout.EVENTS} is absent)")
         try:
-            seq.events  # open now, so a corrupt event file is reported at open time
+            _ = seq.events  # open now, so a corrupt event file is reported at open time
             if check:
                 seq.check()
         except BaseException:
@@ -191,14 +191,8 @@ class Sequence:
         Raises:
             EvlcError: naming the first file that fails a check (see docs/format.md, "What the readers check").
         """
-        self.meta
-        self.calibration
-        self.triggers
-        self.frame_times_us
-        self.video_frame_count
-        self.led_map
-        self.annotations
-        self.gt_poses
+        _ = (self.meta, self.calibration, self.triggers, self.frame_times_us, self.video_frame_count, self.led_map,
+             self.annotations, self.gt_poses)  # each property reads and checks its file once
 
     def close(self) -> None:
         """Close the event file (and the ground-truth source labels)."""
@@ -224,7 +218,7 @@ class Sequence:
                 raise EvlcError(f"{p}: not a readable event-source file ({exc})") from None
         return np.asarray(self._sources[int(i0):int(i1)], np.int32)
 
-    def __enter__(self) -> "Sequence":
+    def __enter__(self) -> Sequence:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -691,6 +685,6 @@ class Sequence:
             out["sensitivity"] = cfg.get("sensitivity")
             out["lux"] = cfg.get("lux")
             out["seed"] = cfg.get("seed")
-        self.calibration  # records a note if the default is used
+        _ = self.calibration  # records a note if the default is used
         out["notes"] = list(dict.fromkeys(self.notes))
         return out

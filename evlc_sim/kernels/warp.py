@@ -25,9 +25,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 import numba
+import numpy as np
 
 from ._jit import njit
 

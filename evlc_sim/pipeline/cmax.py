@@ -37,8 +37,15 @@ from ..calibration import CameraCalibration
 from ..errors import EvlcError
 from ..events import EVENT_DTYPE
 from ..geometry import exp_so3
-from ..kernels.cmax import (bearing_table_kernel, canvas_events_kernel, iwe_variance_grad_kernel, rotate_points_kernel,
-                           splat_gaussian_kernel, warp_flow_kernel, warp_rotation_kernel)
+from ..kernels.cmax import (
+    bearing_table_kernel,
+    canvas_events_kernel,
+    iwe_variance_grad_kernel,
+    rotate_points_kernel,
+    splat_gaussian_kernel,
+    warp_flow_kernel,
+    warp_rotation_kernel,
+)
 
 Warp = Literal["flow", "rotation"]
 WARPS: tuple[str, ...] = ("flow", "rotation")

@@ -20,8 +20,7 @@ import numpy as np
 
 from ..errors import EvlcError
 from ..events import EVENT_DTYPE
-from ..kernels.decoder import (HIST_LEN, NBITS_MASK, NBITS_SHIFT, NEVER_US, active_pixels_kernel,  # noqa: F401
-                               timemap_decode_kernel)
+from ..kernels.decoder import HIST_LEN, NBITS_MASK, NBITS_SHIFT, NEVER_US, active_pixels_kernel, timemap_decode_kernel  # noqa: F401
 
 
 @dataclass(frozen=True)

@@ -21,9 +21,10 @@ callable returning a decoder, e.g. a class). ``LABEL=SPEC`` sets the label. See 
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib import metadata
-from typing import Any, Callable, Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -64,11 +65,11 @@ class Symbols:
         return len(self.t_us)
 
     @staticmethod
-    def empty() -> "Symbols":
+    def empty() -> Symbols:
         return Symbols(np.zeros(0, np.int64), np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0, np.int8))
 
     @staticmethod
-    def concat(parts: list["Symbols"]) -> "Symbols":
+    def concat(parts: list[Symbols]) -> Symbols:
         if not parts:
             return Symbols.empty()
         return Symbols(*(np.concatenate([getattr(p, k) for p in parts]) for k in ("t_us", "x", "y", "symbol")))
@@ -108,12 +109,12 @@ class Detections:
         return len(self.t_us)
 
     @staticmethod
-    def empty() -> "Detections":
+    def empty() -> Detections:
         return Detections(np.zeros(0, np.int64), np.zeros(0, np.int32), np.zeros(0, np.int32),
                           np.zeros(0, np.int64))
 
     @staticmethod
-    def concat(parts: list["Detections"]) -> "Detections":
+    def concat(parts: list[Detections]) -> Detections:
         """One :class:`Detections` of consecutive chunks (symbols kept when every chunk has them)."""
         if not parts:
             return Detections.empty()

@@ -8,8 +8,8 @@ import cv2
 import numpy as np
 
 from ..calibration import CameraCalibration
-from .detection import LedObservation
 from ..geometry import invert, make_transform
+from .detection import LedObservation
 
 
 @dataclass

@@ -24,9 +24,9 @@ import contextlib
 import functools
 import gc
 import math
-import threading
 import os
 import re
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,8 +34,8 @@ import numpy as np
 
 from ..calibration import CameraCalibration
 from ..errors import EvlcError
-from ..kernels.render import decode_readout
 from ..geometry import look_at
+from ..kernels.render import decode_readout
 from .base import LEDS_PER_MCU, LedSpec, led_id_table
 
 #: Sites that are LEDs: ``led_m<mcu>_c<channel>``.
@@ -237,7 +237,7 @@ class MujocoScene:
         return out
 
     def renderer(self, calib: CameraCalibration, camera: str = "event_cam",
-                 msaa_samples: int | None = None) -> "CameraRenderer":
+                 msaa_samples: int | None = None) -> CameraRenderer:
         """A renderer for one camera of the recorder with the given calibration."""
         return CameraRenderer(self, calib, camera, msaa_samples)
 
@@ -471,7 +471,7 @@ class RenderThread:
         scene: the loaded scene; calib, camera, msaa_samples: as for :class:`CameraRenderer`.
     """
 
-    def __init__(self, scene: "MujocoScene", calib: CameraCalibration, camera: str = "event_cam",
+    def __init__(self, scene: MujocoScene, calib: CameraCalibration, camera: str = "event_cam",
                  msaa_samples: int | None = None) -> None:
         from concurrent.futures import ThreadPoolExecutor
 

@@ -19,7 +19,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal, get_args
 
-
 from ..errors import EvlcError
 from .base import Scene
 from .wall import StaticSceneConfig, StaticWallScene

@@ -219,14 +219,14 @@ class _Sines:
 
     @staticmethod
     def random(rng: np.random.Generator, dims: int, rms: float, band_hz: tuple[float, float],
-               k: int = 3) -> "_Sines":
+               k: int = 3) -> _Sines:
         """``k`` sinusoids per dimension, equal amplitudes giving ``rms``, frequencies uniform in ``band_hz``."""
         freq = rng.uniform(band_hz[0], band_hz[1], (k, dims))
         phase = rng.uniform(0.0, 2 * np.pi, (k, dims))
         amp = np.full((k, dims), rms * np.sqrt(2.0 / k))
         return _Sines(amp, freq, phase)
 
-    def concat(self, other: "_Sines") -> "_Sines":
+    def concat(self, other: _Sines) -> _Sines:
         """One bank evaluating both sums (fewer passes)."""
         return _Sines(np.concatenate([self.amp, other.amp]), np.concatenate([self.freq_hz, other.freq_hz]),
                       np.concatenate([self.phase, other.phase]))
@@ -294,7 +294,7 @@ class _PingPong:
     omega: float
 
     @staticmethod
-    def make(d0: float, d1: float, speed: float, turn_s: float) -> "_PingPong":
+    def make(d0: float, d1: float, speed: float, turn_s: float) -> _PingPong:
         length = abs(d1 - d0)
         theta1 = np.pi * turn_s * speed / length  # phase at turn_s (omega ~ pi speed / length for c ~ 1)
         # speed ratio sin(th) / sqrt(1 - c^2 cos^2 th) = 0.9 at th = theta1
@@ -337,7 +337,7 @@ class _AxisPhases:
     phase_s: np.ndarray  # (3,) phase length per axis, seconds (0 for skipped axes)
 
     @staticmethod
-    def make(origin: np.ndarray, axes: np.ndarray, amplitude: np.ndarray, speed: float) -> "_AxisPhases":
+    def make(origin: np.ndarray, axes: np.ndarray, amplitude: np.ndarray, speed: float) -> _AxisPhases:
         """Phase lengths that make the peak speed of each axis ``speed``."""
         phase = amplitude / _SHAPE_PEAK * _SHAPE_SLOPE / speed
         return _AxisPhases(origin, axes, amplitude, phase)
@@ -678,7 +678,7 @@ def _dynamic(cfg: TrajectoryConfig, duration_s: float, rng: np.random.Generator)
     v = cfg.speed_m_s
     need_m = v * (duration_s + 2 * _PAD_S)
     user = len(cfg.waypoints_m) > 0
-    for attempt in range(30):
+    for _attempt in range(30):
         if user:
             pts = np.asarray(cfg.waypoints_m, np.float64)
             _check(pts.ndim == 2 and pts.shape[1] == 2 and len(pts) >= 2,

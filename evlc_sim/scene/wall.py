@@ -13,6 +13,7 @@ import numpy as np
 from ..geometry import look_at
 from .base import LedSpec, led_id_table
 
+
 @dataclass(frozen=True)
 class StaticSceneConfig:
     """The static scenario: 4 LEDs at the corners of a board on a wall, the recorder on a tripod.

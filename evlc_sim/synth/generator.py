@@ -310,7 +310,7 @@ class SequenceGenerator:
             self.frame_cam.close()
         self.schedule.close()
 
-    def __enter__(self) -> "SequenceGenerator":
+    def __enter__(self) -> SequenceGenerator:
         return self
 
     def __exit__(self, *exc) -> None:
