@@ -72,7 +72,7 @@ def test_a_failing_point_is_reported_and_skipped(tmp_path, capsys):
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(sw))
     assert main(["stress", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "o"), "--quiet"]) == 0
     err = capsys.readouterr().err
-    assert "point sensor.width=1000 failed" in err and "sensor resolution" in err
+    assert "point sensor.width=1000 failed" in err and "event camera size 1000x720" in err
     summ = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summ["points"] == 1 and summ["failed_points"] == ["sensor.width=1000"]
     assert (tmp_path / "o" / "failed" / "sensor.width=1000.json").is_file()
