@@ -29,7 +29,7 @@ from ..scene.trajectory import StaticTrajectory, Trajectory, make_trajectory
 from ..sim.noise import NoiseModel
 from ..sim.protocol import make_transmitters
 from ..sim.readout import Readout
-from ..sim.sensor import LedInput, ScenePairPass, SensorModel, check_sensor_config
+from ..sim.sensor import LedInput, ScenePairPass, SensorModel
 from .annotations import TriggerAnnotator
 from .budget import MotionCapture, draw_errors
 from .config import SequenceConfig
@@ -98,7 +98,6 @@ class SequenceGenerator:
     """
 
     def __init__(self, cfg: SequenceConfig, trajectory: Trajectory | None = None) -> None:
-        check_sensor_config(cfg.sensor)
         self.cfg = cfg
         # Children are indexed, so adding one keeps the draws of the earlier ones.
         seeds = np.random.SeedSequence(cfg.seed).spawn(8)
