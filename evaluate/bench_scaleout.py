@@ -42,17 +42,19 @@ def _warm() -> float:
     return time.perf_counter() - t0
 
 
-def _plan(units: int, duration_s: float, cell: str):
+def _plan(units: int, duration_s: float, cell: str, no_frames: bool = False):
     from evlc_sim.synth.suite import CellEntry, SuiteConfig, plan_suite
 
-    return plan_suite(SuiteConfig(name="bench", seed=0, cells=(CellEntry(cell, units, duration_s),)))
+    overrides = ("frame_camera.enabled=false",) if no_frames else ()
+    return plan_suite(SuiteConfig(name="bench", seed=0, cells=(CellEntry(cell, units, duration_s),),
+                                  overrides=overrides))
 
 
-def _plain(out: Path, units: int, duration_s: float, cell: str) -> tuple[float, float]:
+def _plain(out: Path, units: int, duration_s: float, cell: str, no_frames: bool = False) -> tuple[float, float]:
     """The units made one after the other in this process (after a warm-up); wall and CPU seconds."""
     from evlc_sim.synth.suite import generate_unit
 
-    plan = _plan(units, duration_s, cell)
+    plan = _plan(units, duration_s, cell, no_frames)
     _warm()
     c0, t0 = _cpu_s(), time.perf_counter()
     for s in plan:
@@ -69,10 +71,11 @@ def _cpu_s() -> float:
 
 
 def bench_scaleout(units: int = 4, duration_s: float = 0.1, cell: str = "static-high-1200",
-                   workers: int = 2, threads: int | None = None) -> dict:
+                   workers: int = 2, threads: int | None = None, no_frames: bool = False) -> dict:
     """Time the suite of ``units`` sequences of ``cell`` (``duration_s`` each) plainly, on 1 and on ``workers``.
 
     ``threads``: library threads per worker in both clusters (default: the local cluster's, cores / workers).
+    ``no_frames``: the units without the frame camera (``frame_camera.enabled=false``, an events-only suite).
 
     Returns:
         Wall times (s), the speed-up, the per-unit overhead and whether the outputs are the same bytes.
@@ -81,15 +84,15 @@ def bench_scaleout(units: int = 4, duration_s: float = 0.1, cell: str = "static-
     from evlc_sim.runner import Cluster, RunOptions, local_workers, run_units, worker_env
     from evlc_sim.synth.suite import suite_units
 
-    plan = _plan(units, duration_s, cell)
+    plan = _plan(units, duration_s, cell, no_frames)
     todo = suite_units(plan)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
-    res: dict = {"cell": cell, "units": units, "duration_s": duration_s, "workers": workers,
+    res: dict = {"cell": cell, "units": units, "duration_s": duration_s, "workers": workers, "frames": not no_frames,
                  "load_average_1min_at_start": load, "cpu_count": os.cpu_count()}
     with tempfile.TemporaryDirectory(prefix="evlc_bench_scaleout_") as tmp:
         root = Path(tmp)
         args = [sys.executable, "-m", "evaluate.bench_scaleout", "--plain", str(root / "plain"), "--units",
-                str(units), "--duration", str(duration_s), "--cell", cell]
+                str(units), "--duration", str(duration_s), "--cell", cell] + (["--no-frames"] if no_frames else [])
         env = {**os.environ, **worker_env(threads or local_workers())}  # as in the worker of a 1-worker cluster
         r = subprocess.run(args, env=env, capture_output=True, text=True, check=True,
                            cwd=Path(__file__).resolve().parent.parent)
@@ -138,7 +141,7 @@ def results_rows(r: dict) -> list[list[str]]:
     w = r["workers"]
     load = f"load average {r['load_average_1min_at_start']:.1f} on {r['cpu_count']} cores at the start" \
         if r["load_average_1min_at_start"] is not None else "load unknown"
-    what = f"{r['units']} x {r['duration_s']:g} s of {r['cell']}"
+    what = f"{r['units']} x {r['duration_s']:g} s of {r['cell']}" + ("" if r.get("frames", True) else ", no frames")
     cores = r.get("cores_1_workers_pinned"), r.get(f"cores_{w}_workers_pinned")
     return [[f"suite, {w} workers over 1, each worker on its own cores (--pin)", f"{r['speedup_pinned']:.2f}x",
              f"{r['wall_s_1_workers_pinned']:.1f} s -> {r[f'wall_s_{w}_workers_pinned']:.1f} s for {what}; "
@@ -165,16 +168,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="workers of the parallel run (default 2)")
     ap.add_argument("--threads", type=int, default=None,
                     help="library threads per worker in both runs (default: cores / workers, as evlc-sim suite)")
+    ap.add_argument("--no-frames", action="store_true",
+                    help="units without the frame camera (an events-only suite, as evlc-sim suite --no-frames)")
     ap.add_argument("--out", default="bench_results", metavar="DIR", help="folder for bench_scaleout.json")
     ap.add_argument("--plain", default=None, metavar="DIR", help=argparse.SUPPRESS)  # the baseline's process
     args = ap.parse_args(argv)
     if args.plain:
-        wall, cpu = _plain(Path(args.plain), args.units, args.duration, args.cell)
+        wall, cpu = _plain(Path(args.plain), args.units, args.duration, args.cell, args.no_frames)
         print(json.dumps({"plain_s": wall, "plain_cpu_s": cpu}))
         return 0
     units = args.units or (4 if args.quick else 8)
     dur = args.duration or (0.1 if args.quick else 0.25)
-    r = bench_scaleout(units, dur, args.cell, args.workers, args.threads)
+    r = bench_scaleout(units, dur, args.cell, args.workers, args.threads, args.no_frames)
     print()
     print_rows(r)
     print()
