@@ -119,10 +119,9 @@ def bench_scaleout(units: int = 4, duration_s: float = 0.1, cell: str = "static-
         shutil.rmtree(root / "plain", ignore_errors=True)
     res["speedup"] = res["wall_s_1_workers"] / res[f"wall_s_{workers}_workers"]
     res["speedup_pinned"] = res["wall_s_1_workers_pinned"] / res[f"wall_s_{workers}_workers_pinned"]
-    # A lone unit's threads (kernels, renderers, writer) use more than one core: the unpinned speed-up of
-    # W workers over 1 cannot pass cores / (cores a lone unit uses).
+    # A lone unit's threads (kernels on several threads, renderers, writer) keep more than one core busy; that
+    # is not a bound on the speed-up: the same unit on one thread may need fewer CPU seconds.
     res["cores_used_by_a_lone_unit"] = res["plain_cpu_s"] / res["plain_s"]
-    res["unpinned_speedup_ceiling"] = min(workers, res["cpu_count"]) / max(1.0, res["cores_used_by_a_lone_unit"])
     res["overhead_per_unit_s"] = (res["wall_s_1_workers"] - res["plain_s"]) / units
     res["overhead_outside_fn_per_unit_s"] = (res["wall_s_1_workers"] - res["unit_fn_s_1_workers"]) / units
     res["plain_per_unit_s"] = res["plain_s"] / units
@@ -143,15 +142,15 @@ def results_rows(r: dict) -> list[list[str]]:
         if r["load_average_1min_at_start"] is not None else "load unknown"
     what = f"{r['units']} x {r['duration_s']:g} s of {r['cell']}" + ("" if r.get("frames", True) else ", no frames")
     cores = r.get("cores_1_workers_pinned"), r.get(f"cores_{w}_workers_pinned")
-    return [[f"suite, {w} workers over 1, each worker on its own cores (--pin)", f"{r['speedup_pinned']:.2f}x",
+    return [[f"suite, {w} workers over 1, each worker on its own cores (--pin, the default on Linux)", f"{r['speedup_pinned']:.2f}x",
              f"{r['wall_s_1_workers_pinned']:.1f} s -> {r[f'wall_s_{w}_workers_pinned']:.1f} s for {what}; "
              f"cores {cores[0]} -> {cores[1]}, {r['library_threads_per_worker_1_pinned']} and "
              f"{r[f'library_threads_per_worker_{w}_pinned']} library threads per worker (goal >= 1.7x); {load}"],
-            [f"suite, {w} workers over 1, unpinned (the default)", f"{r['speedup']:.2f}x",
+            [f"suite, {w} workers over 1, unpinned (--no-pin)", f"{r['speedup']:.2f}x",
              f"{r['wall_s_1_workers']:.1f} s -> {r[f'wall_s_{w}_workers']:.1f} s; "
              f"{r['library_threads_per_worker_1']} and {r[f'library_threads_per_worker_{w}']} library threads "
-             f"per worker; a lone unit uses {r['cores_used_by_a_lone_unit']:.2f} cores (its kernels, renderers "
-             f"and writer overlap), so the ceiling is {r['unpinned_speedup_ceiling']:.2f}x"],
+             f"per worker; a lone unit keeps {r['cores_used_by_a_lone_unit']:.2f} cores busy (its kernels, renderers "
+             f"and writer overlap)"],
             ["runner overhead per unit (1 worker)", f"{r['overhead_per_unit_s'] * 1e3:.0f} ms",
              f"plain local run of the same unit: {r['plain_per_unit_s']:.2f} s; outside the unit's function "
              f"{r['overhead_outside_fn_per_unit_s'] * 1e3:.0f} ms; cluster start-up {r['cluster_start_s_1']:.1f} s "

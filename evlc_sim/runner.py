@@ -97,7 +97,9 @@ class RunOptions:
         force: redo every unit, even completed ones.
         progress: print the run's progress on stderr.
         pin: give each worker of the local cluster its own cores (:func:`worker_cores`), so that a unit's
-            threads (kernels, renderers, writer) share its worker's cores instead of the other workers'.
+            threads (kernels, renderers, writer) share its worker's cores instead of the other workers';
+            ``None`` (the default): pin a local cluster of several workers on Linux (it scaled better in
+            ``python -m evaluate.bench_scaleout``: docs/scaleout.md), never a cluster of ``scheduler``.
     """
 
     scheduler: str | None = None
@@ -105,7 +107,7 @@ class RunOptions:
     retries: int = 1
     force: bool = False
     progress: bool = True
-    pin: bool = False
+    pin: bool | None = None
 
     def __post_init__(self) -> None:
         if self.workers is not None and self.workers < 1:
@@ -114,7 +116,7 @@ class RunOptions:
             raise ValueError(f"retries must be >= 0, got {self.retries}")
         if self.scheduler is not None and self.workers is not None:
             raise ValueError("workers sizes the local cluster; with a scheduler the cluster has its own workers")
-        if self.scheduler is not None and self.pin:
+        if self.scheduler is not None and self.pin is True:
             raise ValueError("pin places the workers of the local cluster; pin the workers of a cluster "
                              "when starting them (e.g. 'taskset -c 0 dask worker ...')")
 
@@ -299,18 +301,23 @@ class Cluster:
         scheduler: address of an existing scheduler, or ``None`` for a local cluster.
         workers: worker processes of the local cluster (default :func:`local_workers`).
         threads: library threads per local worker (default: cores / workers, see :func:`worker_env`).
-        pin: restrict each local worker's threads to its own cores (:func:`worker_cores`, Linux only).
+        pin: restrict each local worker's threads to its own cores (:func:`worker_cores`, Linux only);
+            ``None``: pin when the local cluster has several workers and the platform allows it.
     """
 
     def __init__(self, scheduler: str | None = None, workers: int | None = None,
-                 threads: int | None = None, pin: bool = False) -> None:
+                 threads: int | None = None, pin: bool | None = None) -> None:
         from distributed import Client, LocalCluster
 
         self._cluster = None
-        #: Each pinned local worker's cores, by worker address (empty unless ``pin``).
+        #: Each pinned local worker's cores, by worker address (empty unless the workers are pinned).
         self.cores: dict[str, list[int]] = {}
-        if pin and not os.path.isdir("/proc/self/task"):
+        can_pin = os.path.isdir("/proc/self/task")
+        if pin and not can_pin:
             raise EvlcError("pinning workers to cores needs Linux (/proc/self/task); leave out --pin")
+        if scheduler is not None and pin:
+            raise EvlcError("pin places the workers of the local cluster; pin the workers of a cluster when "
+                            "starting them (e.g. 'taskset -c 0 dask worker ...'), or leave out --pin")
         if scheduler is not None:
             try:
                 self.client = Client(scheduler, timeout="10s")
@@ -323,6 +330,8 @@ class Cluster:
             # The scheduler's HTTP server takes a free port; it serves the dashboard only with bokeh.
             self._dashboard = importlib.util.find_spec("bokeh") is not None
             n = workers or local_workers()
+            if pin is None:
+                pin = can_pin and n > 1
             self.env = worker_env(threads or local_workers() // n)
             # Set before the worker processes start (OpenMP and glibc read them then). Dask's nanny sets
             # MALLOC_TRIM_THRESHOLD_=65536 by default, which makes glibc return every large array to the OS
