@@ -200,7 +200,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cells", default=None, metavar="NAMES",
                    help="--quick: only these sequences, comma-separated names or patterns (e.g. 'rotation-*')")
     p.add_argument("--errors", default=None, metavar="PROFILE",
-                   help="--quick: error profile of configs/errors/ (ideal, realistic; default: the configs')")
+                   help="--quick: error profile of configs/errors/ (ideal, realistic; default: realistic, as "
+                        "the paper's cells)")
     p.add_argument("--warp", choices=["auto", "flow", "rotation"], default="auto", help="CMax motion model")
     p.add_argument("--gate", choices=["paper", "prophesee"], default="paper", help="decoder time-map update rule")
     p.add_argument("--quiet", action="store_true", help="no progress lines")

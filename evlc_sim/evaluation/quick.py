@@ -93,8 +93,9 @@ def select(entries: list[SuiteEntry], cells: str | None) -> list[SuiteEntry]:
 
 def write_entry(entry: SuiteEntry, folder: Path, suite_seed: int = 0, progress: bool = False,
                 errors: str | None = None) -> dict[str, Any]:
-    """Generate one suite sequence into ``folder / entry.name`` (with the error profile ``errors`` of
-    ``configs/errors/`` when given); returns the writer's summary."""
+    """Generate one suite sequence into ``folder / entry.name`` with the error profile ``errors`` of
+    ``configs/errors/`` (default ``realistic``, as the paper's cells: the quick suite stands for the recordings,
+    on the analytic wall too); returns the writer's summary."""
     from ..io.writer import write_sequence
     from ..synth.config import resolve_config
     from ..synth.moving import write_moving_sequence
@@ -102,7 +103,7 @@ def write_entry(entry: SuiteEntry, folder: Path, suite_seed: int = 0, progress: 
     out = folder / entry.name
     seed = unit_seed(suite_seed, entry.name)
     c = entry.cell
-    over = list(entry.overrides) + ([f"errors.profile={errors}"] if errors else [])
+    over = list(entry.overrides) + [f"errors.profile={errors or 'realistic'}"]
     if not entry.rendered and c.motion != "static":
         return write_moving_sequence(out, c.motion, c.sensitivity, c.lux, entry.duration_s, seed,
                                      config_overrides=over, progress=progress)
