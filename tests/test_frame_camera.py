@@ -18,7 +18,7 @@ def test_photon_transfer_mean_and_variance():
     cfg = FrameCameraConfig(black_level_dn=0.0)
     rng = np.random.default_rng(0)
     k = 255.0 / cfg.full_well_e
-    for lux in (50.0, 400.0):
+    for lux in (2000.0, 8000.0):
         img = expose([np.full((256, 256), lux, np.float32)], cfg, rng).astype(float)
         e = lux * cfg.exposure_us * 1e-6 * cfg.electrons_per_lux_s
         assert img.mean() == pytest.approx(e * k, rel=0.02)

@@ -4,7 +4,6 @@ scenario: dynamic
 sensitivity: high
 lux: 1200
 duration_s: 73.7
-frame_camera: {exposure_us: 5000}
 # A cell of the paper is a recording: its ground truth carries a recording's error budget
 # (configs/errors/realistic.yaml); --set errors.profile=ideal gives exact ground truth.
 errors: {profile: realistic}

@@ -6,7 +6,6 @@ lux: 600
 duration_s: 42.2
 # The frame camera's settings are those of 1200 lx (the paper reports no change between 600 and 1200 lx):
 # the frames are half as bright, not exposed longer.
-frame_camera: {exposure_us: 5000}
 # A cell of the paper is a recording: its ground truth carries a recording's error budget
 # (configs/errors/realistic.yaml); --set errors.profile=ideal gives exact ground truth.
 errors: {profile: realistic}

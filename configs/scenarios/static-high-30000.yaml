@@ -4,7 +4,6 @@ scenario: static
 sensitivity: high
 lux: 30000
 duration_s: 4.7
-frame_camera: {exposure_us: 250}
 # A cell of the paper is a recording: its ground truth carries a recording's error budget
 # (configs/errors/realistic.yaml); --set errors.profile=ideal gives exact ground truth.
 errors: {profile: realistic}

@@ -4,7 +4,6 @@ scenario: static
 sensitivity: low
 lux: 600
 duration_s: 4.8
-frame_camera: {exposure_us: 8000}
 # A cell of the paper is a recording: its ground truth carries a recording's error budget
 # (configs/errors/realistic.yaml); --set errors.profile=ideal gives exact ground truth.
 errors: {profile: realistic}

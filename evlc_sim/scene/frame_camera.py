@@ -1,24 +1,56 @@
-"""The frame camera (Basler acA1300-200um, 1280x1024 monochrome): exposure, motion blur, noise, 8 bits.
+"""The frame camera (Basler acA1300-200um, 1280x1024 monochrome): auto exposure, motion blur, noise, 8 bits.
 
 A frame is taken at the first of every three ON triggers (40 fps at 120 Hz triggers); its exposure starts
-at the trigger edge and lasts ``exposure_us``. The image is formed in electrons:
+at the trigger edge. The image is formed in electrons:
 
 1. **irradiance**: the MuJoCo render of the frame camera at mid-exposure gives the scene-referred
-   illuminance ``E = lux * v`` of every pixel (:mod:`evlc_sim.scene.mujoco`);
-2. **motion blur**: the exposure is integrated over ``n`` taps at evenly spaced times across it; tap
+   illuminance ``E = lux * v`` of every pixel (:mod:`evlc_sim.scene.mujoco`; ``v`` is about 0.61 on the
+   printed white of the boards, 0.035 on their black ink, 0.52 on the grey walls);
+2. **exposure** (:meth:`FrameCameraConfig.exposure_for`): Basler's Exposure Auto (``ExposureAuto =
+   Continuous``) brings the frame's mean grey value to ``auto_target_dn`` within ``[exposure_min_us,
+   exposure_us]`` (``exposure_us`` is the upper limit, pylon ``AutoExposureTimeUpperLimit``); the
+   converged state is modelled (the exposure that meets the target on the frame's own render), the gain
+   stays fixed. Indoors (600 and 1200 lx) the target needs more than the limit, so the exposure sits at
+   the limit and the frames are dim; outdoors (30 klx) it is a fraction of a millisecond.
+   ``auto_exposure: false`` uses ``exposure_us`` always;
+3. **motion blur**: the exposure is integrated over ``n`` taps at evenly spaced times across it; tap
    ``tau`` (relative to mid-exposure) is the mid-exposure image resampled at ``p - flow(p) * tau``, with the
    optical flow from the rendered depth and the camera twist (the same flow formula as the scene sampler,
    on a 16-pixel grid, bilinearly upsampled); ``n`` grows with the blur length (one tap per
    ``blur_px_per_tap`` pixels, at most ``max_blur_taps``); a still camera uses one tap;
-3. **signal**: ``electrons = E * exposure_s * electrons_per_lux_s``;
-4. **noise**: shot noise (Poisson, drawn as its Gaussian limit above 20 electrons), then the charge
-   saturates at the full well, plus Gaussian read noise ``read_noise_e``;
-5. **8 bits**: ``DN = round(black_level_dn + electrons * 255 / full_well_e * gain)`` clipped to 0..255.
+4. **signal**: ``electrons = E * exposure_s * electrons_per_lux_s``, where ``electrons_per_lux_s`` follows
+   from the optics and the sensor: the image-plane illuminance of a Lambertian scene is
+   ``E * lens_transmission / (4 f_number^2)``; one lux at 555 nm is 4.09e3 photons per second per um^2
+   (1 lm = 1/683 W, 3.58e-19 J per photon); times the pixel area and the quantum efficiency;
+5. **noise**: shot noise (Poisson, drawn as its Gaussian limit above 20 electrons), then the charge
+   saturates at the full well, plus Gaussian temporal dark noise ``read_noise_e``;
+6. **8 bits**: ``DN = round(black_level_dn + electrons * 255 / full_well_e * gain)`` clipped to 0..255.
 
-``electrons_per_lux_s`` folds the lens (f-number), pixel area and quantum efficiency into one number
-(default: 1200 lux on a mid-grey wall at 5 ms gives about a third of the full well). The LEDs are not drawn
-in the frames (their light reaches the frame camera as a few saturated pixels, irrelevant to ArUco).
-Random draws are keyed by frame index, so frames do not depend on the synthesis window.
+**Sensor figures** (onsemi PYTHON 1300, NOIP1SN1300A data sheet: 4.8 um global-shutter pixels, 10-bit
+ADC; Basler's EMVA 1288 figures of the acA1300-200um as quoted with the Basler product page as source in
+public camera-model code, not read from Basler's page itself here): quantum efficiency about 52 %
+(peak), saturation capacity about 10.2 ke-, temporal dark noise about 6.8 e-. Gain 0 dB maps the
+saturation capacity to 255 DN in Mono8 (0.025 DN per electron).
+
+**Settings** (the paper names the camera and its hardware-triggered 40 fps, nothing else; one set for
+every recording, as the paper changes none): the 8 mm lens (f = 1667 px x 4.8 um) at f/8, whose
+hyperfocal distance with a one-pixel circle of confusion is 64 mm^2 / (8 x 4.8 um) = 1.7 m, so the whole
+2-14 m range is sharp without refocusing; gain 0 dB; black level 2 DN; Exposure Auto with a 7 ms upper
+limit (a hand-held limit: at 47 deg/s a point smears by 1667 px x 0.82 rad/s x 7 ms, about 10 px) and a
+target of 77 DN (0.3 of full scale). With these, ``electrons_per_lux_s`` is 172 e- per lux-second and the
+printed white reads (``black_level + 0.61 x lux x 7 ms x 172 x 0.025``) about 24 DN at 1200 lx and 13 DN
+at 600 lx, its black 3 DN: the board's black-white step is 21 DN at 1200 lx and 10 DN at 600 lx. ArUco
+(OpenCV's default ``DetectorParameters``) needs about 14 DN of step at 3 m (noise-free sweep,
+``docs/results.md``): the adaptive threshold keeps a pixel if it is ``adaptiveThreshConstant`` = 7 DN
+below its window's mean, which a border pixel beside white is only when the step is about twice that,
+and the bit reading needs a cell standard deviation over ``minOtsuStdDev`` = 5 DN, about a 10 DN step. So
+600 lx frames lose the board, 1200 lx frames keep it at 3 m but not at 8 m (2-px cells, mixed with the
+white, need about 60 DN), and 30 klx frames (exposure about 1.2 ms, white about 94 DN) keep it at 8 m.
+Motion blur at 1200 lx lowers the step of the small cells further.
+
+The LEDs are not drawn in the frames (their light reaches the frame camera as a few saturated pixels,
+irrelevant to ArUco). Random draws are keyed by frame index, so frames do not depend on the synthesis
+window.
 """
 
 from __future__ import annotations
@@ -32,6 +64,9 @@ import numpy as np
 from ..errors import EvlcError
 from .mujoco import CameraRenderer
 
+#: Photons per second per um^2 in one lux at 555 nm (1 lm = 1/683 W; h c / 555 nm = 3.58e-19 J).
+PHOTONS_PER_LUX_S_UM2 = 1.0 / 683.0 / (6.62607015e-34 * 299792458.0 / 555e-9) * 1e-12
+
 
 @dataclass(frozen=True)
 class FrameCameraConfig:
@@ -39,11 +74,18 @@ class FrameCameraConfig:
 
     Attributes:
         enabled: render frames (``basler0/frames.mp4``); False writes only the timestamps.
-        exposure_us: exposure time, starting at the trigger edge.
-        electrons_per_lux_s: electrons per pixel per lux-second of scene-referred illuminance.
-        full_well_e: full-well capacity in electrons.
-        gain: analogue gain (1 maps the full well to 255 DN).
-        read_noise_e: read noise (1 sigma, electrons).
+        exposure_us: exposure time, starting at the trigger edge; with ``auto_exposure`` its upper limit.
+        auto_exposure: Basler Exposure Auto (continuous, converged): the exposure in
+            ``[exposure_min_us, exposure_us]`` that brings the frame's mean to ``auto_target_dn``.
+        exposure_min_us: lower limit of the auto exposure.
+        auto_target_dn: target mean grey value of the auto exposure (DN, 8 bits).
+        f_number: lens aperture.
+        lens_transmission: lens transmittance.
+        quantum_efficiency: sensor quantum efficiency (at 555 nm, taken as the source's peak figure).
+        pixel_pitch_um: pixel pitch.
+        full_well_e: saturation capacity in electrons.
+        gain: analogue gain (1 = 0 dB maps the full well to 255 DN).
+        read_noise_e: temporal dark noise (1 sigma, electrons).
         black_level_dn: offset added before quantisation.
         blur_px_per_tap: motion-blur tap spacing in pixels of motion (each tap is a bilinear resample of
             the frame, the largest cost of a frame: 2 px keeps the blur's length and shape to within a
@@ -56,11 +98,17 @@ class FrameCameraConfig:
     """
 
     enabled: bool = True
-    exposure_us: float = 5000.0
-    electrons_per_lux_s: float = 1500.0
-    full_well_e: float = 10500.0
+    exposure_us: float = 7000.0
+    auto_exposure: bool = True
+    exposure_min_us: float = 20.0
+    auto_target_dn: float = 77.0
+    f_number: float = 8.0
+    lens_transmission: float = 0.9
+    quantum_efficiency: float = 0.52
+    pixel_pitch_um: float = 4.8
+    full_well_e: float = 10200.0
     gain: float = 1.0
-    read_noise_e: float = 7.0
+    read_noise_e: float = 6.8
     black_level_dn: float = 2.0
     blur_px_per_tap: float = 2.0
     max_blur_taps: int = 8
@@ -68,25 +116,59 @@ class FrameCameraConfig:
     render_scale: float = 1.0
 
     def __post_init__(self) -> None:
-        if self.exposure_us <= 0 or self.full_well_e <= 0 or self.electrons_per_lux_s <= 0:
-            raise ValueError("exposure_us, full_well_e and electrons_per_lux_s must be positive")
+        for name in ("exposure_us", "exposure_min_us", "full_well_e", "f_number", "lens_transmission",
+                     "quantum_efficiency", "pixel_pitch_um", "gain", "auto_target_dn"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"frame_camera.{name} must be positive, got {getattr(self, name)}")
+        if self.exposure_min_us > self.exposure_us:
+            raise ValueError(f"frame_camera.exposure_min_us ({self.exposure_min_us}) exceeds exposure_us "
+                             f"({self.exposure_us}), the auto exposure's upper limit")
+        if self.lens_transmission > 1 or self.quantum_efficiency > 1:
+            raise ValueError("frame_camera.lens_transmission and quantum_efficiency must be at most 1")
         if not 0 < self.render_scale <= 1:
             raise ValueError(f"frame_camera.render_scale must be in (0, 1], got {self.render_scale}")
         if self.max_blur_taps < 1:
             raise ValueError("max_blur_taps must be >= 1")
+
+    @property
+    def electrons_per_lux_s(self) -> float:
+        """Electrons per pixel per lux-second of scene-referred illuminance (optics x pixel x QE)."""
+        image_plane = self.lens_transmission / (4.0 * self.f_number ** 2)
+        return PHOTONS_PER_LUX_S_UM2 * self.pixel_pitch_um ** 2 * self.quantum_efficiency * image_plane
+
+    @property
+    def dn_per_e(self) -> float:
+        """Digital numbers per electron (8 bits)."""
+        return 255.0 / self.full_well_e * self.gain
+
+    def exposure_for(self, mean_lux: float) -> float:
+        """Exposure (us) of a frame whose scene-referred illuminance averages ``mean_lux`` (lux).
+
+        Without ``auto_exposure`` it is ``exposure_us``; with it, the exposure that makes the mean
+        ``auto_target_dn`` (saturation ignored), clipped to ``[exposure_min_us, exposure_us]``.
+        """
+        if not self.auto_exposure:
+            return float(self.exposure_us)
+        signal_dn_per_us = float(mean_lux) * self.electrons_per_lux_s * 1e-6 * self.dn_per_e
+        want = max(self.auto_target_dn - self.black_level_dn, 0.0)
+        if signal_dn_per_us <= 0:
+            return float(self.exposure_us)
+        return float(min(max(want / signal_dn_per_us, self.exposure_min_us), self.exposure_us))
 
 
 #: Mean photo-charge below which shot noise is drawn from the Poisson law rather than its Gaussian limit.
 _POISSON_BELOW_E = 20.0
 
 
-def expose(lux_taps: list[np.ndarray], cfg: FrameCameraConfig, rng: np.random.Generator) -> np.ndarray:
-    """Steps 3-5: from blur taps of scene illuminance to an 8-bit frame.
+def expose(lux_taps: list[np.ndarray], cfg: FrameCameraConfig, rng: np.random.Generator,
+           exposure_us: float | None = None) -> np.ndarray:
+    """Steps 4-6: from blur taps of scene illuminance to an 8-bit frame.
 
     Args:
         lux_taps: list of (H, W) float32/64 scene illuminance images across the exposure (averaged).
         cfg: camera settings.
         rng: generator of the shot and read noise.
+        exposure_us: exposure time (default ``cfg.exposure_us``).
 
     Returns:
         (H, W) uint8 frame.
@@ -95,7 +177,8 @@ def expose(lux_taps: list[np.ndarray], cfg: FrameCameraConfig, rng: np.random.Ge
 
     e_lux = np.mean(np.stack(lux_taps), axis=0) if len(lux_taps) > 1 else np.asarray(lux_taps[0])
     e = np.ascontiguousarray(e_lux, dtype=np.float32).ravel()
-    scale = cfg.exposure_us * 1e-6 * cfg.electrons_per_lux_s
+    t_us = cfg.exposure_us if exposure_us is None else float(exposure_us)
+    scale = t_us * 1e-6 * cfg.electrons_per_lux_s
     normals = rng.standard_normal(e.shape, dtype=np.float32)
     dim = e * np.float32(scale) < _POISSON_BELOW_E
     poisson = np.zeros(e.shape, np.float32)
@@ -103,7 +186,7 @@ def expose(lux_taps: list[np.ndarray], cfg: FrameCameraConfig, rng: np.random.Ge
         poisson[dim] = rng.poisson(e[dim].astype(np.float64) * scale)
     out = np.empty(e.shape, np.uint8)
     expose_kernel(e, normals, float(scale), float(cfg.full_well_e), float(cfg.read_noise_e),
-                  float(cfg.black_level_dn), 255.0 / cfg.full_well_e * cfg.gain, _POISSON_BELOW_E, poisson, out)
+                  float(cfg.black_level_dn), cfg.dn_per_e, _POISSON_BELOW_E, poisson, out)
     return out.reshape(np.shape(e_lux))
 
 
@@ -130,6 +213,7 @@ class FrameCamera:
         self.entropy = seed_seq.entropy
         self.static = static
         self._still: np.ndarray | None = None
+        self._still_exposure_us = float(cfg.exposure_us)
         self.render_s = 0.0
         calib = renderer.calib
         self.W, self.H = calib.width, calib.height
@@ -139,35 +223,43 @@ class FrameCamera:
         import time
 
         w0 = time.perf_counter()
-        taps = self._taps(t_us)
+        taps, exposure_us = self._taps(t_us)
         self.render_s += time.perf_counter() - w0
         rng = np.random.default_rng([int(self.entropy) % (2**63), 7, int(index)])
-        return expose(taps, self.cfg, rng)
+        return expose(taps, self.cfg, rng, exposure_us)
 
-    def _taps(self, t_us: float) -> list[np.ndarray]:
+    def _taps(self, t_us: float) -> tuple[list[np.ndarray], float]:
+        """Blur taps of the exposure starting at ``t_us`` and the exposure time (us) the auto exposure chose
+        on the frame's render (rendered at the mid-exposure of the upper limit, again at the chosen
+        exposure's middle if that is shorter and the camera moves)."""
         from ..kernels.render import blur_taps
         from .sampling import flow_field_px_s
 
         if self.static and self._still is not None:
-            return [self._still]
+            return [self._still], self._still_exposure_us
         t_mid = t_us + self.cfg.exposure_us / 2
         view = self.r.render(self.cam_pose(t_mid))
         img = (self.lux * view.value).astype(np.float32)
+        exposure_us = self.cfg.exposure_for(float(img.mean(dtype=np.float64)))
         if self.static:
-            self._still = img
-            return [img]
+            self._still, self._still_exposure_us = img, exposure_us
+            return [img], exposure_us
+        if exposure_us < self.cfg.exposure_us:
+            t_mid = t_us + exposure_us / 2
+            view = self.r.render(self.cam_pose(t_mid))
+            img = (self.lux * view.value).astype(np.float32)
         du, dv = flow_field_px_s(view.depth_m, self.cam_twist(t_mid), self.r.calib)
-        exp_s = self.cfg.exposure_us * 1e-6
+        exp_s = exposure_us * 1e-6
         blur_px = float(np.sqrt(du * du + dv * dv).max()) * exp_s
         n = int(min(self.cfg.max_blur_taps, max(1, math.ceil(blur_px / self.cfg.blur_px_per_tap))))
         if n == 1:
-            return [img]
+            return [img], exposure_us
         # The pixel p at time t_mid + tau sees what was at p - flow * tau at t_mid (first order); the taps
         # are averaged in one pass.
         taus = ((np.arange(n) + 0.5) / n - 0.5) * exp_s
         out = np.empty_like(img)
         blur_taps(img, np.ascontiguousarray(du, np.float32), np.ascontiguousarray(dv, np.float32), taus, out)
-        return [out]
+        return [out], exposure_us
 
 
 class FrameWorker:
