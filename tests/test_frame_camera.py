@@ -1,4 +1,4 @@
-"""The frame camera: photon transfer, and ArUco detection in bright still vs dim moving frames."""
+"""The frame camera: photon transfer, auto exposure, and ArUco detection against lux, distance and motion."""
 
 from __future__ import annotations
 
@@ -28,6 +28,35 @@ def test_photon_transfer_mean_and_variance():
     assert np.all(sat == 255)
 
 
+def test_electrons_per_lux_second_follow_the_optics_and_the_sensor():
+    """Image-plane illuminance E T / (4 N^2), 4.09e3 photons/s/um^2 per lux at 555 nm, pixel area, QE."""
+    cfg = FrameCameraConfig()
+    photons = 1 / 683 / (6.62607015e-34 * 299792458 / 555e-9) / 1e12
+    assert photons == pytest.approx(4091, rel=1e-3)
+    want = photons * cfg.pixel_pitch_um ** 2 * cfg.quantum_efficiency * cfg.lens_transmission / (4 * cfg.f_number ** 2)
+    assert cfg.electrons_per_lux_s == pytest.approx(want, rel=1e-9)
+    # One stop more aperture, twice the electrons.
+    wide = FrameCameraConfig(f_number=cfg.f_number / np.sqrt(2))
+    assert wide.electrons_per_lux_s == pytest.approx(2 * cfg.electrons_per_lux_s, rel=1e-9)
+
+
+def test_auto_exposure_meets_its_target_outdoors_and_stops_at_its_limit_indoors():
+    cfg = FrameCameraConfig()
+    rng = np.random.default_rng(3)
+    grey = 0.5  # a mid-grey scene
+    t_out = cfg.exposure_for(grey * 30000.0)
+    assert cfg.exposure_min_us < t_out < cfg.exposure_us
+    img = expose([np.full((128, 128), grey * 30000.0, np.float32)], cfg, rng, t_out)
+    assert img.mean() == pytest.approx(cfg.auto_target_dn, abs=1.0)
+    assert cfg.exposure_for(grey * 1200.0) == cfg.exposure_us  # indoors the limit holds it
+    assert cfg.exposure_for(grey * 1200.0) == cfg.exposure_for(grey * 600.0)
+    assert cfg.exposure_for(1e9) == cfg.exposure_min_us
+    fixed = FrameCameraConfig(auto_exposure=False, exposure_us=3000.0)
+    assert fixed.exposure_for(grey * 30000.0) == 3000.0
+    with pytest.raises(ValueError, match="exposure_min_us"):
+        FrameCameraConfig(exposure_min_us=8000.0)
+
+
 def _aruco_count(img: np.ndarray) -> int:
     det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_6X6_250))
     _, ids, _ = det.detectMarkers(img)
@@ -40,10 +69,10 @@ def wall():
     return s, s.renderer(default_calibration().frame, "frame_cam")
 
 
-def _camera(wall, lux, moving):
+def _camera(wall, lux, moving, distance_m=3.0):
     s, r = wall
     c = s.site_pose("aruco_center")[:3, 3]
-    T0 = look_at(c + np.array([-3.0, 0.2, 0.1]), c)
+    T0 = look_at(c + np.array([-1.0, 0.2 / 3, 0.1 / 3]) * distance_m, c)
     w = np.array([0.0, 0.0, 0.8]) if moving else np.zeros(3)   # a hand-held turn, rad/s
     v = np.array([0.3, 1.2, 0.0]) if moving else np.zeros(3)   # walking, m/s
     twist = lambda t: twist_in_camera(T0, np.concatenate([w, v]))  # noqa: E731
@@ -54,6 +83,22 @@ def test_aruco_is_detected_in_bright_still_frames(wall):
     cam = _camera(wall, 1200.0, moving=False)
     counts = [_aruco_count(cam.frame(k, 1000.0 + k * 25000)) for k in range(3)]
     assert min(counts) >= 30
+
+
+def test_aruco_against_lux_and_distance_follows_the_paper(wall):
+    """Paper, Fig. effectiveDistance: no board at 600 lx; at 1200 lx near but not as far as at 30 klx.
+
+    One camera setting at every lux (auto exposure, 7 ms upper limit): 600 and 1200 lx share the limit,
+    so 600 lx frames have half the black-white step, under what ArUco's default thresholds need.
+    """
+    def count(lux, d):
+        return _aruco_count(_camera(wall, lux, moving=False, distance_m=d).frame(0, 1000.0))
+
+    near = {lux: count(lux, 3.0) for lux in (600.0, 1200.0, 30000.0)}
+    assert near[600.0] == 0
+    assert near[1200.0] >= 30 and near[30000.0] >= 30
+    far = {lux: count(lux, 8.0) for lux in (1200.0, 30000.0)}
+    assert far[1200.0] + 10 <= far[30000.0]
 
 
 def test_aruco_fails_in_dim_moving_frames(wall):

@@ -35,18 +35,20 @@ saturation capacity to 255 DN in Mono8 (0.025 DN per electron).
 **Settings** (the paper names the camera and its hardware-triggered 40 fps, nothing else; one set for
 every recording, as the paper changes none): the 8 mm lens (f = 1667 px x 4.8 um) at f/8, whose
 hyperfocal distance with a one-pixel circle of confusion is 64 mm^2 / (8 x 4.8 um) = 1.7 m, so the whole
-2-14 m range is sharp without refocusing; gain 0 dB; black level 2 DN; Exposure Auto with a 7 ms upper
-limit (a hand-held limit: at 47 deg/s a point smears by 1667 px x 0.82 rad/s x 7 ms, about 10 px) and a
+2-14 m range is sharp without refocusing; gain 0 dB; black level 2 DN; Exposure Auto with a 6 ms upper
+limit (a hand-held limit: at 47 deg/s a point smears by 1667 px x 0.82 rad/s x 6 ms, about 8 px) and a
 target of 77 DN (0.3 of full scale). With these, ``electrons_per_lux_s`` is 172 e- per lux-second and the
-printed white reads (``black_level + 0.61 x lux x 7 ms x 172 x 0.025``) about 24 DN at 1200 lx and 13 DN
-at 600 lx, its black 3 DN: the board's black-white step is 21 DN at 1200 lx and 10 DN at 600 lx. ArUco
-(OpenCV's default ``DetectorParameters``) needs about 14 DN of step at 3 m (noise-free sweep,
-``docs/results.md``): the adaptive threshold keeps a pixel if it is ``adaptiveThreshConstant`` = 7 DN
-below its window's mean, which a border pixel beside white is only when the step is about twice that,
-and the bit reading needs a cell standard deviation over ``minOtsuStdDev`` = 5 DN, about a 10 DN step. So
-600 lx frames lose the board, 1200 lx frames keep it at 3 m but not at 8 m (2-px cells, mixed with the
-white, need about 60 DN), and 30 klx frames (exposure about 1.2 ms, white about 94 DN) keep it at 8 m.
-Motion blur at 1200 lx lowers the step of the small cells further.
+printed white of the wall board reads (``black_level + 0.61 x lux x 6 ms x 172 x 0.025``) about 21 DN at
+1200 lx and 11.5 DN at 600 lx, its black about 3 DN: a black-white step of about 18 DN at 1200 lx and 9 DN
+at 600 lx. ArUco (OpenCV's default ``DetectorParameters``) needs about 14 DN of step at 3 m (noise-free
+sweep in ``docs/model.md``): its adaptive threshold keeps a pixel that is ``adaptiveThreshConstant`` = 7 DN
+below its window's mean, which a border pixel beside white is only when the step is about twice that, and
+the bit reading needs a marker's standard deviation over ``minOtsuStdDev`` = 5 DN, about a 10 DN step.
+So 600 lx frames lose the board, 1200 lx frames keep it at 3 m but not at 8 m (2-px cells, mixed with the
+white, need a larger step), and 30 klx frames (exposure about 1.2 ms, white about 95 DN) keep it at 8 m.
+The paper's three observations bound the indoor white to about 19-23 DN (below, 3 m fails at 1200 lx;
+above, 8 m works at 1200 lx); the 6 ms limit is the middle of that window. Motion blur at 1200 lx lowers
+the step of the small cells further.
 
 The LEDs are not drawn in the frames (their light reaches the frame camera as a few saturated pixels,
 irrelevant to ArUco). Random draws are keyed by frame index, so frames do not depend on the synthesis
@@ -98,7 +100,7 @@ class FrameCameraConfig:
     """
 
     enabled: bool = True
-    exposure_us: float = 7000.0
+    exposure_us: float = 6000.0
     auto_exposure: bool = True
     exposure_min_us: float = 20.0
     auto_target_dn: float = 77.0
