@@ -40,8 +40,8 @@ limit (a hand-held limit: at 47 deg/s a point smears by 1667 px x 0.82 rad/s x 6
 target of 77 DN (0.3 of full scale). With these, ``electrons_per_lux_s`` is 172 e- per lux-second and the
 printed white of the wall board reads (``black_level + 0.61 x lux x 6 ms x 172 x 0.025``) about 21 DN at
 1200 lx and 11.5 DN at 600 lx, its black about 3 DN: a black-white step of about 18 DN at 1200 lx and 9 DN
-at 600 lx. ArUco (OpenCV's default ``DetectorParameters``) needs about 14 DN of step at 3 m (noise-free
-sweep in ``docs/model.md``): its adaptive threshold keeps a pixel that is ``adaptiveThreshConstant`` = 7 DN
+at 600 lx. ArUco (OpenCV's default ``DetectorParameters``) needs about 15-19 DN of step at 3 m and 22 DN at
+8 m (noise-free sweep of ``python -m evaluate.frame_photometry``, ``docs/results.md``): its adaptive threshold keeps a pixel that is ``adaptiveThreshConstant`` = 7 DN
 below its window's mean, which a border pixel beside white is only when the step is about twice that, and
 the bit reading needs a marker's standard deviation over ``minOtsuStdDev`` = 5 DN, about a 10 DN step.
 So 600 lx frames lose the board, 1200 lx frames keep it at 3 m but not at 8 m (2-px cells, mixed with the
