@@ -11,7 +11,7 @@ at the trigger edge. The image is formed in electrons:
    exposure_us]`` (``exposure_us`` is the upper limit, pylon ``AutoExposureTimeUpperLimit``); the
    converged state is modelled (the exposure that meets the target on the frame's own render), the gain
    stays fixed. Indoors (600 and 1200 lx) the target needs more than the limit, so the exposure sits at
-   the limit and the frames are dim; outdoors (30 klx) it is a fraction of a millisecond.
+   the limit and the frames are dim; outdoors (30 klx) it is about 1.2 ms.
    ``auto_exposure: false`` uses ``exposure_us`` always;
 3. **motion blur**: the exposure is integrated over ``n`` taps at evenly spaced times across it; tap
    ``tau`` (relative to mid-exposure) is the mid-exposure image resampled at ``p - flow(p) * tau``, with the
@@ -40,12 +40,13 @@ limit (a hand-held limit: at 47 deg/s a point smears by 1667 px x 0.82 rad/s x 6
 target of 77 DN (0.3 of full scale). With these, ``electrons_per_lux_s`` is 172 e- per lux-second and the
 printed white of the wall board reads (``black_level + 0.61 x lux x 6 ms x 172 x 0.025``) about 21 DN at
 1200 lx and 11.5 DN at 600 lx, its black about 3 DN: a black-white step of about 18 DN at 1200 lx and 9 DN
-at 600 lx. ArUco (OpenCV's default ``DetectorParameters``) needs about 15-19 DN of step at 3 m and 22 DN at
-8 m (noise-free sweep of ``python -m evaluate.frame_photometry``, ``docs/results.md``): its adaptive threshold keeps a pixel that is ``adaptiveThreshConstant`` = 7 DN
-below its window's mean, which a border pixel beside white is only when the step is about twice that, and
-the bit reading needs a marker's standard deviation over ``minOtsuStdDev`` = 5 DN, about a 10 DN step.
-So 600 lx frames lose the board, 1200 lx frames keep it at 3 m but not at 8 m (2-px cells, mixed with the
-white, need a larger step), and 30 klx frames (exposure about 1.2 ms, white about 95 DN) keep it at 8 m.
+at 600 lx. ArUco (OpenCV's default ``DetectorParameters``) needs about 15-19 DN of step at 3 m and 22 DN
+at 8 m (noise-free sweep of ``python -m evaluate.frame_photometry``, ``docs/results.md``): its adaptive
+threshold keeps a pixel that is ``adaptiveThreshConstant`` = 7 DN below its window's mean, which a border
+pixel beside white is only when the step is about twice that, and the bit reading needs a marker's
+standard deviation over ``minOtsuStdDev`` = 5 DN, about a 10 DN step. So 600 lx frames lose the board,
+1200 lx frames keep it at 3 m but not at 8 m (2-px cells, mixed with the white, need a larger step), and
+30 klx frames (exposure about 1.2 ms, white about 95 DN) keep it at 8 m.
 The paper's three observations bound the indoor white to about 19-23 DN (below, 3 m fails at 1200 lx;
 above, 8 m works at 1200 lx); the 6 ms limit is the middle of that window. Motion blur at 1200 lx lowers
 the step of the small cells further.
