@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from evlc_sim import SequenceGenerator, resolve_config
-from evlc_sim.kernels.pixel import crossing_decay, first_crossing, k1_of
+from evlc_sim.kernels.pixel import crossing_decay, crossing_fast, first_crossing, k1_of, rate_consts
 from evlc_sim.sim.crossing_agreement import crossing_agreement
 
 DURATION_S = 0.04
@@ -92,3 +92,32 @@ def test_crossing_decay_is_first_crossing(v0, dr, L, k1, ratio, th_on, th_off):
     assert (uf, pf) == (u, pol)
     if u >= 0:
         assert e1 == pytest.approx(math.exp(-k1 * u), rel=1e-12, abs=1e-300)
+
+
+@settings(max_examples=400, deadline=None)
+@given(v0=st.floats(-3, 3), dr=st.floats(-0.5, 0.5), L=st.floats(-3, 3), k1=st.floats(1e-5, 0.3),
+       ratio=st.floats(1e-5, 30.0), th_on=st.floats(0.05, 0.6), th_off=st.floats(0.05, 0.6))
+def test_crossing_fast_is_crossing_decay(v0, dr, L, k1, ratio, th_on, th_off):
+    """crossing_fast finds crossing_decay's crossing (same polarity, the time to 1e-6 us plus rounding), and its
+    decay is exp(-k1 u) to 1e-12."""
+    k2 = k1 * ratio
+    r0 = v0 - dr
+    u, pol, _ = crossing_decay(v0, r0, L, k1, k2, th_on, th_off)
+    _, inv_k1, c12, k2n = rate_consts(k1, k2, 5.0)
+    uf, pf, e1 = crossing_fast(v0, r0, L, k1, k2, th_on, th_off, inv_k1, c12, k2n)
+    assert (uf >= 0) == (u >= 0)
+    if u >= 0:
+        assert pf == pol
+        assert uf == pytest.approx(u, rel=1e-12, abs=2e-6)
+        assert e1 == pytest.approx(math.exp(-k1 * uf), rel=1e-12, abs=1e-300)
+
+
+def test_crossing_fast_takes_its_closed_form_step():
+    """A burst step of a bright LED (the reference just reset to the photoreceptor, a slow high-pass): the
+    closed-form step gives the exact solver's crossing to rounding."""
+    k1, k2, L, v0 = 0.2, 5e-6, 5.0, 3.0
+    _, inv_k1, c12, k2n = rate_consts(k1, k2, 5.0)
+    u, pol, e1 = crossing_decay(v0, v0, L, k1, k2, 0.21, 0.21)
+    uf, pf, e1f = crossing_fast(v0, v0, L, k1, k2, 0.21, 0.21, inv_k1, c12, k2n)
+    assert pf == pol == 1
+    assert uf == pytest.approx(u, rel=1e-14) and e1f == pytest.approx(e1, rel=1e-14)

@@ -281,10 +281,21 @@ def crossing_decay(v0, r0, L, k1, k2, th_on, th_off):
     arg = (level - b) / a
     if not 0.0 < arg < 1.0:
         return _NO_CROSSING, 0, 0.0
-    u = -math.log(arg) / k1
-    f_lo = a + b - level
+    # exp(-k1 u) at the start point is arg, by construction
+    return _newton(a, b, k1, k2, level, pol, swapped, k1_pr, -math.log(arg) / k1, arg, a + b - level)
+
+
+@njit
+def _newton(a, b, k1, k2, level, pol, swapped, k1_pr, u, e1, f_lo):
+    """The bracketed Newton iteration of :func:`crossing_decay` from ``u`` (``e1 = exp(-k1 u)``) on.
+
+    ``a, k1`` the faster term, ``b, k2`` the slower (``swapped``: the photoreceptor's rate ``k1_pr`` is
+    ``k2``), ``f_lo = d(0) - level``.
+
+    Returns:
+        ``(u, polarity, e1)`` as :func:`crossing_decay`.
+    """
     neg_lo = f_lo < 0.0
-    e1 = arg  # exp(-k1 u) at the start point, by construction
     for it in range(100):
         if it > 0:
             e1 = math.exp(-k1 * u)
@@ -316,6 +327,72 @@ def crossing_decay(v0, r0, L, k1, k2, th_on, th_off):
             return u + du, pol, (e2 if swapped else e1) * (1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0))))
         u = u + du
     return u, pol, math.exp(-k1_pr * u)
+
+
+@njit
+def rate_consts(k1, k2, refr):
+    """(fast mode) Constants of one photoreceptor rate: ``(exp(-k1 refr), 1 / k1, k1 / (k1 - k2'), k2')``.
+
+    ``k2'`` is the high-pass rate as :func:`d_coeffs` nudges it (0 without the high-pass, and then the ratio 1).
+    """
+    a, _, k2n = d_coeffs(1.0, 0.0, 0.0, k1, k2)
+    return math.exp(-k1 * refr), 1.0 / k1, a, k2n
+
+
+@njit
+def crossing_fast(v0, r0, L, k1, k2, th_on, th_off, inv_k1, c12, k2n):
+    """(fast mode) :func:`crossing_decay` with the constants of the rate (:func:`rate_consts`) and its first
+    Newton step in closed form.
+
+    Where the photoreceptor is the faster term and the high-pass decays little before the crossing
+    (``k2 u < 1e-3``), the exact solver starts at the crossing of ``a exp(-k1 u) + b`` (closed form) and
+    usually stops after one Newton step. Here that step's residual ``b (exp(-k2 u) - 1)`` is a polynomial
+    (not the rounding-prone ``a arg + b exp(-k2 u) - level``) and the rate's reciprocal and ratio are
+    given: two divisions and one log in all. It is taken when the exact solver would stop after it (its
+    next step below 1e-6 us), so the crossing is the exact one up to rounding; else, and in every other
+    case, :func:`crossing_decay` decides (or, where only the stop fails, its further steps go on from there).
+    ``e1`` is ``arg exp(-k1 du)`` by a fifth-order polynomial (``|k1 du| <= 1e-2``: relative error below
+    2e-15).
+
+    Returns:
+        ``(u, polarity, e1)`` as :func:`crossing_decay`.
+    """
+    if k2n == 0.0 or k2n >= k1:
+        return crossing_decay(v0, r0, L, k1, k2, th_on, th_off)
+    a = (v0 - L) * c12
+    b = (v0 - r0) - a
+    if a * b >= 0.0:
+        return _NO_CROSSING, 0, 0.0
+    if b > 0.0:
+        level = th_on
+        pol = 1
+        if level - b >= 0.0 or level - b <= a:
+            return _NO_CROSSING, 0, 0.0
+    else:
+        level = -th_off
+        pol = 0
+        if level - b <= 0.0 or level - b >= a:
+            return _NO_CROSSING, 0, 0.0
+    arg = (level - b) / a
+    if not 0.0 < arg < 1.0:
+        return _NO_CROSSING, 0, 0.0
+    u = -math.log(arg) * inv_k1
+    y = k2n * u
+    if y < 1e-3:
+        e2m1 = -y * (1.0 - y * (0.5 - y * (1.0 / 6.0 - y * (1.0 / 24.0))))  # exp(-y) - 1
+        f = b * e2m1
+        fp = -a * k1 * arg - b * k2n * (1.0 + e2m1)
+        if (fp > 0.0) if pol == 1 else (fp < 0.0):
+            du = -f / fp
+            fpp = a * k1 * k1 * arg + b * k2n * k2n * (1.0 + e2m1)
+            x = k1 * du
+            if du * du * abs(fpp) <= 2e-6 * abs(fp) and abs(x) <= 1e-2:  # the exact solver's stop
+                return u + du, pol, arg * (1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x * (
+                    1.0 / 120.0))))))
+            # The exact solver's further steps, from this one's end.
+            u += du
+            return _newton(a, b, k1, k2n, level, pol, False, k1, u, math.exp(-k1 * u), a + b - level)
+    return crossing_decay(v0, r0, L, k1, k2, th_on, th_off)
 
 
 @njit
@@ -514,9 +591,11 @@ def _window_pixels(
     refr = params[P_REFRACTORY]
     reset_mode = params[P_REFR_MODE] == REFR_RESET
     fast = params[P_CROSSING] == CROSSING_FAST
-    # (fast mode) the last photoreceptor rate and its decay over one refractory period
-    q_k1 = -1.0
-    q_refr = 1.0
+    # (fast mode) the constants (rate_consts) of the last two photoreceptor rates (a pixel under one LED
+    # alternates between two): q_* the current one, p_* the one before
+    q_k1 = p_k1 = -1.0
+    q_refr = p_refr = q_inv = p_inv = q_c12 = p_c12 = 1.0
+    q_k2n = p_k2n = 0.0
     lat = params[P_LATENCY]
     jit = params[P_LATENCY_JITTER]
     dark = params[P_E_DARK]
@@ -608,6 +687,14 @@ def _window_pixels(
             while True:
                 # Crossings of the current segment before te.
                 while True:
+                    if fast and s == 0.0 and x_k1 != q_k1:
+                        if x_k1 == p_k1:
+                            q_k1, p_k1, q_refr, p_refr = p_k1, q_k1, p_refr, q_refr
+                            q_inv, p_inv, q_c12, p_c12, q_k2n, p_k2n = p_inv, q_inv, p_c12, q_c12, p_k2n, q_k2n
+                        else:
+                            p_k1, p_refr, p_inv, p_c12, p_k2n = q_k1, q_refr, q_inv, q_c12, q_k2n
+                            q_k1 = x_k1
+                            q_refr, q_inv, q_c12, q_k2n = rate_consts(x_k1, k2, refr)
                     if reset_mode and x_t < x_last + refr:
                         t_rel = x_last + refr  # end of the reset: the reference restarts at V
                         if t_rel >= te:
@@ -615,15 +702,14 @@ def _window_pixels(
                         du = t_rel - x_t
                         if fast and s == 0.0 and x_t == x_last:
                             # Released one refractory period after the crossing: its decay, once per rate.
-                            if x_k1 != q_k1:
-                                q_k1 = x_k1
-                                q_refr = math.exp(-x_k1 * refr)
                             x_v = x_L + (x_v - x_L) * q_refr
                         else:
                             x_v = v_at(x_v, x_L, s, x_k1, du)
                         x_t = t_rel; x_r = x_v; x_L += s * du
                     e1 = 0.0
-                    if s == 0.0:
+                    if fast and s == 0.0:
+                        u, pol, e1 = crossing_fast(x_v, x_r, x_L, x_k1, k2, x_on, x_off, q_inv, q_c12, q_k2n)
+                    elif s == 0.0:
                         u, pol, e1 = crossing_decay(x_v, x_r, x_L, x_k1, k2, x_on, x_off)
                     else:
                         u, pol = first_crossing_ramp(x_v, x_r, x_L, s, x_k1, k2, x_on, x_off, te - x_t)

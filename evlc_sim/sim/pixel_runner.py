@@ -8,6 +8,7 @@ the number of threads; a run whose buffers fill goes on with larger ones, with t
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from ..kernels import pixel as kp
@@ -22,7 +23,8 @@ PASS_CHUNKS = 16
 #: (1 + LED edges per LED): a static window of 10 ms with four LEDs' footprints has about 40 000 and runs
 #: 1.2-1.4x faster on 2 threads (static-high, ``python -m evaluate.bench``); the short sample intervals of a
 #: moving scene (a few edges each) stay in one call, where waking the workers beside the renderer's and frame
-#: camera's threads would cost more.
+#: camera's threads would cost more. With numba on one thread every window is one call (the chunks' buffer
+#: slices, copies and overflow reruns cost about a tenth of a one-core LED step).
 PARALLEL_MIN_WORK = 20_000
 
 
@@ -88,7 +90,8 @@ class PixelRunner:
         chunk_events: least events per parallel chunk's buffer slice (a chunk whose slice fills goes on alone
             with the shared buffers).
         parallel_min_work: least work (pixels x (1 + LED edges per LED)) of an interval run in parallel
-            chunks (:data:`PARALLEL_MIN_WORK`; ``math.inf``: never, 0: always; the events stay the same).
+            chunks when numba has more than one thread (:data:`PARALLEL_MIN_WORK`; ``math.inf``: never, 0:
+            always; the events stay the same).
     """
 
     def __init__(self, cfg: SensorConfig, rng: np.random.Generator) -> None:
@@ -138,7 +141,8 @@ class PixelRunner:
         settled = np.zeros(k, dtype=np.bool_)
         px = kp.PixelList(pix, b.arange(k), b.zeros(k), False, b.no_pending(k), settled)
         knots = kp.Knots(knot_t, knot_e, b.use_all)
-        if k * (1 + len(leds.et) / max(1, len(leds.source))) >= self.parallel_min_work:
+        if (k * (1 + len(leds.et) / max(1, len(leds.source))) >= self.parallel_min_work
+                and numba.get_num_threads() > 1):
             # Parallel chunks in pixel order after the pending events: the same sequence as one call.
             return [pending] + self.run_chunks(px, knots, leds), settled
         return self._run_after(px, knots, leds, pending), settled
