@@ -234,7 +234,7 @@ def print_synthesis_rows(syn: dict, width: int) -> None:
     """The LED synthesis rows: default mode on one core and all threads, then fast beside exact."""
     for sens, s in syn.items():
         print(f"{'LED synthesis, static ' + sens + ', 1 core':<{width}}{s['mev_s']:>10.2f} M/s  "
-              f"{s['sim_s_per_wall_s']:.2f} sim s / wall s; {s['x_real_time_busiest_profile']:.2f}x the 8 Mev/s profile; "
+              f"({s['mev_s_cpu']:.2f} by CPU time) {s['sim_s_per_wall_s']:.2f} sim s / wall s; {s['x_real_time_busiest_profile']:.2f}x the 8 Mev/s profile; "
               f"{s['mev_s_with_setup']:.2f} M/s with the {s['setup_s'] * 1e3:.0f} ms set-up; "
               f"{s['mev_s_all_threads']:.2f} M/s on {s['threads']} threads")
         print(f"{'  crossing fast / exact, ' + sens + ', 1 core':<{width}}{s['crossing']['fast_mev_s']:>10.2f} M/s  "
@@ -245,7 +245,8 @@ def synthesis_rows(syn: dict) -> list[list[str]]:
     """Rows (figure, value, baseline in the same run) of the LED synthesis figures for ``docs/results.md``."""
     rows = []
     for sens, r in syn.items():
-        rows.append([f"LED synthesis, static {sens}, 1 core", f"{r['mev_s']:.2f} M events/s",
+        rows.append([f"LED synthesis, static {sens}, 1 core",
+                     f"{r['mev_s']:.2f} M events/s ({r['mev_s_cpu']:.2f} by CPU time)",
                      (f"{r['sim_s_per_wall_s']:.2f} sim s per wall s; "
                       f"{r['x_real_time_busiest_profile']:.2f}x the 8 Mev/s profile; "
                       f"{r['mev_s_with_setup']:.2f} M/s with the {r['setup_s'] * 1e3:.0f} ms set-up")])
@@ -314,7 +315,9 @@ def bench_synthesis(duration_s: float, repeat: int) -> dict:
     ``mev_s_with_setup`` includes it. ``crossing`` holds, from the same run, the one-core figures of both
     crossing modes (``sensor.crossing``; the repeats alternate between them, so load drifts hit both) and
     their agreement (:func:`evlc_sim.sim.crossing_agreement.crossing_agreement`). Every figure counts the
-    whole step: the pixel kernel, the events' sort and release, background noise and readout.
+    whole step: the pixel kernel, the events' sort and release, background noise and readout. The ``*_cpu``
+    figures divide by the thread CPU time of the steps instead of the wall time (on one thread the steps
+    run in the calling thread; on a loaded machine the wall figures are several times low).
     """
     import numba
 
@@ -326,52 +329,60 @@ def bench_synthesis(duration_s: float, repeat: int) -> dict:
         SequenceGenerator(resolve_config("static", "high", 1200, 0.02, 1,
                                          overrides=led_only + [f"sensor.crossing={mode}"])).step()
 
-    def once(sens: str, mode: str | None) -> tuple[float, float, np.ndarray]:
+    def once(sens: str, mode: str | None) -> tuple[float, float, float, np.ndarray]:
+        """(set-up wall s, steps wall s, steps thread CPU s, events)."""
         extra = [f"sensor.crossing={mode}"] if mode else []
         t0 = time.perf_counter()
         g = SequenceGenerator(resolve_config("static", sens, 1200, duration_s, 1, overrides=led_only + extra))
         t1 = time.perf_counter()
+        c1 = time.thread_time()
         parts = []
         while not g.done:
             parts.append(g.step().events)
-        return t1 - t0, time.perf_counter() - t1, np.concatenate(parts)
+        return t1 - t0, time.perf_counter() - t1, time.thread_time() - c1, np.concatenate(parts)
 
-    def run(sens: str, threads: int) -> tuple[float, float, int]:
-        setup, steps, n = np.inf, np.inf, 0
+    def run(sens: str, threads: int) -> tuple[float, float, float, int]:
+        setup, steps, cpu, n = np.inf, np.inf, np.inf, 0
         numba.set_num_threads(threads)
         try:
             for _ in range(repeat):
-                su, st, ev = once(sens, None)
-                setup, steps, n = min(setup, su), min(steps, st), len(ev)
+                su, st, c, ev = once(sens, None)
+                setup, steps, cpu, n = min(setup, su), min(steps, st), min(cpu, c), len(ev)
         finally:
             numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-        return setup, steps, n
+        return setup, steps, cpu, n
 
     def modes(sens: str) -> dict:
         best = {"exact": np.inf, "fast": np.inf}
+        best_cpu = dict(best)
         events = {}
         numba.set_num_threads(1)
         try:
             for _ in range(repeat):
                 for mode in best:
-                    _, st, events[mode] = once(sens, mode)
+                    _, st, c, events[mode] = once(sens, mode)
                     best[mode] = min(best[mode], st)
+                    best_cpu[mode] = min(best_cpu[mode], c)
         finally:
             numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
         a = crossing_agreement(events["exact"], events["fast"], 1280, duration_s)
         return {"exact_mev_s": len(events["exact"]) / best["exact"] / 1e6,
                 "fast_mev_s": len(events["fast"]) / best["fast"] / 1e6,
-                "fast_vs_exact": best["exact"] / best["fast"], "identical_frac": a.identical_frac,
+                "exact_mev_s_cpu": len(events["exact"]) / best_cpu["exact"] / 1e6,
+                "fast_mev_s_cpu": len(events["fast"]) / best_cpu["fast"] / 1e6,
+                "fast_vs_exact": best["exact"] / best["fast"],
+                "fast_vs_exact_cpu": best_cpu["exact"] / best_cpu["fast"], "identical_frac": a.identical_frac,
                 "max_shift_us": a.max_shift_us, "max_count_diff_per_px": a.max_count_diff,
                 "count_diff_per_px_s": a.count_diff_per_px_s, "meets_bound": a.meets_bound}
 
     res = {}
     for sens in ("low", "high"):
-        setup, steps, n = run(sens, 1)
-        _, steps_all, _ = run(sens, numba.config.NUMBA_NUM_THREADS)
+        setup, steps, cpu, n = run(sens, 1)
+        _, steps_all, _, _ = run(sens, numba.config.NUMBA_NUM_THREADS)
         rate = n / steps
         res[sens] = {"events": n, "setup_s": setup, "steps_s": steps, "sim_s_per_wall_s": duration_s / steps,
-                     "mev_s": rate / 1e6, "mev_s_with_setup": n / (setup + steps) / 1e6,
+                     "mev_s": rate / 1e6, "steps_cpu_s": cpu, "mev_s_cpu": n / cpu / 1e6,
+                     "mev_s_with_setup": n / (setup + steps) / 1e6,
                      "threads": numba.config.NUMBA_NUM_THREADS, "steps_s_all_threads": steps_all,
                      "mev_s_all_threads": n / steps_all / 1e6,
                      "x_real_time_busiest_profile": rate / (PROFILES_MEV_S["rotation-high (busiest)"] * 1e6),
@@ -381,7 +392,8 @@ def bench_synthesis(duration_s: float, repeat: int) -> dict:
 
 def crossing_line(sens: str, c: dict) -> str:
     """One line: the fast and exact LED synthesis figures of one run and their agreement."""
-    return (f"fast {c['fast_mev_s']:.2f} M/s, exact {c['exact_mev_s']:.2f} M/s (x{c['fast_vs_exact']:.2f}); "
+    return (f"fast {c['fast_mev_s']:.2f} M/s, exact {c['exact_mev_s']:.2f} M/s (x{c['fast_vs_exact']:.2f}); by CPU "
+            f"time fast {c['fast_mev_s_cpu']:.2f}, exact {c['exact_mev_s_cpu']:.2f} M/s (x{c['fast_vs_exact_cpu']:.2f}); "
             f"{100 * c['identical_frac']:.3f} % identical, max shift {c['max_shift_us']} us, max count diff "
             f"{c['count_diff_per_px_s']:.0f} /px/s ({'meets' if c['meets_bound'] else 'misses'} the bound)")
 

@@ -106,10 +106,10 @@ class SensorConfig:
         latency_jitter_us: timestamp jitter (1 sigma).
         refractory_mode: "reset" (the detector restarts from the photoreceptor level when the period
             ends, as in the real pixel) or "esim" (crossings inside the period move the reference).
-        crossing: how the pixel kernel follows the photoreceptor through crossings: "exact" (a fresh exp
-            for its level at every crossing and refractory release; the reference) or "fast" (the crossing
-            solver's own exponentials reused; within the timestamp resolution of "exact", see
-            ``docs/crossing.md``).
+        crossing: how the pixel kernel follows the photoreceptor through crossings: "fast" (the default:
+            the crossing solver's own exponentials reused, its usual first step in closed form; within the
+            timestamp resolution of "exact" on every case checked, see ``docs/crossing.md``) or "exact" (a
+            fresh exp for the level at every crossing and refractory release; the reference in tests).
         scene_change_min_rel: smallest relative change of a pixel's scene illuminance that makes a new
             scene sample visit it (rendered scenes; 1e-3 is about 0.001 in log units).
         scene_band_frac: a pixel without LEDs is left alone while its scene stays inside a band of this
@@ -133,7 +133,7 @@ class SensorConfig:
     latency_us: float = 50.0
     latency_jitter_us: float = 1.0
     refractory_mode: Literal["reset", "esim"] = "reset"
-    crossing: Literal["fast", "exact"] = "exact"
+    crossing: Literal["fast", "exact"] = "fast"
     scene_change_min_rel: float = 1e-3
     scene_band_frac: float = 0.9
 
