@@ -344,23 +344,25 @@ def crossing_fast(v0, r0, L, k1, k2, th_on, th_off, inv_k1, c12, k2n):
     """(fast mode) :func:`crossing_decay` with the constants of the rate (:func:`rate_consts`) and its first
     Newton step in closed form.
 
-    Where the photoreceptor is the faster term and the high-pass decays little before the crossing
-    (``k2 u < 1e-3``), the exact solver starts at the crossing of ``a exp(-k1 u) + b`` (closed form) and
-    usually stops after one Newton step. Here that step's residual ``b (exp(-k2 u) - 1)`` is a polynomial
-    (not the rounding-prone ``a arg + b exp(-k2 u) - level``) and the rate's reciprocal and ratio are
-    given: two divisions and one log in all. It is taken when the exact solver would stop after it (its
-    next step below 1e-6 us), so the crossing is the exact one up to rounding; else, and in every other
-    case, :func:`crossing_decay` decides (or, where only the stop fails, its further steps go on from there).
-    ``e1`` is ``arg exp(-k1 du)`` by a fifth-order polynomial (``|k1 du| <= 1e-2``: relative error below
-    2e-15).
+    Where the photoreceptor is the faster term, the exact solver starts at the crossing of
+    ``a exp(-k1 u) + b`` (closed form) and, when the high-pass decays little before the crossing, stops after
+    one Newton step. Here that step's residual is ``b (exp(-k2 u) - 1)`` (a polynomial when ``k2 u < 1e-3``,
+    else ``expm1``; not the rounding-prone ``a arg + b exp(-k2 u) - level``) and the rate's reciprocal and
+    ratio are given: two divisions and one log in all. It is taken when the exact solver would stop after
+    it (its next step below 1e-6 us), so the crossing is the exact one up to rounding; where it would not
+    stop, the exact solver's further steps (:func:`_newton`) go on from there; the other cases (the
+    photoreceptor the slower term, a step past the extremum) are :func:`crossing_decay`'s. ``e1`` is
+    ``arg exp(-k1 du)`` by a fifth-order polynomial (``|k1 du| <= 1e-2``: relative error below 2e-15).
 
     Returns:
         ``(u, polarity, e1)`` as :func:`crossing_decay`.
     """
-    if k2n == 0.0 or k2n >= k1:
+    d0 = v0 - r0
+    if k2n == 0.0 or k2n >= k1 or abs(d0 - th_on) <= 1e-9 * th_on or abs(d0 + th_off) <= 1e-9 * th_off:
+        # (also where d starts within rounding of a level: crossing_decay's own a, b decide)
         return crossing_decay(v0, r0, L, k1, k2, th_on, th_off)
     a = (v0 - L) * c12
-    b = (v0 - r0) - a
+    b = d0 - a
     if a * b >= 0.0:
         return _NO_CROSSING, 0, 0.0
     if b > 0.0:
@@ -380,18 +382,20 @@ def crossing_fast(v0, r0, L, k1, k2, th_on, th_off, inv_k1, c12, k2n):
     y = k2n * u
     if y < 1e-3:
         e2m1 = -y * (1.0 - y * (0.5 - y * (1.0 / 6.0 - y * (1.0 / 24.0))))  # exp(-y) - 1
-        f = b * e2m1
-        fp = -a * k1 * arg - b * k2n * (1.0 + e2m1)
-        if (fp > 0.0) if pol == 1 else (fp < 0.0):
-            du = -f / fp
-            fpp = a * k1 * k1 * arg + b * k2n * k2n * (1.0 + e2m1)
-            x = k1 * du
-            if du * du * abs(fpp) <= 2e-6 * abs(fp) and abs(x) <= 1e-2:  # the exact solver's stop
-                return u + du, pol, arg * (1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x * (
-                    1.0 / 120.0))))))
-            # The exact solver's further steps, from this one's end.
-            u += du
-            return _newton(a, b, k1, k2n, level, pol, False, k1, u, math.exp(-k1 * u), a + b - level)
+    else:
+        e2m1 = math.expm1(-y)
+    f = b * e2m1
+    fp = -a * k1 * arg - b * k2n * (1.0 + e2m1)
+    if (fp > 0.0) if pol == 1 else (fp < 0.0):
+        du = -f / fp
+        fpp = a * k1 * k1 * arg + b * k2n * k2n * (1.0 + e2m1)
+        x = k1 * du
+        if du * du * abs(fpp) <= 2e-6 * abs(fp) and abs(x) <= 1e-2:  # the exact solver's stop
+            return u + du, pol, arg * (1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x * (
+                1.0 / 120.0))))))
+        # The exact solver's further steps, from this one's end.
+        u += du
+        return _newton(a, b, k1, k2n, level, pol, False, k1, u, math.exp(-k1 * u), a + b - level)
     return crossing_decay(v0, r0, L, k1, k2, th_on, th_off)
 
 
