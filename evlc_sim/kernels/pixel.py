@@ -230,6 +230,40 @@ def first_crossing(v0, r0, L, k1, k2, th_on, th_off):
 
 
 @njit
+def _start(a, b, th_on, th_off):
+    """The level, polarity and start of the crossing search of ``d = a exp(-k1 u) + b exp(-k2 u)``, ``a, k1``
+    the faster term.
+
+    With a and b of one sign d decays monotonically to 0: no crossing. Otherwise d has one extremum u* > 0
+    or none, is monotone on [0, u*]: rising towards its maximum (ON, a < 0 < b, concave) or falling towards
+    its minimum (OFF, b < 0 < a, convex). The crossing of ``a exp(-k1 u) + b`` (the b term not decaying)
+    comes first, since the decay makes |d| smaller: none there means none at all; otherwise Newton from it
+    climbs monotonically to the root (the curve is concave/convex on that side), and a derivative of the
+    wrong sign means it passed u*.
+
+    Returns:
+        ``(level, polarity, arg)``: ``arg = exp(-k1 u0)`` at that first crossing ``u0``, -1.0 when none.
+    """
+    if a * b >= 0.0:
+        return 0.0, 0, -1.0
+    if b > 0.0:
+        level = th_on
+        pol = 1
+        # arg below is outside (0, 1) when level - b >= 0 or level - b <= a < 0: tested without dividing.
+        if level - b >= 0.0 or level - b <= a:
+            return level, pol, -1.0
+    else:
+        level = -th_off
+        pol = 0
+        if level - b <= 0.0 or level - b >= a:
+            return level, pol, -1.0
+    arg = (level - b) / a
+    if not 0.0 < arg < 1.0:
+        return level, pol, -1.0
+    return level, pol, arg
+
+
+@njit
 def crossing_decay(v0, r0, L, k1, k2, th_on, th_off):
     """:func:`first_crossing` (the same crossing, bit for bit), also returning the photoreceptor's decay there.
 
@@ -259,27 +293,8 @@ def crossing_decay(v0, r0, L, k1, k2, th_on, th_off):
         # speed, so that below ``a, k1`` is the faster term and ``b, k2`` the slower one, whose sign d keeps
         # in the end (d is symmetric in the two terms).
         a, b, k1, k2 = b, a, k2, k1
-    # With a and b of one sign d decays monotonically to 0: no crossing. Otherwise d has one extremum
-    # u* > 0 or none, is monotone on [0, u*]: rising towards its maximum (ON, a < 0 < b, concave) or
-    # falling towards its minimum (OFF, b < 0 < a, convex).
-    if a * b >= 0.0:
-        return _NO_CROSSING, 0, 0.0
-    if b > 0.0:
-        level = th_on
-        pol = 1
-        # arg below is outside (0, 1) when level - b >= 0 or level - b <= a < 0: tested without dividing.
-        if level - b >= 0.0 or level - b <= a:
-            return _NO_CROSSING, 0, 0.0
-    else:
-        level = -th_off
-        pol = 0
-        if level - b <= 0.0 or level - b >= a:
-            return _NO_CROSSING, 0, 0.0
-    # The crossing of a exp(-k1 u) + b (the b term not decaying) comes first, since the decay makes |d|
-    # smaller: none there means none at all; otherwise Newton from it climbs monotonically to the root
-    # (the curve is concave/convex on that side), and a derivative of the wrong sign means we passed u*.
-    arg = (level - b) / a
-    if not 0.0 < arg < 1.0:
+    level, pol, arg = _start(a, b, th_on, th_off)
+    if arg < 0.0:
         return _NO_CROSSING, 0, 0.0
     # exp(-k1 u) at the start point is arg, by construction
     return _newton(a, b, k1, k2, level, pol, swapped, k1_pr, -math.log(arg) / k1, arg, a + b - level)
@@ -363,20 +378,8 @@ def crossing_fast(v0, r0, L, k1, k2, th_on, th_off, inv_k1, c12, k2n):
         return crossing_decay(v0, r0, L, k1, k2, th_on, th_off)
     a = (v0 - L) * c12
     b = d0 - a
-    if a * b >= 0.0:
-        return _NO_CROSSING, 0, 0.0
-    if b > 0.0:
-        level = th_on
-        pol = 1
-        if level - b >= 0.0 or level - b <= a:
-            return _NO_CROSSING, 0, 0.0
-    else:
-        level = -th_off
-        pol = 0
-        if level - b <= 0.0 or level - b >= a:
-            return _NO_CROSSING, 0, 0.0
-    arg = (level - b) / a
-    if not 0.0 < arg < 1.0:
+    level, pol, arg = _start(a, b, th_on, th_off)
+    if arg < 0.0:
         return _NO_CROSSING, 0, 0.0
     u = -math.log(arg) * inv_k1
     y = k2n * u
