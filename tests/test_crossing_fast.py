@@ -94,6 +94,7 @@ def test_crossing_decay_is_first_crossing(v0, dr, L, k1, ratio, th_on, th_off):
         assert e1 == pytest.approx(math.exp(-k1 * u), rel=1e-12, abs=1e-300)
 
 
+@pytest.mark.kernel_reference
 @settings(max_examples=400, deadline=None)
 @given(v0=st.floats(-3, 3), dr=st.floats(-0.5, 0.5), L=st.floats(-3, 3), k1=st.floats(1e-5, 0.3),
        ratio=st.floats(1e-5, 30.0), th_on=st.floats(0.05, 0.6), th_off=st.floats(0.05, 0.6))
