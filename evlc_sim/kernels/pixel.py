@@ -230,6 +230,40 @@ def first_crossing(v0, r0, L, k1, k2, th_on, th_off):
 
 
 @njit
+def _start(a, b, th_on, th_off):
+    """The level, polarity and start of the crossing search of ``d = a exp(-k1 u) + b exp(-k2 u)``, ``a, k1``
+    the faster term.
+
+    With a and b of one sign d decays monotonically to 0: no crossing. Otherwise d has one extremum u* > 0
+    or none, is monotone on [0, u*]: rising towards its maximum (ON, a < 0 < b, concave) or falling towards
+    its minimum (OFF, b < 0 < a, convex). The crossing of ``a exp(-k1 u) + b`` (the b term not decaying)
+    comes first, since the decay makes |d| smaller: none there means none at all; otherwise Newton from it
+    climbs monotonically to the root (the curve is concave/convex on that side), and a derivative of the
+    wrong sign means it passed u*.
+
+    Returns:
+        ``(level, polarity, arg)``: ``arg = exp(-k1 u0)`` at that first crossing ``u0``, -1.0 when none.
+    """
+    if a * b >= 0.0:
+        return 0.0, 0, -1.0
+    if b > 0.0:
+        level = th_on
+        pol = 1
+        # arg below is outside (0, 1) when level - b >= 0 or level - b <= a < 0: tested without dividing.
+        if level - b >= 0.0 or level - b <= a:
+            return level, pol, -1.0
+    else:
+        level = -th_off
+        pol = 0
+        if level - b <= 0.0 or level - b >= a:
+            return level, pol, -1.0
+    arg = (level - b) / a
+    if not 0.0 < arg < 1.0:
+        return level, pol, -1.0
+    return level, pol, arg
+
+
+@njit
 def crossing_decay(v0, r0, L, k1, k2, th_on, th_off):
     """:func:`first_crossing` (the same crossing, bit for bit), also returning the photoreceptor's decay there.
 
@@ -259,32 +293,24 @@ def crossing_decay(v0, r0, L, k1, k2, th_on, th_off):
         # speed, so that below ``a, k1`` is the faster term and ``b, k2`` the slower one, whose sign d keeps
         # in the end (d is symmetric in the two terms).
         a, b, k1, k2 = b, a, k2, k1
-    # With a and b of one sign d decays monotonically to 0: no crossing. Otherwise d has one extremum
-    # u* > 0 or none, is monotone on [0, u*]: rising towards its maximum (ON, a < 0 < b, concave) or
-    # falling towards its minimum (OFF, b < 0 < a, convex).
-    if a * b >= 0.0:
+    level, pol, arg = _start(a, b, th_on, th_off)
+    if arg < 0.0:
         return _NO_CROSSING, 0, 0.0
-    if b > 0.0:
-        level = th_on
-        pol = 1
-        # arg below is outside (0, 1) when level - b >= 0 or level - b <= a < 0: tested without dividing.
-        if level - b >= 0.0 or level - b <= a:
-            return _NO_CROSSING, 0, 0.0
-    else:
-        level = -th_off
-        pol = 0
-        if level - b <= 0.0 or level - b >= a:
-            return _NO_CROSSING, 0, 0.0
-    # The crossing of a exp(-k1 u) + b (the b term not decaying) comes first, since the decay makes |d|
-    # smaller: none there means none at all; otherwise Newton from it climbs monotonically to the root
-    # (the curve is concave/convex on that side), and a derivative of the wrong sign means we passed u*.
-    arg = (level - b) / a
-    if not 0.0 < arg < 1.0:
-        return _NO_CROSSING, 0, 0.0
-    u = -math.log(arg) / k1
-    f_lo = a + b - level
+    # exp(-k1 u) at the start point is arg, by construction
+    return _newton(a, b, k1, k2, level, pol, swapped, k1_pr, -math.log(arg) / k1, arg, a + b - level)
+
+
+@njit
+def _newton(a, b, k1, k2, level, pol, swapped, k1_pr, u, e1, f_lo):
+    """The bracketed Newton iteration of :func:`crossing_decay` from ``u`` (``e1 = exp(-k1 u)``) on.
+
+    ``a, k1`` the faster term, ``b, k2`` the slower (``swapped``: the photoreceptor's rate ``k1_pr`` is
+    ``k2``), ``f_lo = d(0) - level``.
+
+    Returns:
+        ``(u, polarity, e1)`` as :func:`crossing_decay`.
+    """
     neg_lo = f_lo < 0.0
-    e1 = arg  # exp(-k1 u) at the start point, by construction
     for it in range(100):
         if it > 0:
             e1 = math.exp(-k1 * u)
@@ -316,6 +342,64 @@ def crossing_decay(v0, r0, L, k1, k2, th_on, th_off):
             return u + du, pol, (e2 if swapped else e1) * (1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0))))
         u = u + du
     return u, pol, math.exp(-k1_pr * u)
+
+
+@njit
+def rate_consts(k1, k2, refr):
+    """(fast mode) Constants of one photoreceptor rate: ``(exp(-k1 refr), 1 / k1, k1 / (k1 - k2'), k2')``.
+
+    ``k2'`` is the high-pass rate as :func:`d_coeffs` nudges it (0 without the high-pass, and then the ratio 1).
+    """
+    a, _, k2n = d_coeffs(1.0, 0.0, 0.0, k1, k2)
+    return math.exp(-k1 * refr), 1.0 / k1, a, k2n
+
+
+@njit
+def crossing_fast(v0, r0, L, k1, k2, th_on, th_off, inv_k1, c12, k2n):
+    """(fast mode) :func:`crossing_decay` with the constants of the rate (:func:`rate_consts`) and its first
+    Newton step in closed form.
+
+    Where the photoreceptor is the faster term, the exact solver starts at the crossing of
+    ``a exp(-k1 u) + b`` (closed form) and, when the high-pass decays little before the crossing, stops after
+    one Newton step. Here that step's residual is ``b (exp(-k2 u) - 1)`` (a polynomial when ``k2 u < 1e-3``,
+    else ``expm1``; not the rounding-prone ``a arg + b exp(-k2 u) - level``) and the rate's reciprocal and
+    ratio are given: two divisions and one log in all. It is taken when the exact solver would stop after
+    it (its next step below 1e-6 us), so the crossing is the exact one up to rounding; where it would not
+    stop, the exact solver's further steps (:func:`_newton`) go on from there; the other cases (the
+    photoreceptor the slower term, a step past the extremum) are :func:`crossing_decay`'s. ``e1`` is
+    ``arg exp(-k1 du)`` by a fifth-order polynomial (``|k1 du| <= 1e-2``: relative error below 2e-15).
+
+    Returns:
+        ``(u, polarity, e1)`` as :func:`crossing_decay`.
+    """
+    d0 = v0 - r0
+    if k2n == 0.0 or k2n >= k1 or abs(d0 - th_on) <= 1e-9 * th_on or abs(d0 + th_off) <= 1e-9 * th_off:
+        # (also where d starts within rounding of a level: crossing_decay's own a, b decide)
+        return crossing_decay(v0, r0, L, k1, k2, th_on, th_off)
+    a = (v0 - L) * c12
+    b = d0 - a
+    level, pol, arg = _start(a, b, th_on, th_off)
+    if arg < 0.0:
+        return _NO_CROSSING, 0, 0.0
+    u = -math.log(arg) * inv_k1
+    y = k2n * u
+    if y < 1e-3:
+        e2m1 = -y * (1.0 - y * (0.5 - y * (1.0 / 6.0 - y * (1.0 / 24.0))))  # exp(-y) - 1
+    else:
+        e2m1 = math.expm1(-y)
+    f = b * e2m1
+    fp = -a * k1 * arg - b * k2n * (1.0 + e2m1)
+    if (fp > 0.0) if pol == 1 else (fp < 0.0):
+        du = -f / fp
+        fpp = a * k1 * k1 * arg + b * k2n * k2n * (1.0 + e2m1)
+        x = k1 * du
+        if du * du * abs(fpp) <= 2e-6 * abs(fp) and abs(x) <= 1e-2:  # the exact solver's stop
+            return u + du, pol, arg * (1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x * (
+                1.0 / 120.0))))))
+        # The exact solver's further steps, from this one's end.
+        u += du
+        return _newton(a, b, k1, k2n, level, pol, False, k1, u, math.exp(-k1 * u), a + b - level)
+    return crossing_decay(v0, r0, L, k1, k2, th_on, th_off)
 
 
 @njit
@@ -514,9 +598,11 @@ def _window_pixels(
     refr = params[P_REFRACTORY]
     reset_mode = params[P_REFR_MODE] == REFR_RESET
     fast = params[P_CROSSING] == CROSSING_FAST
-    # (fast mode) the last photoreceptor rate and its decay over one refractory period
-    q_k1 = -1.0
-    q_refr = 1.0
+    # (fast mode) the constants (rate_consts) of the last two photoreceptor rates (a pixel under one LED
+    # alternates between two): q_* the current one, p_* the one before
+    q_k1 = p_k1 = -1.0
+    q_refr = p_refr = q_inv = p_inv = q_c12 = p_c12 = 1.0
+    q_k2n = p_k2n = 0.0
     lat = params[P_LATENCY]
     jit = params[P_LATENCY_JITTER]
     dark = params[P_E_DARK]
@@ -608,6 +694,14 @@ def _window_pixels(
             while True:
                 # Crossings of the current segment before te.
                 while True:
+                    if fast and s == 0.0 and x_k1 != q_k1:
+                        if x_k1 == p_k1:
+                            q_k1, p_k1, q_refr, p_refr = p_k1, q_k1, p_refr, q_refr
+                            q_inv, p_inv, q_c12, p_c12, q_k2n, p_k2n = p_inv, q_inv, p_c12, q_c12, p_k2n, q_k2n
+                        else:
+                            p_k1, p_refr, p_inv, p_c12, p_k2n = q_k1, q_refr, q_inv, q_c12, q_k2n
+                            q_k1 = x_k1
+                            q_refr, q_inv, q_c12, q_k2n = rate_consts(x_k1, k2, refr)
                     if reset_mode and x_t < x_last + refr:
                         t_rel = x_last + refr  # end of the reset: the reference restarts at V
                         if t_rel >= te:
@@ -615,15 +709,14 @@ def _window_pixels(
                         du = t_rel - x_t
                         if fast and s == 0.0 and x_t == x_last:
                             # Released one refractory period after the crossing: its decay, once per rate.
-                            if x_k1 != q_k1:
-                                q_k1 = x_k1
-                                q_refr = math.exp(-x_k1 * refr)
                             x_v = x_L + (x_v - x_L) * q_refr
                         else:
                             x_v = v_at(x_v, x_L, s, x_k1, du)
                         x_t = t_rel; x_r = x_v; x_L += s * du
                     e1 = 0.0
-                    if s == 0.0:
+                    if fast and s == 0.0:
+                        u, pol, e1 = crossing_fast(x_v, x_r, x_L, x_k1, k2, x_on, x_off, q_inv, q_c12, q_k2n)
+                    elif s == 0.0:
                         u, pol, e1 = crossing_decay(x_v, x_r, x_L, x_k1, k2, x_on, x_off)
                     else:
                         u, pol = first_crossing_ramp(x_v, x_r, x_L, s, x_k1, k2, x_on, x_off, te - x_t)
