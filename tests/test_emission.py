@@ -145,3 +145,33 @@ def test_footprint_imager_many_leds_equals_the_reference_led_by_led(n, seed, str
             assert np.array_equal(pix[led == j], ref_pix)
             assert np.allclose(w[led == j], ref_w, rtol=1e-10, atol=0.0)
         assert np.all(np.diff(led) >= 0)
+
+
+def test_footprint_on_black_pixels_keeps_the_lit_ones_like_the_reference():
+    """A scene with black pixels (rendered 0 lux: a dark texel at an extreme texture contrast, as a refit
+    reached) gives the reference's footprint (every lit black pixel kept), not a ZeroDivisionError."""
+    from evlc_sim.sim.emission import FootprintImager
+
+    cfg = LedOpticsConfig()
+    rng = np.random.default_rng(3)
+    scene = 600.0 * rng.uniform(0.05, 1.0, W * H)
+    black = rng.uniform(size=W * H) < 0.3
+    scene[black] = 0.0
+    uv = np.array([[640.3, 360.7], [100.2, 50.9]])
+    total = np.array([1e6, 3e3])
+    pix, led, w = FootprintImager(W, H, cfg).footprints(uv, total, scene, None, 30.0)
+    for j in range(2):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ref_pix, ref_w = footprint(uv[j], total[j], scene, W, H, cfg, None, 30.0)
+        assert np.array_equal(pix[led == j], ref_pix)
+        assert np.allclose(w[led == j], ref_w, rtol=1e-10, atol=0.0)
+    on_black = black[pix]
+    assert on_black.sum() > 10 and np.all(w[on_black] > 0)
+
+
+@pytest.mark.parametrize("key", ["cutoff_log", "box_cutoff_log"])
+def test_zero_footprint_cutoff_is_a_user_error(key):
+    from evlc_sim.errors import EvlcError
+
+    with pytest.raises(EvlcError, match=key):
+        resolve_config("static", "medium", 1200, 0.01, 7, overrides=[f"optics.{key}=0"])

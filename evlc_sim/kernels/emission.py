@@ -88,6 +88,19 @@ def _ray_band(u, v, c, sn, s_from, s_to, half_width, width, height, mark, stamp,
 
 
 @njit
+def _kept(w, scene, cut):
+    """Whether an LED adding ``w`` lux to a pixel of scene illuminance ``scene`` changes its log by ``cut``.
+
+    ``log1p(w / scene) >= cut``; a black pixel (``scene`` 0: a dark texel or shadow rendered to 0) has an
+    unbounded log change, so it is kept wherever the LED adds light (NumPy's ``log1p(w / 0) = inf``, the
+    reference's result; numba's Python error model would raise ZeroDivisionError instead).
+    """
+    if scene <= 0.0:
+        return w > 0.0
+    return math.log1p(w / scene) >= cut
+
+
+@njit
 def footprints_kernel(uv, total, scene, width, height, cut, need_rays, op, cos_a, sin_a, mark, stamp0,
                       out_pix, out_led, out_w):
     """Footprints of many LEDs on one scene image: the pixels each lights and the illuminance it adds.
@@ -100,7 +113,7 @@ def footprints_kernel(uv, total, scene, width, height, cut, need_rays, op, cos_a
     Args:
         uv: (N, 2) sub-pixel LED centres (NaN: not visible); total: (N,) total illuminance (lux, 0: off).
         scene: (H*W,) scene illuminance; width, height: image size.
-        cut: smallest kept log change; need_rays: ``(exp(cut) - 1) * floor`` for the rays (lux).
+        cut: smallest kept log change (> 0); need_rays: ``(exp(cut) - 1) * floor`` for the rays (lux).
         op: (N_OPTICS,) optics parameters; cos_a, sin_a: (streak_count,) ray directions (empty: none).
         mark: (H*W,) int64 scratch, never equal to a stamp from ``stamp0`` to ``stamp0 + N`` on entry.
         stamp0: first stamp value (the caller advances it by N after each call).
@@ -177,7 +190,7 @@ def footprints_kernel(uv, total, scene, width, height, cut, need_rays, op, cos_a
                     p = y * width + x
                     mark[p] = stamp
                     w = _weight(x - u, y - v, gx[x - x0], gy, tot, op, cos_a, sin_a, norm)
-                    if math.log1p(w / scene[p]) >= cut:
+                    if _kept(w, scene[p], cut):
                         out_pix[n] = p
                         out_led[n] = j
                         out_w[n] = w
@@ -195,7 +208,7 @@ def footprints_kernel(uv, total, scene, width, height, cut, need_rays, op, cos_a
                 y = p // width
                 w = _weight(x - u, y - v, _gauss_cell(x - u, s), _gauss_cell(y - v, s), tot, op, cos_a, sin_a,
                             norm)
-                if math.log1p(w / scene[p]) >= cut:
+                if _kept(w, scene[p], cut):
                     out_pix[kept] = p
                     out_led[kept] = j
                     out_w[kept] = w

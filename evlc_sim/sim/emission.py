@@ -80,6 +80,9 @@ class LedOpticsConfig:
                 f"optics: halo_fraction + streak_fraction must be < 1, got "
                 f"{self.halo_fraction} + {self.streak_fraction}"
             )
+        if not (self.cutoff_log > 0 and self.box_cutoff_log > 0):
+            raise ValueError(f"optics: cutoff_log and box_cutoff_log must be > 0 (log-intensity changes), got "
+                             f"{self.cutoff_log} and {self.box_cutoff_log}")
         if self.streak_falloff <= 1 or self.streak_width_px <= 0 or self.streak_scale_px <= 0:
             raise ValueError("optics: need streak_falloff > 1, streak_width_px > 0 and streak_scale_px > 0")
 
