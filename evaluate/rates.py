@@ -21,8 +21,9 @@ from pathlib import Path
 from evaluate._report import add_results_args, command_line, markdown_table, write_json, write_results_if_asked
 from evlc_sim.config import load_yaml
 from evlc_sim.errors import EvlcError
+from evlc_sim.evaluation.calibrate import KNOB_COLUMNS, knob_rows
 from evlc_sim.evaluation.rates import PAPER_CELLS, paper_rate, synthetic_rates
-from evlc_sim.synth.calibrated import calibration_path, load_knobs
+from evlc_sim.synth.calibrated import calibration_path, check_knobs, load_knobs
 
 #: A cell passes when its synthetic rate is within this factor of the paper's.
 FACTOR = 2.0
@@ -59,7 +60,7 @@ def fit_report(calibration: str) -> str:
     data = load_yaml(calibration_path(calibration))
     fit = data.get("fit") or {}
     cells = fit.get("cells") or {}
-    knobs = markdown_table(["knob", "fitted value"], [[k, f"{v:.4g}"] for k, v in data["knobs"].items()])
+    knobs = markdown_table(KNOB_COLUMNS, knob_rows(check_knobs(data["knobs"], str(calibration_path(calibration)))))
     if not cells:
         return knobs + "\nThe calibration file holds no fit report (not fitted yet).\n"
     rows = [[n, f"{c['target_mev_s']:.3f}", f"{c['synthetic_mev_s']:.3f}", f"{c['ratio']:.2f}",

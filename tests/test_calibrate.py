@@ -10,7 +10,14 @@ import pytest
 import yaml
 
 from evlc_sim.errors import EvlcError
-from evlc_sim.evaluation.calibrate import CalibrateConfig, fit, recorded_targets, write_calibration
+from evlc_sim.evaluation.calibrate import (
+    CalibrateConfig,
+    fit,
+    knobs_at_bound,
+    markdown,
+    recorded_targets,
+    write_calibration,
+)
 from evlc_sim.evaluation.paper import Cell
 from evlc_sim.evaluation.rates import CellRates, paper_rate, recorded_rate, synthetic_rates
 from evlc_sim.events import EVENT_DTYPE
@@ -45,15 +52,15 @@ def test_texture_contrast_is_a_power_of_each_texel_and_material_colour_towards_t
 
 
 def test_calibration_layer_sets_the_presets_thresholds_and_the_scenes_contrast(tmp_path):
-    knobs = {"threshold_scale.low": 2.0, "threshold_scale.high": 0.5, "texture_contrast.floor_markers": 0.3,
-             "texture_contrast.wall_markers": 1.5}
+    knobs = {"threshold_scale.low": 2.0, "threshold_scale.high": 0.5, "texture_contrast.floor_markers": 0.5,
+             "texture_contrast.wall_markers": 1.25}
     low = resolve_config("rotation", "low", knobs=knobs)
     assert math.isclose(low.sensor.theta_on_log, 0.13 * 2.0 * math.exp(60 / 90))
     assert math.isclose(low.sensor.theta_off_log, 0.13 * 2.0 * math.exp(180 / 90))
-    assert low.scene.texture_contrast == 0.3
+    assert low.scene.texture_contrast == 0.5
     high = resolve_config("translation-z", "high", knobs=knobs)
     assert math.isclose(high.sensor.theta_on_log, 0.13 * 0.5 * math.exp(45 / 90))
-    assert high.scene.texture_contrast == 1.5
+    assert high.scene.texture_contrast == 1.25
     medium = resolve_config("dynamic", "medium", knobs=knobs)  # no knob of its own: the model's defaults
     assert math.isclose(medium.sensor.theta_on_log, 0.13 * math.exp(60 / 90))
     assert medium.scene.texture_contrast == 1.0
@@ -63,16 +70,17 @@ def test_calibration_layer_sets_the_presets_thresholds_and_the_scenes_contrast(t
     assert math.isclose(mine.sensor.theta_on_log, 0.2 * math.exp(60 / 90)) and mine.scene.texture_contrast == 2.0
     # a calibration file by path, and none
     f = tmp_path / "cal.yaml"
-    f.write_text(yaml.safe_dump({"knobs": {"threshold_scale.medium": 3.0}}))
+    f.write_text(yaml.safe_dump({"knobs": {"threshold_scale.medium": 1.5}}))
     cal = resolve_config("static", "medium", overrides=[f"rate_calibration={f}"])
-    assert math.isclose(cal.sensor.theta_on_log, 0.39 * math.exp(60 / 90)) and cal.rate_calibration == str(f)
+    assert math.isclose(cal.sensor.theta_on_log, 0.195 * math.exp(60 / 90)) and cal.rate_calibration == str(f)
     off = resolve_config("static", "medium", overrides=["rate_calibration=none"])
     assert math.isclose(off.sensor.theta_on_log, 0.13 * math.exp(60 / 90))
 
 
 @pytest.mark.parametrize("text,needle", [
     ({"knobs": {"threshold_scale.ultra": 1.0}}, "unknown knob 'threshold_scale.ultra'"),
-    ({"knobs": {"threshold_scale.low": 50.0}}, "must be a number in 0.1..10"),
+    ({"knobs": {"threshold_scale.low": 3.9}}, "must be a number in 0.5..2 \\(its physical range"),
+    ({"knobs": {"texture_contrast.floor_markers": 0.21}}, "must be a number in 0.45..1.3"),
     ({"knobz": {}}, "has no 'knobs:' mapping"),
 ])
 def test_bad_calibration_files_are_refused(tmp_path, text, needle):
@@ -111,8 +119,8 @@ def _power_law_model(true_knobs):
 def test_fit_reaches_the_targets_of_a_known_power_law_in_few_runs():
     cells = [Cell(m, s, 1200.0) for m in ("static", "translation-z", "rotation") for s in ("low", "high")]
     targets = {c: paper_rate(c) for c in cells}
-    truth = {"threshold_scale.low": 4.0, "threshold_scale.high": 0.6, "texture_contrast.wall_markers": 1.7,
-             "texture_contrast.floor_markers": 0.2}
+    truth = {"threshold_scale.low": 1.8, "threshold_scale.high": 0.6, "texture_contrast.wall_markers": 1.2,
+             "texture_contrast.floor_markers": 0.55}
     seen = []
     res = fit(targets, {}, CalibrateConfig(iterations=4, tolerance=1.05), measure=_power_law_model(truth),
               checkpoint=lambda r: seen.append(dict(r.knobs)))
@@ -126,6 +134,27 @@ def test_fit_reaches_the_targets_of_a_known_power_law_in_few_runs():
     again = fit(targets, res.knobs, CalibrateConfig(iterations=4, tolerance=1.05), res.exponents,
                 measure=_power_law_model(truth))
     assert again.runs == len(cells)
+
+
+def test_fit_holds_a_knob_at_its_physical_bound_and_reports_it(tmp_path):
+    """Targets that need the Low thresholds x4 (outside 0.5..2): the fit stops at 2, says "at bound", and the
+    other knobs still fit the cells they can with it held there."""
+    cells = [Cell("static", "low", 1200.0), Cell("static", "high", 1200.0), Cell("translation-z", "high", 1200.0)]
+    targets = {c: paper_rate(c) for c in cells}
+    truth = {"threshold_scale.low": 4.0, "threshold_scale.high": 0.7, "texture_contrast.wall_markers": 1.1}
+    res = fit(targets, {}, CalibrateConfig(iterations=6, tolerance=1.05), measure=_power_law_model(truth))
+    assert res.knobs["threshold_scale.low"] == KNOBS["threshold_scale.low"].hi == 2.0
+    assert knobs_at_bound(res.knobs) == {"threshold_scale.low": "hi"}
+    rows = {r["cell"]: r for r in res.rows()}
+    assert rows["static-low-1200"]["ratio"] > 1.5  # the gap stays visible, not absorbed
+    for n in ("static-high-1200", "translation-z-high-1200"):  # their knobs are free
+        assert abs(rows[n]["ln_residual"]) < math.log(1.05), rows[n]
+    assert math.isclose(res.knobs["threshold_scale.high"], 0.7, rel_tol=0.05)
+    assert all(KNOBS[k].lo <= v <= KNOBS[k].hi for k, v in res.knobs.items())
+    assert "yes (hi): a model gap" in markdown(res)
+    out = tmp_path / "fit.yaml"
+    write_calibration(res, out, CalibrateConfig(), "test targets", "evlc-sim calibrate --test")
+    assert yaml.safe_load(out.read_text())["fit"]["at_bound"] == {"threshold_scale.low": "hi"}
 
 
 def test_fit_file_round_trips_through_the_config_layer(tmp_path):
@@ -164,7 +193,7 @@ def test_recorded_rate_streams_an_event_file_and_a_folder(tmp_path):
 def test_synthetic_rates_split_by_source_and_thresholds_lower_the_led_rate():
     cell = Cell("static", "low", 1200.0)
     base = synthetic_rates(cell, 0.02, 3, {"threshold_scale.low": 1.0})
-    hi = synthetic_rates(cell, 0.02, 3, {"threshold_scale.low": 3.0})
+    hi = synthetic_rates(cell, 0.02, 3, {"threshold_scale.low": 2.0})
     for r in (base, hi):
         assert math.isclose(r.total, r.led + r.scene + r.noise) and r.led > 0 and r.scene == 0
     assert hi.led < 0.8 * base.led

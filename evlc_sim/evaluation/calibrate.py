@@ -17,9 +17,10 @@ default). Steps:
    contrast from there (each cell depends on one knob of each kind, so two rounds give every exponent, and
    the second point is already near the targets);
 3. Gauss-Newton steps ``E d = ln(target / r)`` (least squares, each knob's change at most ``max_step``
-   times, inside its range), each followed by one run of every cell and a secant update of ``E``'s rows
+   times, inside its physical range; a knob on a bound that the step would push out is held there and the
+   others solved without it, and the report marks it "at bound": a model gap the knob does not absorb), each followed by one run of every cell and a secant update of ``E``'s rows
    (Schubert's sparse Broyden update), until every cell is within ``tolerance`` of its target or
-   ``iterations`` steps are done. The best point seen (smallest largest |ln ratio|) is the result.
+   ``iterations`` steps are done. The best point seen (smallest largest |ln ratio|, then smallest sum of squares) is the result.
 
 A fit from scratch takes 3 rounds of the cells plus one per step; a re-run with stored exponents one plus one
 per step.
@@ -248,7 +249,17 @@ def fit(targets: Mapping[Cell, float], start: Mapping[str, float], cfg: Calibrat
     def worst_of(lr_now: np.ndarray) -> float:
         return float(np.max(np.abs(lr_now - tgt)[fitted])) if fitted.any() else 0.0
 
-    best = (worst_of(lr), dict(knobs), dict(cur))
+    def better(lr_now: np.ndarray, than: tuple) -> bool:
+        """Smaller largest |ln ratio| (to 1e-3), then smaller sum of squares: a cell held by a knob at its
+        bound keeps the largest residual fixed, and the other cells must still improve."""
+        w, b = worst_of(lr_now), than[0]
+        sse = float(np.sum(((lr_now - tgt)[fitted]) ** 2))
+        return w < b - 1e-3 or (w <= b + 1e-3 and sse < than[3])
+
+    def point_of(lr_now: np.ndarray) -> tuple:
+        return (worst_of(lr_now), dict(knobs), dict(cur), float(np.sum(((lr_now - tgt)[fitted]) ** 2)))
+
+    best = point_of(lr)
     keep(best)
     for kind in ("threshold_scale", "texture_contrast"):
         cols = [j for j, k in enumerate(names) if KNOBS[k].kind == kind and not have[mask[:, j], j].all()]
@@ -274,9 +285,8 @@ def fit(targets: Mapping[Cell, float], start: Mapping[str, float], cfg: Calibrat
                 E[ci[n], j] = (lr_p[ci[n]] - lr[ci[n]]) / math.log(point[k] / knobs[k])
                 have[ci[n], j] = True
         knobs, lr, cur = point, lr_p, pert
-        worst = worst_of(lr)
-        if worst < best[0]:
-            best = (worst, dict(knobs), dict(cur))
+        if better(lr, best):
+            best = point_of(lr)
         keep(best)
     say(f"start: largest |ln ratio| {best[0]:.2f} (factor {math.exp(best[0]):.2f})")
     for it in range(cfg.iterations):
@@ -285,13 +295,14 @@ def fit(targets: Mapping[Cell, float], start: Mapping[str, float], cfg: Calibrat
         # Least squares on the masked exponents, a small ridge for knobs with weak leverage.
         A = np.where(mask & fitted[:, None], E, 0.0)
         b = np.where(fitted, tgt - lr, 0.0)
-        lam = 1e-3
-        d = np.linalg.solve(A.T @ A + lam * np.eye(len(names)), A.T @ b)
-        d = np.clip(d, -math.log(cfg.max_step), math.log(cfg.max_step))
+        d = _bounded_step(A, b, knobs, names, math.log(cfg.max_step))
         new = dict(knobs)
         for j, k in enumerate(names):
             new[k] = float(np.clip(knobs[k] * math.exp(d[j]), KNOBS[k].lo, KNOBS[k].hi))
         s = np.array([math.log(new[k] / knobs[k]) for k in names])
+        if not np.any(np.abs(s) > 1e-9):
+            say(f"step {it + 1}: no knob can move further inside its range")
+            break
         say(f"step {it + 1}: " + ", ".join(f"{k} {knobs[k]:.3g} -> {new[k]:.3g}" for k in names))
         nxt = run(new, [c.name for c in cells], f"step {it + 1}")
         lr2 = np.array([_ln(nxt[c.name].total) for c in cells])
@@ -303,17 +314,54 @@ def fit(targets: Mapping[Cell, float], start: Mapping[str, float], cfg: Calibrat
         knobs, lr, cur = new, lr2, nxt
         worst = worst_of(lr)
         say(f"step {it + 1}: largest |ln ratio| {worst:.2f} (factor {math.exp(worst):.2f})")
-        if worst < best[0]:
-            best = (worst, dict(knobs), dict(cur))
+        if better(lr, best):
+            best = point_of(lr)
         keep(best)
     return keep(best)
+
+
+def _bounded_step(A: np.ndarray, b: np.ndarray, knobs: Mapping[str, float], names: Sequence[str],
+                  max_ln: float) -> np.ndarray:
+    """The Gauss-Newton step in ln knob: least squares ``A d = b`` (a small ridge for weak leverage) with
+    every knob that sits on a bound of its range and would leave it held there (an active set), so the
+    other knobs fit the cells as well as they can with it fixed instead of assuming it moves; each change
+    at most ``max_ln``."""
+    free = np.ones(len(names), bool)
+    d = np.zeros(len(names))
+    for _ in range(len(names)):
+        d = np.zeros(len(names))
+        if free.any():
+            Af = A[:, free]
+            d[free] = np.linalg.solve(Af.T @ Af + 1e-3 * np.eye(int(free.sum())), Af.T @ b)
+        out = np.array([(KNOBS[k].at_bound(knobs[k]) == "lo" and d[j] < 0)
+                        or (KNOBS[k].at_bound(knobs[k]) == "hi" and d[j] > 0) for j, k in enumerate(names)])
+        if not (out & free).any():
+            break
+        free &= ~out
+    return np.clip(d, -max_ln, max_ln)
+
+
+def knobs_at_bound(knobs: Mapping[str, float]) -> dict[str, str]:
+    """Knob -> ``"lo"`` or ``"hi"`` for the knobs on a bound of their physical range."""
+    return {k: KNOBS[k].at_bound(v) for k, v in knobs.items() if k in KNOBS and KNOBS[k].at_bound(v)}
+
+
+#: The columns of :func:`knob_rows`.
+KNOB_COLUMNS = ["knob", "fitted value", "physical range", "at bound"]
+
+
+def knob_rows(knobs: Mapping[str, float]) -> list[list[str]]:
+    """The fit report's knob table: value, physical range, and whether the fit left it on a bound."""
+    bound = knobs_at_bound(knobs)
+    return [[k, f"{v:.4g}", f"{KNOBS[k].lo:g}..{KNOBS[k].hi:g}",
+             f"yes ({bound[k]}): a model gap, not a fit" if k in bound else "no"] for k, v in knobs.items()]
 
 
 def markdown(res: FitResult) -> str:
     """The fit report as Markdown: knobs, then targets, results, residuals and ratios per cell."""
     from .report import md_table
 
-    knobs = md_table(["knob", "value"], [[k, f"{v:.4g}"] for k, v in res.knobs.items()])
+    knobs = md_table(KNOB_COLUMNS, knob_rows(res.knobs))
     rows = [[r["cell"], r["target_mev_s"], r["total_mev_s"], r["led_mev_s"], r["scene_mev_s"], r["noise_mev_s"],
              f"{r['ln_residual']:+.2f}", f"{r['ratio']:.2f}", "yes" if 0.5 <= r["ratio"] <= 2 else "NO",
              "yes" if r["fitted"] else "no (noise only)"] for r in res.rows()]
@@ -331,6 +379,7 @@ def write_calibration(res: FitResult, path: Path, cfg: CalibrateConfig, source: 
     data = {"knobs": {k: round(v, 6) for k, v in res.knobs.items()},
             "exponents": {k: {n: round(v, 4) for n, v in d.items()} for k, d in res.exponents.items()},
             "fit": {"targets": source, "duration_s": cfg.duration_s, "seed": cfg.seed,
+                    "at_bound": knobs_at_bound(res.knobs),
                     "cells": {r["cell"]: {"target_mev_s": round(r["target_mev_s"], 4),
                                           "synthetic_mev_s": round(r["total_mev_s"], 4),
                                           "ratio": round(r["ratio"], 3), "fitted": r["fitted"]}
@@ -372,7 +421,8 @@ def run_calibrate(targets: Mapping[Cell, float], source: str, cfg: CalibrateConf
     def save(res: FitResult) -> None:
         write_calibration(res, out, cfg, source, command)
         if json_path is not None:
-            summary = {"source": source, "config": asdict(cfg), "knobs": res.knobs, "exponents": res.exponents,
+            summary = {"source": source, "config": asdict(cfg), "knobs": res.knobs,
+                       "at_bound": knobs_at_bound(res.knobs), "exponents": res.exponents,
                        "cells": res.rows(), "history": res.history, "runs": res.runs, "wall_s": res.wall_s}
             json_path.parent.mkdir(parents=True, exist_ok=True)
             atomic_write_text(json_path, json.dumps(summary, indent=1) + "\n")

@@ -42,7 +42,8 @@ class Knob:
         name: ``<kind>.<key>``, e.g. ``threshold_scale.low`` or ``texture_contrast.floor_markers``.
         kind: ``threshold_scale`` or ``texture_contrast``.
         key: the sensitivity preset or the scene name it belongs to.
-        lo, hi: the range the fit keeps it in.
+        lo, hi: its physical range (:data:`RANGES`): the fit never leaves it (a knob that would need to is
+            reported "at bound": a model gap, not a fitted value) and calibration files outside it are refused.
     """
 
     name: str
@@ -63,11 +64,35 @@ class Knob:
                                            "theta_off_at_zero_log": m.theta_off_at_zero_log * value}}}
         return {"scene": {"texture_contrast": value}}
 
+    def at_bound(self, value: float) -> str:
+        """``"lo"`` or ``"hi"`` when ``value`` sits on that end of the range (to 1e-6), else ``""``."""
+        if value <= self.lo * (1 + 1e-6):
+            return "lo"
+        if value >= self.hi * (1 - 1e-6):
+            return "hi"
+        return ""
+
+
+#: The physical range of each knob kind, and why (docs/calibration.md, "The knobs"):
+#:
+#: * ``threshold_scale`` 0.5..2: the factor on the bias mapping's factory threshold (0.13 log, a 14 %
+#:   contrast step). No IMX636 bias -> threshold table is public; the factory-bias thresholds that public
+#:   simulators use for Prophesee-class pixels are 0.05-0.2 log (Prophesee's own Metavision ML simulator:
+#:   mean 0.1, randomised 0.05-0.2, ``gpu_simulator.py`` in ``prophesee-ai/openeb``; v2e's CLI and vid2e's
+#:   esim_torch 0.2), which a factor 2 either side of 0.13 covers (0.065-0.26); the fit may move a preset's
+#:   thresholds within that factor and no further.
+#: * ``texture_contrast`` 0.45..1.3: the log-contrast power of a scene's textures and colours. The marker
+#:   prints are black ink 0.05 on paper white 0.9 (log contrast 2.89): 0.45 lightens the ink to reflectance
+#:   0.25 (a faded, grey print, or strong veiling glare), 1.3 darkens it to 0.02 (the darkest matte black
+#:   surfaces, 2-3 %); beyond those the prints are no longer paper and ink.
+RANGES: dict[str, tuple[float, float]] = {"threshold_scale": (0.5, 2.0), "texture_contrast": (0.45, 1.3)}
 
 #: Every knob, by name.
 KNOBS: dict[str, Knob] = {
-    **{f"threshold_scale.{p}": Knob(f"threshold_scale.{p}", "threshold_scale", p, 0.1, 10.0) for p in PRESETS},
-    **{f"texture_contrast.{s}": Knob(f"texture_contrast.{s}", "texture_contrast", s, 0.02, 10.0) for s in SCENES},
+    **{f"threshold_scale.{p}": Knob(f"threshold_scale.{p}", "threshold_scale", p, *RANGES["threshold_scale"])
+       for p in PRESETS},
+    **{f"texture_contrast.{s}": Knob(f"texture_contrast.{s}", "texture_contrast", s, *RANGES["texture_contrast"])
+       for s in SCENES},
 }
 
 
@@ -100,7 +125,8 @@ def check_knobs(knobs: Mapping[str, Any], where: str) -> dict[str, float]:
         if k not in KNOBS:
             raise EvlcError(f"{where}: unknown knob {k!r}; valid knobs: {', '.join(KNOBS)}")
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not KNOBS[k].lo <= v <= KNOBS[k].hi:
-            raise EvlcError(f"{where}: knob {k} = {v!r} must be a number in {KNOBS[k].lo:g}..{KNOBS[k].hi:g}")
+            raise EvlcError(f"{where}: knob {k} = {v!r} must be a number in {KNOBS[k].lo:g}..{KNOBS[k].hi:g} (its "
+                            "physical range, docs/calibration.md); refit with evlc-sim calibrate --start none")
         out[k] = float(v)
     return out
 
