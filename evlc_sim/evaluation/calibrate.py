@@ -18,9 +18,9 @@ default). Steps:
    the second point is already near the targets);
 3. Gauss-Newton steps ``E d = ln(target / r)`` (least squares, each knob's change at most ``max_step``
    times, inside its physical range; a knob on a bound that the step would push out is held there and the
-   others solved without it, and the report marks it "at bound": a model gap the knob does not absorb), each followed by one run of every cell and a secant update of ``E``'s rows
+   others solved without it, and the report marks it "at bound": a model gap the knob does not absorb), each followed by one run of every cell a moved knob changes and a secant update of ``E``'s rows
    (Schubert's sparse Broyden update), until every cell is within ``tolerance`` of its target or
-   ``iterations`` steps are done. The best point seen (smallest largest |ln ratio|, then smallest sum of squares) is the result.
+   ``iterations`` steps are done. The best point seen (smallest sum of squared ln ratios) is the result.
 
 A fit from scratch takes 3 rounds of the cells plus one per step; a re-run with stored exponents one plus one
 per step.
@@ -250,11 +250,9 @@ def fit(targets: Mapping[Cell, float], start: Mapping[str, float], cfg: Calibrat
         return float(np.max(np.abs(lr_now - tgt)[fitted])) if fitted.any() else 0.0
 
     def better(lr_now: np.ndarray, than: tuple) -> bool:
-        """Smaller largest |ln ratio| (to 1e-3), then smaller sum of squares: a cell held by a knob at its
-        bound keeps the largest residual fixed, and the other cells must still improve."""
-        w, b = worst_of(lr_now), than[0]
-        sse = float(np.sum(((lr_now - tgt)[fitted]) ** 2))
-        return w < b - 1e-3 or (w <= b + 1e-3 and sse < than[3])
+        """A smaller sum of squared ln residuals (the steps' own objective). Not the largest residual: a
+        cell held by a knob at its bound keeps that fixed, and the other cells must still be fitted."""
+        return float(np.sum(((lr_now - tgt)[fitted]) ** 2)) < than[3]
 
     def point_of(lr_now: np.ndarray) -> tuple:
         return (worst_of(lr_now), dict(knobs), dict(cur), float(np.sum(((lr_now - tgt)[fitted]) ** 2)))
@@ -304,7 +302,10 @@ def fit(targets: Mapping[Cell, float], start: Mapping[str, float], cfg: Calibrat
             say(f"step {it + 1}: no knob can move further inside its range")
             break
         say(f"step {it + 1}: " + ", ".join(f"{k} {knobs[k]:.3g} -> {new[k]:.3g}" for k in names))
-        nxt = run(new, [c.name for c in cells], f"step {it + 1}")
+        # Only the cells a moved knob changes (a run is deterministic: the others would repeat theirs).
+        moved = {names[j] for j in range(len(names)) if abs(s[j]) > 1e-9}
+        nxt = dict(cur) | run(new, [c.name for c in cells if any(c.name in affects[k] for k in moved)],
+                              f"step {it + 1}")
         lr2 = np.array([_ln(nxt[c.name].total) for c in cells])
         y = lr2 - lr
         for i in range(len(cells)):  # Schubert's sparse secant update, row by row
