@@ -18,7 +18,8 @@ default). Steps:
    the second point is already near the targets);
 3. Gauss-Newton steps ``E d = ln(target / r)`` (least squares, each knob's change at most ``max_step``
    times, inside its physical range; a knob on a bound that the step would push out is held there and the
-   others solved without it, and the report marks it "at bound": a model gap the knob does not absorb), each followed by one run of every cell a moved knob changes and a secant update of ``E``'s rows
+   others solved without it, and the report marks it "at bound": a model gap the knob does not absorb),
+   each followed by one run of every cell a moved knob changes and a secant update of ``E``'s rows
    (Schubert's sparse Broyden update), until every cell is within ``tolerance`` of its target or
    ``iterations`` steps are done. The best point seen (smallest sum of squared ln ratios) is the result.
 
