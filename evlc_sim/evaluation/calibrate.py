@@ -198,6 +198,7 @@ def fit(targets: Mapping[Cell, float], start: Mapping[str, float], cfg: Calibrat
         if not t > 0:
             raise EvlcError(f"target rate of {c.name} must be > 0, got {t}")
     by_name = {c.name: c for c in cells}
+    scenes = {c.name: _scene_of(c) for c in cells}
     affects = knob_cells(cells)
     names = list(affects)
     ci = {c.name: i for i, c in enumerate(cells)}
@@ -275,7 +276,7 @@ def fit(targets: Mapping[Cell, float], start: Mapping[str, float], cfg: Calibrat
             point[k] = float(np.clip(knobs[k] * math.exp(d), KNOBS[k].lo, KNOBS[k].hi))
             if point[k] == knobs[k]:
                 point[k] = float(np.clip(knobs[k] * math.exp(-d), KNOBS[k].lo, KNOBS[k].hi))
-        hit = {n for j in cols for n in affects[names[j]]}
+        hit = {c.name for c in cells for j in cols if KNOBS[names[j]].applies(scenes[c.name], c.sensitivity)}
         pert = dict(cur) | run(point, [c.name for c in cells if c.name in hit], f"secant of {kind}")
         lr_p = np.array([_ln(pert[c.name].total) for c in cells])
         for j in cols:
@@ -303,10 +304,12 @@ def fit(targets: Mapping[Cell, float], start: Mapping[str, float], cfg: Calibrat
             say(f"step {it + 1}: no knob can move further inside its range")
             break
         say(f"step {it + 1}: " + ", ".join(f"{k} {knobs[k]:.3g} -> {new[k]:.3g}" for k in names))
-        # Only the cells a moved knob changes (a run is deterministic: the others would repeat theirs).
-        moved = {names[j] for j in range(len(names)) if abs(s[j]) > 1e-9}
-        nxt = dict(cur) | run(new, [c.name for c in cells if any(c.name in affects[k] for k in moved)],
-                              f"step {it + 1}")
+        # Only the cells whose config a moved knob changes (a run is deterministic: the others would repeat
+        # theirs). A texture contrast also changes a static cell's LED footprints a little (their cut-off is
+        # against the scene), so this is wider than the fit's mask.
+        moved = [KNOBS[names[j]] for j in range(len(names)) if abs(s[j]) > 1e-9]
+        nxt = dict(cur) | run(new, [c.name for c in cells if any(kn.applies(scenes[c.name], c.sensitivity)
+                                                                 for kn in moved)], f"step {it + 1}")
         lr2 = np.array([_ln(nxt[c.name].total) for c in cells])
         y = lr2 - lr
         for i in range(len(cells)):  # Schubert's sparse secant update, row by row
