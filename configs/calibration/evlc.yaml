@@ -1,104 +1,111 @@
 # Rate calibration (evlc_sim.synth.calibrated), fitted 2026-12-16 by
-#   evlc-sim calibrate --start /tmp/rates/start3.yaml --duration 0.1 --out /tmp/rates/fit4.yaml --json /tmp/rates/fit4.json
-# to the E-VLC paper's dataset table (events / duration per row); 0.1 s per cell, seed 7, 33 runs. Rerun the command after a model change
+#   evlc-sim calibrate --start none --remeasure --iterations 4 (bounded knobs), then from that file (its best point
+#   picked by the sum of squared ln residuals) evlc-sim calibrate --start FIT.yaml --iterations 2
+# to the E-VLC paper's dataset table (events / duration per row); 0.1 s per cell, seed 7, 36 runs. Rerun the command after a model change
 # and commit this file; do not edit it by hand.
 knobs:
-  threshold_scale.low: 3.885853
-  threshold_scale.medium: 1.117789
-  threshold_scale.high: 1.014701
-  texture_contrast.wall_markers: 1.3764
-  texture_contrast.floor_markers: 0.20757
-  texture_contrast.objects: 1.013801
+  threshold_scale.low: 2.0
+  threshold_scale.medium: 2.0
+  threshold_scale.high: 2.0
+  texture_contrast.wall_markers: 1.3
+  texture_contrast.floor_markers: 0.45
+  texture_contrast.objects: 1.179223
 exponents:
   threshold_scale.low:
-    static-low-1200: -0.697
-    translation-z-low-1200: -1.3245
-    rotation-low-1200: -1.8532
-    dynamic-low-1200: -1.5208
+    static-low-1200: -0.9647
+    translation-z-low-1200: -1.3095
+    rotation-low-1200: -2.2851
+    dynamic-low-1200: -1.2541
   threshold_scale.medium:
-    static-medium-1200: -0.4545
-    translation-z-medium-1200: -1.4357
-    rotation-medium-1200: -1.2913
-    dynamic-medium-1200: -1.8617
+    static-medium-1200: -0.7789
+    translation-z-medium-1200: -1.4562
+    rotation-medium-1200: -1.2243
+    dynamic-medium-1200: -1.2648
   threshold_scale.high:
-    static-high-1200: -0.7839
-    translation-z-high-1200: -1.1808
-    rotation-high-1200: -1.1602
-    dynamic-high-1200: -1.2544
+    static-high-1200: -0.7522
+    translation-z-high-1200: -1.2401
+    rotation-high-1200: -1.1343
+    dynamic-high-1200: -1.1813
   texture_contrast.wall_markers:
-    translation-z-low-1200: -0.2482
-    translation-z-medium-1200: 0.7122
-    translation-z-high-1200: 0.9622
+    translation-z-low-1200: 0.0639
+    translation-z-medium-1200: 0.8705
+    translation-z-high-1200: 0.7566
   texture_contrast.floor_markers:
-    rotation-low-1200: 0.0599
-    rotation-medium-1200: 1.5893
-    rotation-high-1200: 1.3093
+    rotation-low-1200: 0.1962
+    rotation-medium-1200: 1.4276
+    rotation-high-1200: 1.1903
   texture_contrast.objects:
-    dynamic-low-1200: -0.0258
-    dynamic-medium-1200: 0.9869
-    dynamic-high-1200: 0.6379
+    dynamic-low-1200: 0.21
+    dynamic-medium-1200: 0.6469
+    dynamic-high-1200: 0.8283
 fit:
   targets: the E-VLC paper's dataset table (events / duration per row)
   duration_s: 0.1
   seed: 7
+  at_bound:
+    threshold_scale.low: hi
+    threshold_scale.medium: hi
+    threshold_scale.high: hi
+    texture_contrast.wall_markers: hi
+    texture_contrast.floor_markers: lo
   cells:
     static-low-1200:
       target_mev_s: 0.1711
-      synthetic_mev_s: 0.2712
-      ratio: 1.585
+      synthetic_mev_s: 0.7736
+      ratio: 4.52
       fitted: true
     static-medium-1200:
       target_mev_s: 1.1439
-      synthetic_mev_s: 1.2598
-      ratio: 1.101
+      synthetic_mev_s: 1.8636
+      ratio: 1.629
       fitted: true
     static-high-1200:
       target_mev_s: 2.0863
-      synthetic_mev_s: 1.5989
-      ratio: 0.766
+      synthetic_mev_s: 2.2932
+      ratio: 1.099
       fitted: true
     translation-z-low-1200:
       target_mev_s: 0.1084
-      synthetic_mev_s: 0.0818
-      ratio: 0.755
+      synthetic_mev_s: 0.3394
+      ratio: 3.132
       fitted: true
     translation-z-medium-1200:
       target_mev_s: 4.6518
-      synthetic_mev_s: 5.2709
-      ratio: 1.133
+      synthetic_mev_s: 2.6349
+      ratio: 0.566
       fitted: true
     translation-z-high-1200:
       target_mev_s: 8.5033
-      synthetic_mev_s: 8.2012
-      ratio: 0.964
+      synthetic_mev_s: 3.9978
+      ratio: 0.47
       fitted: true
     rotation-low-1200:
       target_mev_s: 0.148
-      synthetic_mev_s: 0.1628
-      ratio: 1.1
+      synthetic_mev_s: 0.502
+      ratio: 3.392
       fitted: true
     rotation-medium-1200:
       target_mev_s: 5.4384
-      synthetic_mev_s: 4.4685
-      ratio: 0.822
+      synthetic_mev_s: 5.759
+      ratio: 1.059
       fitted: true
     rotation-high-1200:
       target_mev_s: 8.0595
-      synthetic_mev_s: 8.9524
-      ratio: 1.111
+      synthetic_mev_s: 9.8426
+      ratio: 1.221
       fitted: true
     dynamic-low-1200:
       target_mev_s: 0.1741
-      synthetic_mev_s: 0.0138
-      ratio: 0.079
-      fitted: false
+      synthetic_mev_s: 0.5501
+      ratio: 3.16
+      fitted: true
     dynamic-medium-1200:
       target_mev_s: 2.5466
-      synthetic_mev_s: 2.7752
-      ratio: 1.09
+      synthetic_mev_s: 2.4014
+      ratio: 0.943
       fitted: true
     dynamic-high-1200:
       target_mev_s: 4.4253
-      synthetic_mev_s: 4.5247
-      ratio: 1.022
+      synthetic_mev_s: 3.5081
+      ratio: 0.793
       fitted: true
