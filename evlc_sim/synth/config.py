@@ -145,7 +145,7 @@ def resolve_config(
     scene = merged.get("scene") if isinstance(merged.get("scene"), dict) else {}
     scene_name = scene_key(str(scene.get("name") or DEFAULT_SCENES.get(scen, "")))
     if knobs is None:
-        knobs = load_knobs(str(merged.get("rate_calibration", "none")))
+        knobs = load_knobs(str(merged.get("rate_calibration", SequenceConfig.rate_calibration)))
     else:
         knobs = check_knobs(knobs, "resolve_config knobs")
     # Under the user's file (layers[0] scenario, [1] sensitivity unless custom).
