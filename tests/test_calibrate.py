@@ -22,7 +22,7 @@ from evlc_sim.evaluation.paper import Cell
 from evlc_sim.evaluation.rates import CellRates, paper_rate, recorded_rate, synthetic_rates
 from evlc_sim.events import EVENT_DTYPE
 from evlc_sim.io.events_h5 import EventsWriter
-from evlc_sim.scene.mujoco import load_model, scale_texture_contrast, scene_path
+from evlc_sim.scene.mujoco import MARKER_MATERIALS, MujocoScene, load_model, scale_texture_contrast, scene_path
 from evlc_sim.synth.calibrated import KNOBS, load_knobs
 from evlc_sim.synth.config import resolve_config
 
@@ -49,6 +49,44 @@ def test_texture_contrast_is_a_power_of_each_texel_and_material_colour_towards_t
         assert np.array_equal(got.max(axis=0), np.rint(top).astype(np.uint8))
     with pytest.raises(EvlcError, match="texture_contrast must be > 0"):
         scale_texture_contrast(model, 0.0)
+
+
+
+def _texture(model, name):
+    import mujoco
+
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TEXTURE, name)
+    nch = int(model.tex_nchannel[i])
+    a, n = int(model.tex_adr[i]), int(model.tex_width[i] * model.tex_height[i] * nch)
+    return model.tex_data[a:a + n].reshape(-1, nch).astype(float)
+
+
+def test_surface_contrast_scales_the_room_and_keeps_the_printed_boards():
+    import mujoco
+
+    plain = MujocoScene("floor_markers", 16).model
+    room = MujocoScene("floor_markers", 16, surface_contrast=0.25).model
+    for tex in ("aruco_a1", "aprilgrid"):  # the prints keep their ink and paper exactly
+        assert np.array_equal(_texture(room, tex), _texture(plain, tex))
+    names = [mujoco.mj_id2name(plain, mujoco.mjtObj.mjOBJ_MATERIAL, j) for j in range(plain.nmat)]
+    kept = np.array([nm in MARKER_MATERIALS for nm in names])
+    assert kept.sum() >= 3 and (~kept).sum() >= 4
+    assert np.array_equal(room.mat_rgba[kept], plain.mat_rgba[kept])
+    # the room's log contrast shrinks by the factor, towards the room's brightest material / texel
+    rgb = np.maximum(plain.mat_rgba[~kept, :3].astype(float), 1 / 255)
+    top = rgb.max(axis=0)
+    assert np.allclose(room.mat_rgba[~kept, :3], top * (rgb / top) ** 0.25, rtol=1e-6)
+    f0, f1 = np.log(_texture(plain, "floor_tiles")), np.log(_texture(room, "floor_tiles"))
+    span0, span1 = np.ptp(f0, axis=0), np.ptp(f1, axis=0)
+    assert np.all(span0 > 0.2) and np.allclose(span1, 0.25 * span0, atol=0.02)
+    # applied first, then the whole-scene scale on top
+    both = MujocoScene("floor_markers", 16, texture_contrast=0.5, surface_contrast=0.25).model
+    again, _ = load_model(scene_path("floor_markers"))
+    scale_texture_contrast(again, 0.25, MARKER_MATERIALS)
+    scale_texture_contrast(again, 0.5)
+    assert np.array_equal(both.tex_data, again.tex_data) and np.allclose(both.mat_rgba, again.mat_rgba)
+    with pytest.raises(EvlcError, match="surface_contrast must be > 0"):
+        scale_texture_contrast(again, -1.0, MARKER_MATERIALS, "scene.surface_contrast")
 
 
 def test_calibration_layer_sets_the_presets_thresholds_and_the_scenes_contrast(tmp_path):

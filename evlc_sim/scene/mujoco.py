@@ -130,7 +130,14 @@ def unnamed_objects(model) -> list[str]:
     return out
 
 
-def scale_texture_contrast(model, contrast: float) -> None:
+#: Materials that :func:`scale_texture_contrast` leaves alone when asked to scale the room surfaces only
+#: (``keep=MARKER_MATERIALS``): the printed boards (ink about 0.05, paper about 0.8-0.9 of the texture's white),
+#: their foam backing and the LED hardware keep their reflectances; floor, walls, trim, posters, furniture change.
+MARKER_MATERIALS: tuple[str, ...] = ("aruco_print", "aprilgrid_print", "foam_board", "led_housing", "mcu_box")
+
+
+def scale_texture_contrast(model, contrast: float, keep: tuple[str, ...] = (), what: str = "scene.texture_contrast"
+                           ) -> None:
     """Scale the log contrast of every texture and material colour of a compiled ``model`` in place.
 
     Each texel moves towards (``contrast`` < 1) or away from (> 1) its texture's brightest value, per
@@ -147,23 +154,33 @@ def scale_texture_contrast(model, contrast: float) -> None:
         model: a ``mujoco.MjModel`` with no renderer context made from it yet (contexts upload the textures
             when they are made; material colours are read at every render).
         contrast: the scale (> 0).
+        keep: names of materials left as they are, with the textures only they use (e.g.
+            :data:`MARKER_MATERIALS`); the brightest values are then taken over the other materials.
+        what: the config key named in the error message.
 
     Raises:
         EvlcError: for a contrast that is not positive.
     """
     if not contrast > 0:
-        raise EvlcError(f"scene.texture_contrast must be > 0, got {contrast}")
+        raise EvlcError(f"{what} must be > 0, got {contrast}")
+    mujoco = _mujoco()
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_MATERIAL, j) for j in range(model.nmat)]
+    scaled = np.array([nm not in keep for nm in names], bool)
+    texid = np.asarray(model.mat_texid).reshape(model.nmat, -1)
+    kept_tex = set(texid[~scaled].ravel()) - set(texid[scaled].ravel())
     for i in range(model.ntex):
+        if i in kept_tex:
+            continue
         nch = int(model.tex_nchannel[i])
         a, n = int(model.tex_adr[i]), int(model.tex_width[i] * model.tex_height[i] * nch)
         tex = np.maximum(model.tex_data[a:a + n].reshape(-1, nch).astype(np.float64), 1.0)
         top = tex.max(axis=0)
         out = top * np.exp(contrast * np.log(tex / top))
         model.tex_data[a:a + n] = np.clip(np.rint(out), 1, 255).astype(np.uint8).ravel()
-    if model.nmat:
-        rgb = np.maximum(model.mat_rgba[:, :3].astype(np.float64), 1.0 / 255)
+    if scaled.any():
+        rgb = np.maximum(model.mat_rgba[scaled, :3].astype(np.float64), 1.0 / 255)
         top = rgb.max(axis=0)
-        model.mat_rgba[:, :3] = top * np.exp(contrast * np.log(rgb / top))
+        model.mat_rgba[scaled, :3] = top * np.exp(contrast * np.log(rgb / top))
 
 
 class MujocoScene:
@@ -175,15 +192,21 @@ class MujocoScene:
         num_bits: LED word length (selects the ID table).
         texture_contrast: scale of the textures' log contrast (:func:`scale_texture_contrast`; 1 keeps the
             MJCF's colours).
+        surface_contrast: scale of the log contrast of the room surfaces only (every material but
+            :data:`MARKER_MATERIALS`), applied before ``texture_contrast``.
     """
 
     rendered = True
 
-    def __init__(self, name: str, num_bits: int, texture_contrast: float = 1.0) -> None:
+    def __init__(self, name: str, num_bits: int, texture_contrast: float = 1.0, surface_contrast: float = 1.0
+                 ) -> None:
         self.path = scene_path(name)
         self.name = self.path.parent.name if self.path.name == "scene.xml" else self.path.stem
         self.model, self.data = load_model(self.path)
         self.texture_contrast = float(texture_contrast)
+        self.surface_contrast = float(surface_contrast)
+        if self.surface_contrast != 1.0:
+            scale_texture_contrast(self.model, self.surface_contrast, MARKER_MATERIALS, "scene.surface_contrast")
         if self.texture_contrast != 1.0:
             scale_texture_contrast(self.model, self.texture_contrast)
         mujoco = _mujoco()

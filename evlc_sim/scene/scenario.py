@@ -43,15 +43,22 @@ class SceneConfig:
         texture_contrast: scale of the log contrast of the scene's textures and material colours (marker
             prints, floor tiles, posters, boxes) towards their brightest value (:func:`evlc_sim.scene.mujoco.scale_texture_contrast`);
             1 keeps the MJCF's colours. The rate calibration (``configs/calibration/``) sets it per scene.
+        surface_contrast: the same scale for the room surfaces only (floor tiles, walls, trim, posters, doors,
+            boxes, tables), the printed boards and the LED hardware keeping their reflectances
+            (:data:`evlc_sim.scene.mujoco.MARKER_MATERIALS`); applied before ``texture_contrast``. The rotation
+            scenario sets it (docs/model.md, "Room surfaces").
     """
 
     name: str = ""
     backend: Literal["mujoco", "analytic"] = "mujoco"
     texture_contrast: float = 1.0
+    surface_contrast: float = 1.0
 
     def __post_init__(self) -> None:
         if not 0 < self.texture_contrast <= 10:
             raise ValueError(f"texture_contrast must be in (0, 10], got {self.texture_contrast}")
+        if not 0 < self.surface_contrast <= 10:
+            raise ValueError(f"surface_contrast must be in (0, 10], got {self.surface_contrast}")
 
 
 def build_scene(scenario: str, cfg: SceneConfig, static: StaticSceneConfig, lux: float, num_bits: int) -> Scene:
@@ -63,4 +70,4 @@ def build_scene(scenario: str, cfg: SceneConfig, static: StaticSceneConfig, lux:
         return StaticWallScene(static, lux, num_bits)
     from .mujoco import MujocoScene
 
-    return MujocoScene(cfg.name or DEFAULT_SCENES[scenario], num_bits, cfg.texture_contrast)
+    return MujocoScene(cfg.name or DEFAULT_SCENES[scenario], num_bits, cfg.texture_contrast, cfg.surface_contrast)
