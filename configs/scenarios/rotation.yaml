@@ -10,5 +10,10 @@ trajectory:
   distance_m: 2.5
   azimuth_deg: -90.0
   elevation_deg: 70.0
-  rotation_amplitude_deg: [6.0, 4.0, 6.0]
+  # A slow drift of the aim (3/2/4 deg at 0.2-0.3 Hz) plus the hand-held scan: band-limited random rotation at
+  # 40/25/25 deg/s RMS (yaw/pitch/roll) in 0.8-3 Hz, inside natural head-motion statistics (Carriot et al. 2014,
+  # Grossman et al. 1988; docs/model.md, "Hand-held motion statistics"): |omega| median about 47 deg/s, which
+  # blurs the 40 fps frames as the paper's Table 4 says ("due to motion blur in the frames").
+  rotation_amplitude_deg: [3.0, 2.0, 4.0]
   rotation_rate_hz: [0.25, 0.2, 0.3]
+  scan: {speed_rms_deg_s: [40.0, 25.0, 25.0], band_hz: [0.8, 3.0]}

@@ -14,7 +14,8 @@ iterations, the paper's setting) maximises it, with Hessian-vector products by a
 the analytic gradient along the unit direction (``hessp_step``; the Gaussian IWE is smooth, so the
 difference is accurate). The solver sees parameters scaled so that a unit step moves the events by one
 pixel RMS, which balances the rotation's roll against its pan and tilt. Each window starts from the better of zero and the previous
-window's estimate. At most ``max_events`` events per window are used (every k-th), sorted by pixel for
+window's estimate; a cold start, or a warm one whose gain collapses against the previous window's (a motion
+that reverses), is also solved coarse to fine from zero and the higher variance kept. At most ``max_events`` events per window are used (every k-th), sorted by pixel for
 cache locality.
 
 Compensation (:class:`MotionCompensator`): the per-window estimates are chained into a continuous map
@@ -73,6 +74,10 @@ class CMaxConfig:
         coarse_sigmas_px: a cold start (no warm start better than zero motion) first solves on IWEs blurred
             by these sigmas in turn, coarse to fine, widening the basin of the right optimum for large
             motions (tens of pixels per window); the result competes with a plain solve from zero.
+        restart_gain_frac: a warm start (the previous window's estimate) whose optimum gains less over zero
+            motion (``variance / variance_zero - 1``) than this fraction of the previous window's gain is
+            solved again cold (coarse to fine from zero) and the higher variance kept: a hand-held motion
+            that reverses within a window leaves the warm start on a wrong local optimum.
     """
 
     warp: Warp = "flow"
@@ -84,6 +89,7 @@ class CMaxConfig:
     hessp_step: float = 0.05
     min_events: int = 50
     coarse_sigmas_px: tuple[float, ...] = (16.0, 8.0, 4.0)
+    restart_gain_frac: float = 0.5
 
     @property
     def footprint_radius_px(self) -> int:
@@ -104,6 +110,8 @@ class CMaxConfig:
             raise ValueError("max_events must be >= 10 and max_iter >= 1")
         if any(not 0.2 <= c <= 64 for c in self.coarse_sigmas_px):
             raise ValueError(f"coarse_sigmas_px must lie in [0.2, 64], got {self.coarse_sigmas_px}")
+        if not 0 <= self.restart_gain_frac <= 1:
+            raise ValueError(f"restart_gain_frac must be in [0, 1], got {self.restart_gain_frac}")
 
 
 @dataclass
@@ -208,6 +216,7 @@ class ContrastMaximizer:
         self._work = np.empty((4, 0, 0))
         self._foot = np.empty((2, 0), np.int64)
         self._prev: np.ndarray | None = None
+        self._prev_gain = 0.0  # the previous window's variance gain over zero motion
 
     @property
     def n_params(self) -> int:
@@ -222,6 +231,7 @@ class ContrastMaximizer:
     def reset(self) -> None:
         """Forget the previous window's estimate (the warm start)."""
         self._prev = None
+        self._prev_gain = 0.0
 
     # -- windows ---------------------------------------------------------------------------------------
     def prepare(self, x: np.ndarray, y: np.ndarray, t_us: np.ndarray, t0_us: int, t1_us: int) -> _Window:
@@ -330,9 +340,12 @@ class ContrastMaximizer:
         n_eval = 1 + sum(c is not None for c in (theta0, self._prev))
         theta, var, nit, ok, msg, ne = self._solve(win, start, pscale, None)
         n_eval += ne
-        if best == var0 and self.cfg.coarse_sigmas_px:
-            # A cold start: coarse to fine on blurred IWEs, kept when it reaches a higher variance.
-            th = start
+        gain = var / var0 - 1 if var0 > 0 else 0.0
+        weak = best != var0 and gain < self.cfg.restart_gain_frac * self._prev_gain
+        if (best == var0 or weak) and self.cfg.coarse_sigmas_px:
+            # A cold start (or a weak warm one): coarse to fine on blurred IWEs from zero, kept when it
+            # reaches a higher variance.
+            th = np.zeros(D)
             for sigma in self.cfg.coarse_sigmas_px:
                 th, _, _, _, _, ne = self._solve(win, th, pscale, sigma)
                 n_eval += ne
@@ -347,6 +360,7 @@ class ContrastMaximizer:
         res.success = ok and var > var0
         res.message = msg
         self._prev = theta.copy()
+        self._prev_gain = var / var0 - 1 if var0 > 0 else 0.0
         res.wall_ms = (time.perf_counter() - tic) * 1e3
         return res
 
