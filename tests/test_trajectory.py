@@ -235,6 +235,35 @@ def test_scan_is_off_by_default_and_changes_nothing_then():
         ScanConfig(speed_rms_deg_s=(-1.0, 0.0, 0.0))
 
 
+
+@pytest.mark.parametrize("kind", ["rotation", "translation-z"])
+def test_camera_axes_scan_twist_matches_finite_differences(kind):
+    scan = ScanConfig(speed_rms_deg_s=(40.0, 25.0, 25.0), band_hz=(0.8, 3.0), axes="camera")
+    traj = _make(kind, 3.0, seed=2, scan=scan)
+    t_us = np.linspace(0.0, 3e6, 301)
+    h_us = 50.0
+    Tp, Tm, T = traj.pose(t_us + h_us), traj.pose(t_us - h_us), traj.pose(t_us)
+    dR = (Tp[:, :3, :3] - Tm[:, :3, :3]) / (2 * h_us * 1e-6)
+    np.testing.assert_allclose(traj.twist(t_us)[:, :3], _vee(dR @ np.swapaxes(T[:, :3, :3], 1, 2)), atol=5e-5)
+    np.testing.assert_allclose(traj.twist(t_us)[:, 3:], (Tp[:, :3, 3] - Tm[:, :3, 3]) / (2 * h_us * 1e-6), atol=2e-6)
+
+
+def test_camera_axes_scan_pans_a_downward_camera_where_world_angles_roll_it():
+    """Looking down at 70 deg, a yaw-only scan about world z is mostly roll about the optic axis; about the
+    camera's own axes it is pan (about the image's vertical axis), which is what moves the image centre."""
+    def cam_w(axes):
+        scan = ScanConfig(speed_rms_deg_s=(40.0, 0.0, 0.0), band_hz=(0.8, 3.0), axes=axes)
+        traj = _make("rotation", 4.0, seed=4, scan=scan, elevation_deg=70.0,
+                     rotation_amplitude_deg=(0.0, 0.0, 0.0), hand=HandConfig(tremor_rms_deg=0.0, sway_rms_deg=0.0))
+        return np.degrees(np.abs(camera_twist(traj, np.linspace(0, 4e6, 801), BODY_FROM_CAM, "camera")[:, :3]))
+
+    world, cam = cam_w("angles"), cam_w("camera")
+    # (x = tilt, y = pan, z = roll in OpenCV camera axes)
+    assert np.median(world[:, 2]) > 2.5 * np.median(world[:, 1])
+    assert np.median(cam[:, 1]) > 20 * np.median(cam[:, 2]) and np.median(cam[:, 1]) > 15.0
+    with pytest.raises(ValueError, match="scan.axes"):
+        ScanConfig(axes="body")
+
 @pytest.mark.parametrize("seed", range(4))
 def test_dynamic_walk_stays_in_room_and_out_of_obstacles(seed):
     cfg = _cfg("dynamic")

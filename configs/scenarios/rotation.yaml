@@ -16,4 +16,4 @@ trajectory:
   # blurs the 40 fps frames as the paper's Table 4 says ("due to motion blur in the frames").
   rotation_amplitude_deg: [3.0, 2.0, 4.0]
   rotation_rate_hz: [0.25, 0.2, 0.3]
-  scan: {speed_rms_deg_s: [40.0, 25.0, 25.0], band_hz: [0.8, 3.0]}
+  scan: {speed_rms_deg_s: [40.0, 25.0, 25.0], band_hz: [0.8, 3.0], axes: camera}

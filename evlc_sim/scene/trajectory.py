@@ -109,11 +109,18 @@ class ScanConfig:
         speed_rms_deg_s: RMS angular speed per axis (yaw, pitch, roll), deg/s; all zero = no scan.
         band_hz: frequency band of the scan, Hz.
         components: sinusoids per axis.
+        axes: ``"angles"`` adds the scan to the trajectory's world yaw / pitch / roll angles; ``"camera"``
+            turns the camera about its own axes (yaw = pan about the image's vertical axis, pitch = tilt about
+            its horizontal axis, roll = about the optic axis), as the head-fixed measurements describe a
+            recorder aimed like the gaze. The two agree for a level camera; for one looking steeply down (the
+            rotation scenario, 70 deg) a world yaw is mostly a roll about the optic axis, which hardly moves
+            the image centre.
     """
 
     speed_rms_deg_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
     band_hz: tuple[float, float] = (0.5, 2.0)
     components: int = 4
+    axes: Literal["angles", "camera"] = "angles"
 
     def __post_init__(self) -> None:
         if min(self.speed_rms_deg_s) < 0 or not all(np.isfinite(self.speed_rms_deg_s)):
@@ -122,6 +129,8 @@ class ScanConfig:
             raise ValueError(f"scan.band_hz must be 0 < low <= high, got {self.band_hz}")
         if self.components < 1:
             raise ValueError(f"scan.components must be >= 1, got {self.components}")
+        if self.axes not in ("angles", "camera"):
+            raise ValueError(f"scan.axes must be 'angles' or 'camera', got {self.axes!r}")
 
     @property
     def enabled(self) -> bool:
@@ -523,12 +532,17 @@ class HandHeldTrajectory(CameraTrajectory):
         eye: signal of the camera centre (N, 3) in world metres.
         angles: signal of (yaw, pitch, roll) in radians (N, 3).
         body_from_cam: (4, 4) ``T_body_cam``.
+        local: optional signal of (pan, tilt, roll) in radians (N, 3) turning the camera about its own axes
+            after ``angles``: ``R = R(angles) Ry(-pan) Rx(tilt) Rz(roll)`` in OpenCV camera axes (pan positive
+            to the left, tilt positive up, as the world yaw and pitch of a level camera; :func:`camera_axes_rotation`).
     """
 
-    def __init__(self, eye: Signal, angles: Signal, body_from_cam: np.ndarray) -> None:
+    def __init__(self, eye: Signal, angles: Signal, body_from_cam: np.ndarray, local: Signal | None = None
+                 ) -> None:
         super().__init__(body_from_cam)
         self.eye = eye
         self.angles = angles
+        self.local = local
 
     def camera_pose_twist(self, t_us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(N, 4, 4) ``T_world_cam`` and (N, 6) camera twist (world angular velocity, camera-centre velocity)."""
@@ -536,11 +550,49 @@ class HandHeldTrajectory(CameraTrajectory):
         p, v = self.eye(t)
         a, a_dot = self.angles(t)
         T = np.zeros((len(t), 4, 4))
-        T[:, :3, :3] = rotation_from_angles(a[:, 0], a[:, 1], a[:, 2])
+        R = rotation_from_angles(a[:, 0], a[:, 1], a[:, 2])
+        w = angular_velocity(a[:, 0], a[:, 1], a_dot)
+        if self.local is not None:
+            R_loc, w_loc = camera_axes_rotation(*self.local(t))
+            w = w + (R @ w_loc[:, :, None])[:, :, 0]
+            R = R @ R_loc
+        T[:, :3, :3] = R
         T[:, :3, 3] = p
         T[:, 3, 3] = 1.0
-        w = angular_velocity(a[:, 0], a[:, 1], a_dot)
         return T, np.concatenate([w, v], axis=1)
+
+
+def _axis_rotation(axis: int, ang: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) rotations by (N,) angles (rad) about coordinate axis 0, 1 or 2."""
+    c, s_ = np.cos(ang), np.sin(ang)
+    i, j = (axis + 1) % 3, (axis + 2) % 3
+    R = np.zeros((len(ang), 3, 3))
+    R[:, axis, axis] = 1.0
+    R[:, i, i] = c
+    R[:, j, j] = c
+    R[:, i, j] = -s_
+    R[:, j, i] = s_
+    return R
+
+
+def camera_axes_rotation(a: np.ndarray, a_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rotation about a camera's own axes and its angular velocity in those axes.
+
+    Args:
+        a: (N, 3) (pan, tilt, roll) in radians: ``R = Ry(-pan) Rx(tilt) Rz(roll)`` in OpenCV camera axes
+            (x right, y down, z forward), so a positive pan turns the view left and a positive tilt up, as
+            the world yaw and pitch do for a level camera.
+        a_dot: (N, 3) their rates, rad/s.
+
+    Returns:
+        ``(R (N, 3, 3), w (N, 3))``: the rotation and its angular velocity (rad/s) in the camera axes before it.
+    """
+    Ry = _axis_rotation(1, -a[:, 0])
+    Rx = _axis_rotation(0, a[:, 1])
+    Rz = _axis_rotation(2, a[:, 2])
+    RyRx = Ry @ Rx
+    w = (np.array([0.0, -1.0, 0.0]) * a_dot[:, :1] + Ry[:, :, 0] * a_dot[:, 1:2] + RyRx[:, :, 2] * a_dot[:, 2:3])
+    return RyRx @ Rz, w
 
 
 def camera_pose(traj: Trajectory, t_us: np.ndarray, body_from_cam: np.ndarray) -> np.ndarray:
@@ -672,9 +724,13 @@ def make_trajectory(cfg: TrajectoryConfig, duration_s: float, rng: np.random.Gen
         eye, angles = _dynamic(cfg, duration_s, rng, leds)
     else:  # pragma: no cover - guarded by the Literal in the config loader
         raise EvlcError(f"trajectory: unknown kind {cfg.kind!r}")
+    local = None
     if cfg.scan.enabled:  # drawn last, so configs without a scan keep every earlier draw
-        ang_pert = [*ang_pert, scan_signal(cfg.scan, rng)]
-    return HandHeldTrajectory(_Add((eye, *pos_pert)), _Add((angles, *ang_pert)), body_from_cam)
+        if cfg.scan.axes == "camera":
+            local = scan_signal(cfg.scan, rng)
+        else:
+            ang_pert = [*ang_pert, scan_signal(cfg.scan, rng)]
+    return HandHeldTrajectory(_Add((eye, *pos_pert)), _Add((angles, *ang_pert)), body_from_cam, local)
 
 
 # ---------------------------------------------------------------------------------------------------------
