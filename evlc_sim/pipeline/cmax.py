@@ -83,7 +83,7 @@ class CMaxConfig:
     warp: Warp = "flow"
     sigma_px: float = 1.0
     truncate_sigmas: float = 2.5
-    max_events: int = 1500
+    max_events: int = 6000
     max_iter: int = 50
     xtol: float = 0.1
     hessp_step: float = 0.05
