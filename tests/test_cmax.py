@@ -110,11 +110,12 @@ def test_large_motion_from_a_cold_start_reaches_the_right_optimum(warp, truth):
     rng = np.random.default_rng(11)
     truth = np.asarray(truth)
     ev = rotation_events(rng, 20_000, truth) if warp == "rotation" else flow_events(rng, 20_000, truth)
-    res = ContrastMaximizer(CAM, CMaxConfig(warp)).estimate(*ev, 0, T_US)
+    # 1500 of the 20 000 events (the cap the plain solve fails with; more events widen its basin)
+    res = ContrastMaximizer(CAM, CMaxConfig(warp, max_events=1500)).estimate(*ev, 0, T_US)
     tol = 0.01 if warp == "rotation" else 0.5
     assert np.abs(res.theta - truth).max() < tol, (res.theta, res.message)
     assert res.success and res.variance > 2 * res.variance_zero
-    plain = ContrastMaximizer(CAM, CMaxConfig(warp, coarse_sigmas_px=())).estimate(*ev, 0, T_US)
+    plain = ContrastMaximizer(CAM, CMaxConfig(warp, max_events=1500, coarse_sigmas_px=())).estimate(*ev, 0, T_US)
     assert np.abs(plain.theta - truth).max() > tol  # what the test guards against
 
 
