@@ -17,8 +17,8 @@ the motion-capture rigid body: ``pose(t) = T_world_cam(t) @ inv(T_body_cam)``. K
   the ``room_m`` rectangle that keep ``clearance_m`` from the walls and the ``obstacles_m`` rectangles,
   looking at the nearest of ``look_targets_m`` ahead (else ahead, slightly down).
 
-Every hand-held kind adds its :class:`ScanConfig` (off unless configured; the shipped rotation and translation
-scenarios set it from published head-motion statistics, see ``docs/model.md``) and, from :class:`HandConfig`: slow hand sway of position and angle (0.2-1 Hz), hand
+Every hand-held kind adds its :class:`ScanConfig` (off unless configured; the shipped rotation scenario
+sets it, in camera axes, from published head-motion statistics, see ``docs/model.md``) and, from :class:`HandConfig`: slow hand sway of position and angle (0.2-1 Hz), hand
 tremor of the angles (8-12 Hz, sub-degree) and, for the walking kinds (``translation-*``, ``dynamic``), the
 gait's vertical bounce at the step frequency. All components are C2 or smoother (quintic B-splines, sums of
 sinusoids, closed-form profiles), and the twists are their analytic derivatives.
