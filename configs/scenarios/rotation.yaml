@@ -10,10 +10,11 @@ trajectory:
   distance_m: 2.5
   azimuth_deg: -90.0
   elevation_deg: 70.0
-  # A slow drift of the aim (3/2/4 deg at 0.2-0.3 Hz) plus the hand-held scan: band-limited random rotation at
-  # 40/25/25 deg/s RMS (yaw/pitch/roll) in 0.8-3 Hz, inside natural head-motion statistics (Carriot et al. 2014,
-  # Grossman et al. 1988; docs/model.md, "Hand-held motion statistics"): |omega| median about 47 deg/s, which
-  # blurs the 40 fps frames as the paper's Table 4 says ("due to motion blur in the frames").
-  rotation_amplitude_deg: [3.0, 2.0, 4.0]
+  # A slow drift of the aim (6/4/6 deg at 0.2-0.3 Hz, about 10 deg/s). The hand-held scan of docs/model.md
+  # ("Hand-held motion statistics") is opt-in: with it the printed boards fire 80-300 Mev/s (the paper: 0.15-8),
+  # 40x the recordings' rates and sizes, while ArUco still finds the board in more frames than the events.
+  # Turn it on with (the measured setting):
+  #   --set 'trajectory.scan.speed_rms_deg_s=[40,25,25]' --set 'trajectory.scan.band_hz=[0.8,3]'
+  #   --set trajectory.scan.axes=camera --set 'trajectory.rotation_amplitude_deg=[3,2,4]'
+  rotation_amplitude_deg: [6.0, 4.0, 6.0]
   rotation_rate_hz: [0.25, 0.2, 0.3]
-  scan: {speed_rms_deg_s: [40.0, 25.0, 25.0], band_hz: [0.8, 3.0], axes: camera}
