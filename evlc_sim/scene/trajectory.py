@@ -449,6 +449,42 @@ class _AimAt:
 
 
 @dataclass(frozen=True)
+class _Fixations:
+    """A gaze fixating world points in turn, plus a constant roll.
+
+    Fixation ``j`` aims at ``targets[j]`` (J, 3) from the eye; from ``start_s[j]`` (``start_s[0]`` = -inf)
+    the aim turns from target ``j - 1`` to target ``j`` over ``turn_s[j]`` seconds, blending the two aims
+    with the minimum-jerk profile ``w(u) = 10 u^3 - 15 u^4 + 6 u^5`` (C2; peak rate 1.875 x the turn over
+    its duration). Between turns the camera tracks its target as the eye moves (no image motion there but
+    parallax).
+    """
+
+    eye: Signal
+    targets: np.ndarray
+    start_s: np.ndarray
+    turn_s: np.ndarray
+    roll: float
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        p, v = self.eye(t)
+        j = np.clip(np.searchsorted(self.start_s, t, side="right") - 1, 0, len(self.targets) - 1)
+        y1, p1, yd1, pd1 = _aim(self.targets[j] - p, -v)
+        y0, p0, yd0, pd0 = _aim(self.targets[np.maximum(j - 1, 0)] - p, -v)
+        u = np.where(j > 0, (t - self.start_s[j]) / self.turn_s[j], 1.0)
+        inside = (u > 0.0) & (u < 1.0)
+        u = np.clip(u, 0.0, 1.0)
+        w = u ** 3 * (10.0 - 15.0 * u + 6.0 * u ** 2)
+        wd = np.where(inside, 30.0 * u ** 2 * (1.0 - u) ** 2 / self.turn_s[j], 0.0)
+        dy = np.angle(np.exp(1j * (y1 - y0)))
+        dp = p1 - p0
+        yaw = y0 + w * dy
+        pitch = p0 + w * dp
+        ang = np.stack([yaw, pitch, np.full(len(t), self.roll)], 1)
+        rates = np.stack([yd0 + w * (yd1 - yd0) + wd * dy, pd0 + w * (pd1 - pd0) + wd * dp, np.zeros(len(t))], 1)
+        return ang, rates
+
+
+@dataclass(frozen=True)
 class _Add:
     parts: tuple[Signal, ...]
 
@@ -706,7 +742,8 @@ class _FreeSpace:
 #: ``(xy (2,), heading_rad or None) -> int``: how many LEDs a waypoint reached with that heading sees.
 Viewpoint = Callable[[np.ndarray, float | None], int]
 
-_CHOICES = 8  # candidate next waypoints compared by their view (``look_at: leds``)
+_CHOICES = 16  # candidate next waypoints compared by their view (``look_at: leds``)
+_LEG_CHECKS = (0.25, 0.5, 0.75, 1.0)  # points along a candidate leg whose view is compared (the worst counts)
 
 
 def _random_waypoints(cfg: TrajectoryConfig, free: _FreeSpace, length_m: float,
@@ -714,7 +751,7 @@ def _random_waypoints(cfg: TrajectoryConfig, free: _FreeSpace, length_m: float,
     """Seeded random walk of waypoints in ``free`` whose straight legs total at least ``length_m``.
 
     With ``view``, the walk starts at a point seeing ``viewpoint_min_leds`` LEDs (when one is found) and
-    each next waypoint is the best, by the LEDs seen at it and at the leg's midpoint, of up to
+    each next waypoint is the best, by the fewest LEDs seen at :data:`_LEG_CHECKS` along the leg, of up to
     :data:`_CHOICES` random candidates turning at most 90 degrees (more when none is found).
     """
     room = free.room
@@ -727,6 +764,9 @@ def _random_waypoints(cfg: TrajectoryConfig, free: _FreeSpace, length_m: float,
         raise EvlcError("trajectory.room_m: no free space for the walk; reduce clearance_m or obstacles_m")
     pts = [p]
     heading = rng.uniform(-np.pi, np.pi)
+    if view is not None:  # set off towards the LEDs seen from the start
+        turns = heading + np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
+        heading = float(turns[int(np.argmax([view(p, h) for h in turns]))])
     total = 0.0
     lo, hi = cfg.waypoint_spacing_m
     while total < length_m or len(pts) < 4:
@@ -745,7 +785,8 @@ def _random_waypoints(cfg: TrajectoryConfig, free: _FreeSpace, length_m: float,
                             "clearance_m, or shorten waypoint_spacing_m")
         best = 0
         if view is not None:
-            best = int(np.argmax([min(view(q, h), view(0.5 * (pts[-1] + q), h)) for q, h, _ in found]))
+            best = int(np.argmax([min(view(pts[-1] + f * (q - pts[-1]), h) for f in _LEG_CHECKS)
+                                  for q, h, _ in found]))
         q, h, step = found[best]
         pts.append(q)
         heading, total = h, total + step
@@ -868,6 +909,8 @@ _YAW_BINS = 144  # gaze yaw candidates (2.5 degree steps)
 _GAZE_HZ = 5.0  # rate of the gaze decisions along the walk
 _VIEW_GRID_M = 0.25  # spacing of the viewpoint grid
 _PITCHES = np.radians(np.arange(-40.0, 5.1, 2.5))  # gaze pitch candidates
+_DWELL_S = 1.5  # shortest fixation of the gaze that still sees LEDs (``look_at: leds``)
+_TURN_MIN_S = 0.3  # shortest gaze turn between fixations
 _FOV_USE = 0.92  # share of the half field of view an LED must be inside to count (margins for hand motion)
 
 
@@ -910,7 +953,9 @@ class _LedView:
             n[i:i + 64], pitch[i:i + 64] = self._counts(eye[i:i + 64])
         return n, pitch
 
-    def _counts(self, eye: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _sight(self, eye: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(M, N) bool LEDs the (M, 3) eye points could see (range, emission angle, obstacles) and their
+        (M, N) azimuth and elevation (rad)."""
         cfg, s = self.cfg, self.sites
         d = s.positions_m[None] - eye[:, None]  # (M, N, 3)
         dist = np.linalg.norm(d, axis=2)
@@ -921,6 +966,18 @@ class _LedView:
         ok = (cos_e > np.cos(np.radians(cfg.look_emission_deg))) & (dist > 0.8) & (rho < cfg.look_range_m)
         if len(self.rects):
             ok &= ~_segments_cross(eye[:, None, :2], s.positions_m[None, :, :2], self.rects)
+        return ok, az, el
+
+    def seen(self, eye: np.ndarray, yaw: np.ndarray, pitch: np.ndarray) -> np.ndarray:
+        """(M, N) bool: the LEDs a camera at the (M, 3) eye points with (M,) yaw and pitch (rad) sees."""
+        ok, az, el = self._sight(eye)
+        half = self.sites.half_fov_rad
+        return (ok & (np.abs(np.angle(np.exp(1j * (az - yaw[:, None])))) < _FOV_USE * half[0])
+                & (np.abs(el - pitch[:, None]) < _FOV_USE * half[1]))
+
+    def _counts(self, eye: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        s = self.sites
+        ok, az, el = self._sight(eye)
         daz = np.angle(np.exp(1j * (az[:, None, :] - self.yaw[None, :, None])))  # (M, K, N)
         cand = ok[:, None, :] & (np.abs(daz) < _FOV_USE * s.half_fov_rad[0])
         inv = np.abs(el[:, None, :, None] - _PITCHES) < _FOV_USE * s.half_fov_rad[1]  # (M, 1, N, P)
@@ -958,10 +1015,16 @@ class _LedView:
         return seen
 
     def gaze(self, eye: Signal, t0_s: float, t1_s: float) -> Signal:
-        """Yaw, pitch and roll along the walk ``eye`` over ``[t0_s, t1_s]``: the yaw path (at
-        :data:`_GAZE_HZ`, within the look cone of the walking direction, turning at most ``look_rate_deg_s``)
-        that sees the most LEDs in total (dynamic programming; a small bonus for looking ahead settles ties),
-        with the pitch that centres them, smoothed over about 1 s and splined."""
+        """Yaw, pitch and roll along the walk ``eye`` over ``[t0_s, t1_s]``: fixations of world points, as a
+        walker filming keeps the camera on what it films (:class:`_Fixations`).
+
+        Where to look comes from the yaw path (at :data:`_GAZE_HZ`, within the look cone of the walking
+        direction, turning at most ``look_rate_deg_s``) that sees the most LEDs in total (dynamic
+        programming; a small bonus for looking ahead settles ties), with the pitch that centres them. The
+        gaze fixates the centroid of the LEDs that path sees and holds it while it stays in the look cone
+        and sees at least one LED, and for at least :data:`_DWELL_S` while it sees at least half as many LEDs
+        as the path; then it turns to the path's current centroid (a point ahead when the path
+        sees none) with a minimum-jerk turn peaking at ``look_rate_deg_s``."""
         cfg = self.cfg
         t = np.arange(t0_s, t1_s + 1e-9, 1.0 / _GAZE_HZ)
         p, v = eye(t)
@@ -983,11 +1046,45 @@ class _LedView:
         k[-1] = int(np.argmax(total))
         for m in range(len(t) - 1, 0, -1):
             k[m - 1] = back[m, k[m]]
-        yaw = np.unwrap(self.yaw[k])
         pit = pitch[np.arange(len(t)), k]
-        width = int(round(_GAZE_HZ))  # about 1 s moving average (edges padded)
-        kern = np.ones(width) / width
-        yaw_s = np.convolve(np.pad(yaw, (width // 2, width - 1 - width // 2), mode="edge"), kern, "valid")
-        pit_s = np.convolve(np.pad(pit, (width // 2, width - 1 - width // 2), mode="edge"), kern, "valid")
-        ang = np.stack([yaw_s, pit_s, np.full(len(t), np.radians(cfg.roll_deg))], axis=1)
-        return _Spline(make_interp_spline(t, ang, k=3, bc_type="natural"))
+        best = self.seen(p, self.yaw[k], pit)
+        rate = np.radians(cfg.look_rate_deg_s)
+        ahead_pitch = np.radians(cfg.look_ahead_pitch_deg)
+        targets: list[np.ndarray] = []
+        starts: list[float] = []
+        turns: list[float] = []
+        cur_ahead = False
+        for m in range(len(t)):
+            n_best = int(best[m].sum())
+            if targets:
+                d = targets[-1] - p[m]
+                yaw_c, pit_c = np.arctan2(d[1], d[0]), np.arctan2(d[2], np.hypot(d[0], d[1]))
+                in_cone = abs(np.angle(np.exp(1j * (yaw_c - heading[m])))) <= np.radians(cfg.look_cone_deg)
+                n_cur = int(self.seen(p[m:m + 1], np.array([yaw_c]), np.array([pit_c])).sum())
+                settled = t[m] >= starts[-1] + turns[-1]
+                if cur_ahead:
+                    off = abs(np.angle(np.exp(1j * (yaw_c - self.yaw[k[m]]))))
+                    switch = settled and (n_best > 0 or np.hypot(d[0], d[1]) < 1.5
+                                          or off > 0.5 * self.sites.half_fov_rad[0])
+                else:
+                    switch = settled and (not in_cone or (n_cur == 0 and n_best > 0)
+                                          or (t[m] >= starts[-1] + _DWELL_S and 2 * n_cur < n_best))
+                if not switch:
+                    continue
+            if n_best:
+                new = self.sites.positions_m[best[m]].mean(axis=0)
+            else:  # where the path looks (towards the LEDs it will see next), 3 m away
+                yk = self.yaw[k[m]]
+                new = p[m] + 3.0 * np.array([np.cos(yk) * np.cos(ahead_pitch), np.sin(yk) * np.cos(ahead_pitch),
+                                             np.sin(ahead_pitch)])
+            cur_ahead = n_best == 0
+            if targets:
+                u0, u1 = targets[-1] - p[m], new - p[m]
+                cosang = np.dot(u0, u1) / max(np.linalg.norm(u0) * np.linalg.norm(u1), 1e-12)
+                turn = max(_TURN_MIN_S, 1.875 * float(np.arccos(np.clip(cosang, -1.0, 1.0))) / rate)
+            else:
+                turn = 1.0
+            targets.append(new)
+            starts.append(float(t[m]) if targets[:-1] else -np.inf)
+            turns.append(turn)
+        return _Fixations(eye, np.array(targets), np.array(starts), np.array(turns), np.radians(cfg.roll_deg))
