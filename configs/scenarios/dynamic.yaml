@@ -22,7 +22,7 @@ trajectory:
   look_at: leds
   look_range_m: 8.0
   look_cone_deg: 135.0
-  look_rate_deg_s: 90.0
+  look_rate_deg_s: 150.0
   look_targets_m:
     - [-3.5, -2.0, 0.35]
     - [-3.0, 2.2, 0.45]

@@ -752,7 +752,7 @@ def _random_waypoints(cfg: TrajectoryConfig, free: _FreeSpace, length_m: float,
 
     With ``view``, the walk starts at a point seeing ``viewpoint_min_leds`` LEDs (when one is found) and
     each next waypoint is the best, by the fewest LEDs seen at :data:`_LEG_CHECKS` along the leg, of up to
-    :data:`_CHOICES` random candidates turning at most 90 degrees (more when none is found).
+    :data:`_CHOICES` random candidates turning at most 90 degrees (more when none is found in 150 draws).
     """
     room = free.room
     for attempt in range(1000):
@@ -772,7 +772,10 @@ def _random_waypoints(cfg: TrajectoryConfig, free: _FreeSpace, length_m: float,
     while total < length_m or len(pts) < 4:
         found: list[tuple[np.ndarray, float, float]] = []
         for attempt in range(300):
-            max_turn = np.radians((60.0 if view is None else 90.0) + 120.0 * min(1.0, attempt / 150))
+            if view is not None and found and attempt >= 150:
+                break  # the candidates within 90 degrees found so far
+            ramp = min(1.0, attempt / 150) if view is None else min(1.0, max(0.0, attempt / 150 - 1.0))
+            max_turn = np.radians((60.0 if view is None else 90.0) + 120.0 * ramp)
             h = heading + rng.uniform(-max_turn, max_turn)
             step = rng.uniform(lo, hi)
             q = pts[-1] + step * np.array([np.cos(h), np.sin(h)])
