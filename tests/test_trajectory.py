@@ -375,3 +375,42 @@ def test_dynamic_look_at_leds_keeps_several_in_view_at_a_hand_held_pace(seed):
 def test_dynamic_look_at_leds_needs_the_sites():
     with pytest.raises(EvlcError, match="LED sites"):
         _make("dynamic", 5.0, look_at="leds")
+
+
+def _led_walk(seed: int = 0, duration_s: float = 8.0):
+    """A look_at: leds walk among the test obstacles, five LEDs around each look target facing every way."""
+    from evlc_sim.scene.trajectory import LedSites
+
+    ang = np.radians(np.arange(5) * 72.0)
+    nrm = np.stack([np.cos(ang), np.sin(ang), np.full(5, 0.26)], axis=1)
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    pos = np.concatenate([np.asarray(c) + 0.3 * nrm for c in TARGETS])
+    cam = default_calibration().event
+    sites = LedSites.of_camera(pos, np.tile(nrm, (len(TARGETS), 1)), cam.width, cam.height, cam.fx, cam.fy)
+    cfg = _cfg("dynamic", look_at="leds", look_cone_deg=135.0, look_rate_deg_s=150.0, look_range_m=8.0)
+    return make_trajectory(cfg, duration_s, np.random.default_rng(seed), BODY_FROM_CAM, sites), sites, cam
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_dynamic_gaze_fixates_and_its_twist_is_the_derivative(seed):
+    """look_at: leds fixates world points: the twist is the pose's derivative (also through the turns), and
+    the image of the LEDs in view moves slowly most of the time (a camera panning at the walk's angular
+    rates would move them at about 1 px/ms)."""
+    from evlc_sim.sim.emission import LedOpticsConfig, image_leds
+
+    traj, sites, cam = _led_walk(seed)
+    t_us = np.linspace(0.0, 8e6, 1601)
+    h_us = 50.0
+    Tp, Tm, T = traj.pose(t_us + h_us), traj.pose(t_us - h_us), traj.pose(t_us)
+    w_fd = _vee((Tp[:, :3, :3] - Tm[:, :3, :3]) / (2 * h_us * 1e-6) @ np.swapaxes(T[:, :3, :3], 1, 2))
+    np.testing.assert_allclose(traj.twist(t_us)[:, :3], w_fd, atol=5e-5)
+    speed = []
+    for t in t_us[::4]:
+        a = image_leds(sites.positions_m, sites.normals, camera_pose(traj, np.array([t]), BODY_FROM_CAM)[0],
+                       cam, LedOpticsConfig())
+        b = image_leds(sites.positions_m, sites.normals,
+                       camera_pose(traj, np.array([t + 1000.0]), BODY_FROM_CAM)[0], cam, LedOpticsConfig())
+        v = a.visible & b.visible
+        speed.extend(np.linalg.norm(b.uv[v] - a.uv[v], axis=1))
+    assert len(speed) > 100  # LEDs in view in a good part of the walk
+    assert np.median(speed) < 0.5  # px per ms

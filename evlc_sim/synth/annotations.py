@@ -1,4 +1,5 @@
-"""Ground-truth annotation boxes: one per visible LED at every ON trigger, as the synthesis passes them."""
+"""Ground-truth annotation boxes: one per visible LED bright enough to fire at every ON trigger, as the synthesis
+passes them."""
 
 from __future__ import annotations
 
@@ -16,10 +17,14 @@ class TriggerAnnotator:
         on_triggers_us: (K,) int64 ON-trigger times; box frame numbers are indices into it (kept as an
             attribute).
         static: the camera never moves (the boxes are made once).
+        fire_log: an LED gets a box only when its brightest pixel changes by at least this log intensity
+            (the sensor's mean ON threshold; :meth:`LedGeometry.boxes`).
     """
 
-    def __init__(self, geometry: LedGeometry, on_triggers_us: np.ndarray, static: bool) -> None:
+    def __init__(self, geometry: LedGeometry, on_triggers_us: np.ndarray, static: bool,
+                 fire_log: float = 0.0) -> None:
         self._geometry = geometry
+        self._fire_log = float(fire_log)
         self.on_triggers_us = on_triggers_us
         self._static = static
         self._next = 0
@@ -38,7 +43,7 @@ class TriggerAnnotator:
                 continue
             found = self._static_boxes
             if found is None or not self._static:
-                found = self._geometry.boxes(float(on[k]), scene_lux)
+                found = self._geometry.boxes(float(on[k]), scene_lux, self._fire_log)
                 self._static_boxes = found
             for led_id, box in found:
                 self._ids.append(led_id)

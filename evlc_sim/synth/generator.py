@@ -132,7 +132,8 @@ class SequenceGenerator:
         # The open keyframe interval: the LED pixels of each of its sample intervals and the sensor's pass.
         self._pair: tuple[list[LedPixels], ScenePairPass] | None = None
         trig_t, trig_k = trigger_edges(cfg.trigger_rate_hz, cfg.trigger_offset_us, self.t_end_us)
-        self.annotator = TriggerAnnotator(self.geometry, trig_t[trig_k == 1], self.rig.is_static)
+        self.annotator = TriggerAnnotator(self.geometry, trig_t[trig_k == 1], self.rig.is_static,
+                                          cfg.sensor.theta_on_log)
         self.frame_cam: FrameWorker | None = None
         if self.scene.rendered and cfg.frame_camera.enabled:
             from ..scene.mujoco import RenderThread

@@ -141,14 +141,20 @@ class LedGeometry:
             self._static_pixels = out
         return out
 
-    def boxes(self, t_us: float, scene_lux: np.ndarray) -> list[tuple[int, np.ndarray]]:
-        """``(led_id, box)`` of every visible LED at ``t_us``: the box around the pixels it changes by
-        ``optics.box_cutoff_log`` (CVAT pixel-edge coordinates)."""
-        (pix, led, _), imgs = self.footprints(t_us, scene_lux, self._optics.box_cutoff_log)
+    def boxes(self, t_us: float, scene_lux: np.ndarray, fire_log: float = 0.0) -> list[tuple[int, np.ndarray]]:
+        """``(led_id, box)`` of every visible LED at ``t_us`` that can fire: the box around the pixels it
+        changes by ``optics.box_cutoff_log`` (CVAT pixel-edge coordinates), for the LEDs whose brightest
+        pixel changes by at least ``fire_log`` (the sensor's ON threshold: dimmer LEDs make no events, and
+        an annotator of the recordings would not see them)."""
+        (pix, led, w), imgs = self.footprints(t_us, scene_lux, self._optics.box_cutoff_log)
         found = []
         cuts = np.searchsorted(led, np.arange(len(self.led_ids) + 1))
+        scene = np.asarray(scene_lux, np.float64)
         for j, led_id in enumerate(self.led_ids):
-            box = footprint_box(pix[cuts[j]:cuts[j + 1]], self._cam.width)
-            if box is not None and imgs.visible[j]:
+            a, b = cuts[j], cuts[j + 1]
+            box = footprint_box(pix[a:b], self._cam.width)
+            if box is None or not imgs.visible[j]:
+                continue
+            if np.log1p(w[a:b] / np.maximum(scene[pix[a:b]], 1e-12)).max() >= fire_log:
                 found.append((led_id, box))
         return found
