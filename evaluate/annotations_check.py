@@ -7,6 +7,7 @@ written apart from the project's decoder. Per sequence it prints:
 
 - ``leds/frame``: the median number of annotated LEDs per ON trigger over the whole sequence, and
   ``worst 2 s``: the smallest median over any 2 s of it (every 2 s window starting at a trigger);
+- ``Mev/s``: the sequence's event rate (all events);
 - ``hit``: the share of boxes holding a decode of their LED's ID at a pixel inside the box within the
   look-back ``(t_k - lookback, t_k]`` of the box's trigger ``t_k`` (the paper's detection rate, as
   ``evlc-sim localize`` counts it, with the baseline's 25 ms);
@@ -49,7 +50,7 @@ def check_sequence(cfg, lookback_us: int = 25000) -> dict:
 
     Returns:
         ``{"frames", "boxes", "median_leds", "worst_2s_leds", "hit", "no_on", "elsewhere", "other",
-        "counts"}``: counts per ON trigger (K,) int64 and the box tallies.
+        "events", "counts"}``: counts per ON trigger (K,) int64, the box tallies and the number of events.
     """
     from evlc_sim import SequenceGenerator
 
@@ -60,10 +61,11 @@ def check_sequence(cfg, lookback_us: int = 25000) -> dict:
         decodes = []
         on_buf = np.zeros(0, dtype=[("x", np.int64), ("y", np.int64), ("t", np.int64)])
         done_k = 0
-        tally = {"boxes": 0, "hit": 0, "no_on": 0, "elsewhere": 0, "other": 0}
+        tally = {"boxes": 0, "hit": 0, "no_on": 0, "elsewhere": 0, "other": 0, "events": 0}
         while not gen.done:
             out = gen.step()
             ev = out.events
+            tally["events"] += len(ev)
             decodes.append(dec.decode(ev))
             on = ev[ev["p"] == 1]
             new = np.zeros(len(on), on_buf.dtype)
@@ -107,9 +109,10 @@ def check_sequence(cfg, lookback_us: int = 25000) -> dict:
 def results_markdown(rows: list[dict]) -> str:
     """The Markdown table of the run."""
     return markdown_table(
-        ["scenario", "sensitivity", "lux", "seed", "s", "boxes", "leds/frame", "worst 2 s", "hit",
+        ["scenario", "sensitivity", "lux", "seed", "s", "Mev/s", "boxes", "leds/frame", "worst 2 s", "hit",
          "no ON", "elsewhere", "other"],
-        [[r["scenario"], r["sensitivity"], f"{r['lux']:g}", r["seed"], f"{r['duration_s']:g}", r["boxes"],
+        [[r["scenario"], r["sensitivity"], f"{r['lux']:g}", r["seed"], f"{r['duration_s']:g}",
+          f"{r['events'] / r['duration_s'] / 1e6:.3g}", r["boxes"],
           f"{r['median_leds']:g}", f"{r['worst_2s_leds']:g}",
           f"{r['hit'] / r['boxes']:.1%}" if r["boxes"] else "-",
           r["no_on"], r["elsewhere"], r["other"]] for r in rows])
@@ -132,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
 
     rows = []
     print(f"{'scenario':>16} {'sens':>6} {'seed':>4} {'boxes':>6} {'leds/fr':>7} {'worst2s':>7} {'hit':>6} "
-          f"{'noON':>5} {'elsew':>5} {'other':>5} {'wall':>6}")
+          f"{'noON':>5} {'elsew':>5} {'other':>5} {'Mev/s':>6} {'wall':>6}")
     for scen in args.scenarios:
         for sens in args.sensitivities:
             for seed in args.seeds:
@@ -145,6 +148,7 @@ def main(argv: list[str] | None = None) -> int:
                 hit = f"{r['hit'] / r['boxes']:.1%}" if r["boxes"] else "-"
                 print(f"{scen:>16} {sens:>6} {seed:>4} {r['boxes']:>6} {r['median_leds']:>7g} "
                       f"{r['worst_2s_leds']:>7g} {hit:>6} {r['no_on']:>5} {r['elsewhere']:>5} {r['other']:>5} "
+                      f"{r['events'] / args.duration / 1e6:>6.3g} "
                       f"{time.perf_counter() - w0:>5.0f}s", flush=True)
     write_results_if_asked(args, ap.prog, argv, "annotations-check", results_markdown(rows))
     return 0
