@@ -1,6 +1,7 @@
 # Dynamic (paper Sec. 3.2): a free walk among the boxes and tables of scenes/objects (35 LEDs, one MCU per
-# object). The walk goes through viewpoints that see several LEDs, and the camera turns, at a hand-held
-# rate, to keep the most LEDs in view (look_at: leds; look_targets_m serves only look_at: targets).
+# object). The walk goes through viewpoints that see several LEDs, and the camera fixates the LEDs in view
+# and turns (peak look_rate_deg_s) from one fixation to the next (look_at: leds, docs/model.md "Gaze of the
+# dynamic walk"; look_targets_m serves only look_at: targets).
 # Obstacles are the objects' footprints (x_min, y_min, x_max, y_max) from scenes/README.md; the room is
 # 15 m x 10 m.
 scenario: dynamic

@@ -15,7 +15,8 @@ the motion-capture rigid body: ``pose(t) = T_world_cam(t) @ inv(T_body_cam)``. K
   (:class:`ScanConfig`): band-limited random rotation with a given RMS angular speed per axis.
 - ``dynamic``: a free walk at ``speed_m_s`` through ``waypoints_m``, or through seeded random waypoints in
   the ``room_m`` rectangle that keep ``clearance_m`` from the walls and the ``obstacles_m`` rectangles,
-  looking at the nearest of ``look_targets_m`` ahead (else ahead, slightly down).
+  looking at the nearest of ``look_targets_m`` ahead (else ahead, slightly down), or (``look_at: leds``)
+  fixating the LEDs in view in turn.
 
 Every hand-held kind adds its :class:`ScanConfig` (off unless configured; the shipped rotation and translation
 scenarios set it from published head-motion statistics, see ``docs/model.md``) and, from :class:`HandConfig`: slow hand sway of position and angle (0.2-1 Hz), hand
@@ -169,11 +170,13 @@ class TrajectoryConfig:
         look_range_m: dynamic: and only within this horizontal distance, metres.
         look_ahead_pitch_deg: dynamic: pitch when no target qualifies (looking ahead), degrees.
         look_at: dynamic: ``"targets"`` aims at the nearest of ``look_targets_m`` ahead at each waypoint;
-            ``"leds"`` walks through viewpoints that see several LEDs and turns the camera, at a hand-held
-            rate, to keep the most LEDs in view (needs the scene's LED sites, :class:`LedSites`).
+            ``"leds"`` walks through viewpoints that see several LEDs and fixates the LEDs in view, turning
+            from one fixation to the next (needs the scene's LED sites, :class:`LedSites`; ``docs/model.md``,
+            "Gaze of the dynamic walk").
         look_emission_deg: dynamic, ``look_at: leds``: an LED counts as seen when the camera is within this
             angle of its emission axis, degrees.
-        look_rate_deg_s: dynamic, ``look_at: leds``: fastest turn of the gaze (yaw, before smoothing), deg/s.
+        look_rate_deg_s: dynamic, ``look_at: leds``: fastest yaw step of the view path and peak rate of the
+            gaze turns between fixations, deg/s.
         viewpoint_min_leds: dynamic, ``look_at: leds``: random waypoints are taken where at least this many
             LEDs can be seen (relaxed when the walk cannot continue otherwise).
         hand: hand-held perturbations (not applied to ``static``).
