@@ -142,11 +142,11 @@ def results_rows(r: dict) -> list[list[str]]:
         if r["load_average_1min_at_start"] is not None else "load unknown"
     what = f"{r['units']} x {r['duration_s']:g} s of {r['cell']}" + ("" if r.get("frames", True) else ", no frames")
     cores = r.get("cores_1_workers_pinned"), r.get(f"cores_{w}_workers_pinned")
-    return [[f"suite, {w} workers over 1, each worker on its own cores (--pin, the default on Linux)", f"{r['speedup_pinned']:.2f}x",
+    return [[f"suite, {w} workers over 1, each worker on its own cores (--pin)", f"{r['speedup_pinned']:.2f}x",
              f"{r['wall_s_1_workers_pinned']:.1f} s -> {r[f'wall_s_{w}_workers_pinned']:.1f} s for {what}; "
              f"cores {cores[0]} -> {cores[1]}, {r['library_threads_per_worker_1_pinned']} and "
              f"{r[f'library_threads_per_worker_{w}_pinned']} library threads per worker (goal >= 1.7x); {load}"],
-            [f"suite, {w} workers over 1, unpinned (--no-pin)", f"{r['speedup']:.2f}x",
+            [f"suite, {w} workers over 1, unpinned (the default)", f"{r['speedup']:.2f}x",
              f"{r['wall_s_1_workers']:.1f} s -> {r[f'wall_s_{w}_workers']:.1f} s; "
              f"{r['library_threads_per_worker_1']} and {r[f'library_threads_per_worker_{w}']} library threads "
              f"per worker; a lone unit keeps {r['cores_used_by_a_lone_unit']:.2f} cores busy (its kernels, renderers "

@@ -88,9 +88,8 @@ def _add_run_args(p: argparse.ArgumentParser) -> None:
                    help="attempts after the first for a unit that raises (default: 1)")
     p.add_argument("--force", action="store_true", help="redo completed units too")
     p.add_argument("--quiet", action="store_true", help="no progress line")
-    p.add_argument("--pin", action=argparse.BooleanOptionalAction, default=None,
-                   help="give each local worker its own cores (default on Linux with several workers; "
-                        "--no-pin lets the OS move them)")
+    p.add_argument("--pin", action="store_true",
+                   help="give each local worker its own cores (Linux); off by default: see docs/scaleout.md")
 
 
 def _run_options(args: argparse.Namespace):
@@ -100,7 +99,7 @@ def _run_options(args: argparse.Namespace):
         raise EvlcError(f"--workers must be at least 1, got {args.workers}")
     if args.retries < 0:
         raise EvlcError(f"--retries must be >= 0, got {args.retries}")
-    if args.pin is True and args.scheduler is not None:
+    if args.pin and args.scheduler is not None:
         raise EvlcError("--pin places the workers of the local cluster; with --scheduler pin the workers when "
                         "starting them (e.g. 'taskset -c 0 dask worker ...'), or leave out --pin")
     return RunOptions(scheduler=args.scheduler, workers=args.workers, retries=args.retries, force=args.force,

@@ -97,9 +97,9 @@ class RunOptions:
         force: redo every unit, even completed ones.
         progress: print the run's progress on stderr.
         pin: give each worker of the local cluster its own cores (:func:`worker_cores`), so that a unit's
-            threads (kernels, renderers, writer) share its worker's cores instead of the other workers';
-            ``None`` (the default): pin a local cluster of several workers on Linux (it scaled better in
-            ``python -m evaluate.bench_scaleout``: docs/scaleout.md), never a cluster of ``scheduler``.
+            threads (kernels, renderers, writer) share its worker's cores instead of the other workers'
+            (off by default: in ``python -m evaluate.bench_scaleout`` it was faster on some runs and slower on
+            others, docs/scaleout.md).
     """
 
     scheduler: str | None = None
@@ -107,7 +107,7 @@ class RunOptions:
     retries: int = 1
     force: bool = False
     progress: bool = True
-    pin: bool | None = None
+    pin: bool = False
 
     def __post_init__(self) -> None:
         if self.workers is not None and self.workers < 1:
@@ -116,7 +116,7 @@ class RunOptions:
             raise ValueError(f"retries must be >= 0, got {self.retries}")
         if self.scheduler is not None and self.workers is not None:
             raise ValueError("workers sizes the local cluster; with a scheduler the cluster has its own workers")
-        if self.scheduler is not None and self.pin is True:
+        if self.scheduler is not None and self.pin:
             raise ValueError("pin places the workers of the local cluster; pin the workers of a cluster "
                              "when starting them (e.g. 'taskset -c 0 dask worker ...')")
 
@@ -301,19 +301,17 @@ class Cluster:
         scheduler: address of an existing scheduler, or ``None`` for a local cluster.
         workers: worker processes of the local cluster (default :func:`local_workers`).
         threads: library threads per local worker (default: cores / workers, see :func:`worker_env`).
-        pin: restrict each local worker's threads to its own cores (:func:`worker_cores`, Linux only);
-            ``None``: pin when the local cluster has several workers and the platform allows it.
+        pin: restrict each local worker's threads to its own cores (:func:`worker_cores`, Linux only).
     """
 
     def __init__(self, scheduler: str | None = None, workers: int | None = None,
-                 threads: int | None = None, pin: bool | None = None) -> None:
+                 threads: int | None = None, pin: bool = False) -> None:
         from distributed import Client, LocalCluster
 
         self._cluster = None
         #: Each pinned local worker's cores, by worker address (empty unless the workers are pinned).
         self.cores: dict[str, list[int]] = {}
-        can_pin = os.path.isdir("/proc/self/task")
-        if pin and not can_pin:
+        if pin and not os.path.isdir("/proc/self/task"):
             raise EvlcError("pinning workers to cores needs Linux (/proc/self/task); leave out --pin")
         if scheduler is not None and pin:
             raise EvlcError("pin places the workers of the local cluster; pin the workers of a cluster when "
@@ -330,8 +328,6 @@ class Cluster:
             # The scheduler's HTTP server takes a free port; it serves the dashboard only with bokeh.
             self._dashboard = importlib.util.find_spec("bokeh") is not None
             n = workers or local_workers()
-            if pin is None:
-                pin = can_pin and n > 1
             self.env = worker_env(threads or local_workers() // n)
             # Set before the worker processes start (OpenMP and glibc read them then). Dask's nanny sets
             # MALLOC_TRIM_THRESHOLD_=65536 by default, which makes glibc return every large array to the OS

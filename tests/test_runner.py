@@ -188,17 +188,6 @@ def test_pinned_workers_keep_to_their_own_cores_and_give_the_same_bytes(tiny, re
     assert {n: digest(tmp_path / n) for n in NAMES} == ref
     with pytest.raises(ValueError, match="pin"):
         RunOptions(scheduler="tcp://127.0.0.1:1", pin=True)
-    assert RunOptions(scheduler="tcp://127.0.0.1:1").pin is None  # the default pins only local clusters
-
-
-@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="pinning needs Linux")
-def test_local_clusters_of_several_workers_are_pinned_by_default():
-    with Cluster(workers=2) as c:
-        assert sorted(c.cores.values()) == sorted(worker_cores(2))
-    with Cluster(workers=2, pin=False) as c:
-        assert c.cores == {}
-    with Cluster(workers=1) as c:
-        assert c.cores == {}
 
 
 def test_killed_run_resumes_with_the_same_bytes_and_keeps_completed_units(tiny, reference, cluster2, tmp_path):
