@@ -15,11 +15,11 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from evlc_sim import SequenceGenerator, resolve_config
-from evlc_sim.kernels.pixel import crossing_decay, crossing_fast, first_crossing, k1_of, rate_consts
+from evlc_sim.kernels.pixel import crossing_decay, crossing_fast, d_coeffs, first_crossing, k1_of, rate_consts
 from evlc_sim.sim.crossing_agreement import crossing_agreement
 
 DURATION_S = 0.04
@@ -98,9 +98,16 @@ def test_crossing_decay_is_first_crossing(v0, dr, L, k1, ratio, th_on, th_off):
 @settings(max_examples=400, deadline=None)
 @given(v0=st.floats(-3, 3), dr=st.floats(-0.5, 0.5), L=st.floats(-3, 3), k1=st.floats(1e-5, 0.3),
        ratio=st.floats(1e-5, 30.0), th_on=st.floats(0.05, 0.6), th_off=st.floats(0.05, 0.6))
+@example(v0=1.0, dr=0.0, L=0.0, k1=1e-5, ratio=1.0, th_on=0.5, th_off=0.25)  # equal rates (see the docstring)
 def test_crossing_fast_is_crossing_decay(v0, dr, L, k1, ratio, th_on, th_off):
     """crossing_fast finds crossing_decay's crossing (same polarity, the time to 1e-6 us plus rounding), and its
-    decay is exp(-k1 u) to 1e-12."""
+    decay is exp(-k1 u) to 1e-12.
+
+    "Rounding" is the crossing time's own conditioning: d(u) = a exp(-k1 u) + b exp(-k2 u) is known only to
+    about eps (|a| + |b|), so the time to that over the slope |d'(u)|. It matters where the two rates (nearly)
+    meet: ``d_coeffs`` nudges k2 to k1 (1 - 1e-6), a and b grow to about 1e6 and cancel, and both solvers stop
+    anywhere within about 1e-5 us of each other (hypothesis found k1 = k2 = 1e-5 / us, u = 35 740 us: 1.4e-5
+    us apart, far under the 1 us timestamp resolution that the bound of issue 18 is about)."""
     k2 = k1 * ratio
     r0 = v0 - dr
     u, pol, _ = crossing_decay(v0, r0, L, k1, k2, th_on, th_off)
@@ -109,7 +116,10 @@ def test_crossing_fast_is_crossing_decay(v0, dr, L, k1, ratio, th_on, th_off):
     assert (uf >= 0) == (u >= 0)
     if u >= 0:
         assert pf == pol
-        assert uf == pytest.approx(u, rel=1e-12, abs=2e-6)
+        a, b, k2n_ = d_coeffs(v0, r0, L, k1, k2)
+        slope = abs(k1 * a * math.exp(-k1 * u) + k2n_ * b * math.exp(-k2n_ * u))
+        cond_us = 8 * np.finfo(float).eps * (abs(a) + abs(b)) / slope if slope > 0 else math.inf
+        assert uf == pytest.approx(u, rel=1e-12, abs=2e-6 + cond_us)
         assert e1 == pytest.approx(math.exp(-k1 * uf), rel=1e-12, abs=1e-300)
 
 
