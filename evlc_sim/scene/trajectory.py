@@ -487,7 +487,7 @@ class _Fixations:
         u = np.clip(u, 0.0, 1.0)
         w = u ** 3 * (10.0 - 15.0 * u + 6.0 * u ** 2)
         wd = np.where(inside, 30.0 * u ** 2 * (1.0 - u) ** 2 / self.turn_s[j], 0.0)
-        dy = np.angle(np.exp(1j * (y1 - y0)))
+        dy = _wrap_angle(y1 - y0)
         dp = p1 - p0
         yaw = y0 + w * dy
         pitch = p0 + w * dp
@@ -599,6 +599,11 @@ class HandHeldTrajectory(CameraTrajectory):
         T[:, :3, 3] = p
         T[:, 3, 3] = 1.0
         return T, np.concatenate([w, v], axis=1)
+
+
+def _wrap_angle(x: np.ndarray) -> np.ndarray:
+    """Angles (rad) wrapped to (-pi, pi]."""
+    return np.angle(np.exp(1j * x))
 
 
 def _axis_rotation(axis: int, ang: np.ndarray) -> np.ndarray:
@@ -932,7 +937,7 @@ def _dynamic(cfg: TrajectoryConfig, duration_s: float, rng: np.random.Generator,
             break
         d = targets[:, :2] - p
         dist = np.linalg.norm(d, axis=1)
-        off = np.angle(np.exp(1j * (np.arctan2(d[:, 1], d[:, 0]) - yaw_h[i])))
+        off = _wrap_angle(np.arctan2(d[:, 1], d[:, 0]) - yaw_h[i])
         ok = (np.abs(off) <= cone) & (dist <= cfg.look_range_m) & (dist > 0.3)
         if ok.any():
             j = np.flatnonzero(ok)[np.argmin(dist[ok])]
@@ -1034,13 +1039,13 @@ class _LedView:
         """(M, N) bool: the LEDs a camera at the (M, 3) eye points with (M,) yaw and pitch (rad) sees."""
         ok, az, el = self._sight(eye)
         half = self.sites.half_fov_rad
-        return (ok & (np.abs(np.angle(np.exp(1j * (az - yaw[:, None])))) < _FOV_USE * half[0])
+        return (ok & (np.abs(_wrap_angle(az - yaw[:, None])) < _FOV_USE * half[0])
                 & (np.abs(el - pitch[:, None]) < _FOV_USE * half[1]))
 
     def _counts(self, eye: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         s = self.sites
         ok, az, el = self._sight(eye)
-        daz = np.angle(np.exp(1j * (az[:, None, :] - self.yaw[None, :, None])))  # (M, K, N)
+        daz = _wrap_angle(az[:, None, :] - self.yaw[None, :, None])  # (M, K, N)
         cand = ok[:, None, :] & (np.abs(daz) < _FOV_USE * s.half_fov_rad[0])
         inv = np.abs(el[:, None, :, None] - _PITCHES) < _FOV_USE * s.half_fov_rad[1]  # (M, 1, N, P)
         per_pitch = (cand[..., None] & inv).sum(axis=2) - 0.01 * np.abs(_PITCHES - _PITCHES.mean())
@@ -1050,7 +1055,7 @@ class _LedView:
 
     def _allowed(self, heading: np.ndarray) -> np.ndarray:
         """(M, K) bool: yaw bins within ``look_cone_deg`` of the (M,) walking headings."""
-        off = np.angle(np.exp(1j * (self.yaw[None] - heading[:, None])))
+        off = _wrap_angle(self.yaw[None] - heading[:, None])
         return np.abs(off) <= np.radians(self.cfg.look_cone_deg)
 
     def viewpoint(self, free: _FreeSpace) -> Viewpoint:
@@ -1121,11 +1126,11 @@ class _LedView:
             if targets:
                 d = targets[-1] - p[m]
                 yaw_c, pit_c = np.arctan2(d[1], d[0]), np.arctan2(d[2], np.hypot(d[0], d[1]))
-                in_cone = abs(np.angle(np.exp(1j * (yaw_c - heading[m])))) <= np.radians(cfg.look_cone_deg)
+                in_cone = abs(_wrap_angle(yaw_c - heading[m])) <= np.radians(cfg.look_cone_deg)
                 n_cur = int(self.seen(p[m:m + 1], np.array([yaw_c]), np.array([pit_c])).sum())
                 settled = t[m] >= starts[-1] + turns[-1]
                 if cur_ahead:
-                    off = abs(np.angle(np.exp(1j * (yaw_c - self.yaw[k[m]]))))
+                    off = abs(_wrap_angle(yaw_c - self.yaw[k[m]]))
                     switch = settled and (n_best > 0 or np.hypot(d[0], d[1]) < 1.5
                                           or off > 0.5 * self.sites.half_fov_rad[0])
                 else:

@@ -149,12 +149,12 @@ class LedGeometry:
         (pix, led, w), imgs = self.footprints(t_us, scene_lux, self._optics.box_cutoff_log)
         found = []
         cuts = np.searchsorted(led, np.arange(len(self.led_ids) + 1))
-        scene = np.asarray(scene_lux, np.float64)
+        scene = np.asarray(scene_lux)
         for j, led_id in enumerate(self.led_ids):
             a, b = cuts[j], cuts[j + 1]
             box = footprint_box(pix[a:b], self._cam.width)
             if box is None or not imgs.visible[j]:
                 continue
-            if np.log1p(w[a:b] / np.maximum(scene[pix[a:b]], 1e-12)).max() >= fire_log:
+            if np.log1p(w[a:b] / np.maximum(scene[pix[a:b]].astype(np.float64), 1e-12)).max() >= fire_log:
                 found.append((led_id, box))
         return found
