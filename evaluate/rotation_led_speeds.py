@@ -32,8 +32,8 @@ def led_speeds(scenario: str, sensitivity: str, duration_s: float, seed: int,
     """
     from evlc_sim import SequenceGenerator, resolve_config
     from evlc_sim.scene.trajectory import camera_pose
-    from evlc_sim.sim.emission import decodable_speed_px_ms, image_leds
-    from evlc_sim.synth.leds import DECODE_BACKGROUND_LUX, decode_cross_ms
+    from evlc_sim.sim.emission import image_leds
+    from evlc_sim.synth.leds import decodable_px_ms
 
     cfg = resolve_config(scenario, sensitivity, 1200.0, duration_s, seed,
                          overrides=["frame_camera.enabled=false", *overrides])
@@ -42,14 +42,12 @@ def led_speeds(scenario: str, sensitivity: str, duration_s: float, seed: int,
         pos = np.array([led.position for led in gen.scene.leds])
         nrm = np.array([led.normal for led in gen.scene.leds])
     t_us = np.arange(0.0, duration_s * 1e6, 5000.0)
-    word_ms = decode_cross_ms(cfg.protocol)
     speed, limit = [], []
     for a, b in zip(camera_pose(traj, t_us, cam.body_from_cam), camera_pose(traj, t_us + 1000.0, cam.body_from_cam)):
         ia, ib = image_leds(pos, nrm, a, cam, cfg.optics), image_leds(pos, nrm, b, cam, cfg.optics)
         ok = ia.visible & ib.visible
         speed.append(np.linalg.norm(ib.uv - ia.uv, axis=1)[ok])
-        limit.append(decodable_speed_px_ms(ia.total_lux[ok], DECODE_BACKGROUND_LUX, cfg.optics,
-                                           cfg.trajectory.look_core_log, word_ms))
+        limit.append(decodable_px_ms(ia, cfg)[ok])
     return np.concatenate(speed), np.concatenate(limit)
 
 

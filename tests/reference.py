@@ -251,18 +251,19 @@ def emit_sorted_reference(t, pix, p, src, t1, width):
 
 
 # -- LED footprints: the NumPy definition of what kernels/emission.footprints_kernel computes -------------
-def psf_weights(du: np.ndarray, dv: np.ndarray, cfg: LedOpticsConfig) -> np.ndarray:
+def psf_weights(du: np.ndarray, dv: np.ndarray, cfg: LedOpticsConfig, sigma_px: float | None = None) -> np.ndarray:
     """Share of an LED's flux landing on pixels at offsets (du, dv) from the LED centre.
 
     Args:
         du, dv: pixel-centre offsets from the sub-pixel LED centre, in pixels (any equal shapes).
+        sigma_px: the LED's Gaussian core (with its defocus); default ``cfg.psf_sigma_px`` (in focus).
 
     Returns:
         Array of the same shape: Gaussian core integrated over the pixel area plus the halo and the
         diffraction spikes sampled at the pixel centre (each part integrates to its share of 1 over the
         plane).
     """
-    s = cfg.psf_sigma_px * math.sqrt(2.0)
+    s = (cfg.psf_sigma_px if sigma_px is None else sigma_px) * math.sqrt(2.0)
     gx = 0.5 * (erf((du + 0.5) / s) - erf((du - 0.5) / s))
     gy = 0.5 * (erf((dv + 0.5) / s) - erf((dv - 0.5) / s))
     a = cfg.halo_radius_px
@@ -336,6 +337,7 @@ def _ray_pixels(u: float, v: float, phi: float, s_from: float, s_to: float, half
 def footprint(
     uv: np.ndarray, total_lux: float, scene_lux: np.ndarray, width: int, height: int,
     cfg: LedOpticsConfig, cutoff_log: float | None = None, e_floor_lux: float | None = None,
+    sigma_px: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Pixels one LED lights and the illuminance it adds to each.
 
@@ -348,14 +350,17 @@ def footprint(
         cutoff_log: smallest kept log change (default ``cfg.cutoff_log``).
         e_floor_lux: darkest scene illuminance, which sizes the search square (default: the minimum of
             ``scene_lux``; pass it when imaging many LEDs on one scene to compute it once).
+        sigma_px: the LED's Gaussian core (``LedImages.sigma_px``); default ``cfg.psf_sigma_px`` (in focus).
 
     Returns:
         ``(pix, lux)``: (K,) int64 flat pixel indices and (K,) float64 added illuminance, K may be 0.
     """
     cut = cfg.cutoff_log if cutoff_log is None else cutoff_log
+    sigma = cfg.psf_sigma_px if sigma_px is None else float(sigma_px)
     if total_lux <= 0 or not np.all(np.isfinite(uv)):
         return np.zeros(0, np.int64), np.zeros(0)
-    (x0, x1, y0, y1), rays = _footprint_extent(uv, total_lux, scene_lux, width, height, cfg, cut, e_floor_lux)
+    (x0, x1, y0, y1), rays = _footprint_extent(uv, total_lux, scene_lux, width, height, cfg, cut, e_floor_lux,
+                                               sigma)
     u, v = float(uv[0]), float(uv[1])
     parts = []
     if x1 >= x0 and y1 >= y0:
@@ -367,13 +372,13 @@ def footprint(
     pix = np.unique(np.concatenate(parts)) if len(parts) > 1 else parts[0]
     if len(pix) == 0:
         return np.zeros(0, np.int64), np.zeros(0)
-    w = total_lux * psf_weights((pix % width) - u, (pix // width) - v, cfg)
+    w = total_lux * psf_weights((pix % width) - u, (pix // width) - v, cfg, sigma)
     keep = np.log1p(w / scene_lux[pix]) >= cut
     return pix[keep].astype(np.int64), w[keep]
 
 
 def _footprint_extent(uv: np.ndarray, total_lux: float, scene_lux: np.ndarray, width: int, height: int,
-                      cfg: LedOpticsConfig, cut: float, e_floor_lux: float | None
+                      cfg: LedOpticsConfig, cut: float, e_floor_lux: float | None, sigma_px: float
                       ) -> tuple[tuple[int, int, int, int], list[np.ndarray]]:
     """Where one LED's footprint can reach: the square ``(x0, x1, y0, y1)`` and the ray pixels beyond it.
 
@@ -396,7 +401,7 @@ def _footprint_extent(uv: np.ndarray, total_lux: float, scene_lux: np.ndarray, w
     a = cfg.halo_radius_px
     peak_halo = cfg.halo_fraction * total_lux * 0.5 / (math.pi * a * a)
     r_halo = a * math.sqrt(max((peak_halo / need_sq) ** (2 / 3) - 1, 0.0)) if peak_halo > need_sq else 0.0
-    r = int(min(cfg.max_radius_px, max(4.0 * cfg.psf_sigma_px + 2, r_halo + 1)))
+    r = int(min(cfg.max_radius_px, max(4.0 * sigma_px + 2, r_halo + 1)))
     x0, x1 = max(int(math.floor(u)) - r, 0), min(int(math.floor(u)) + r + 1, width - 1)
     y0, y1 = max(int(math.floor(v)) - r, 0), min(int(math.floor(v)) + r + 1, height - 1)
     length = streak_length_px(total_lux, need, cfg)
@@ -410,10 +415,12 @@ def _footprint_extent(uv: np.ndarray, total_lux: float, scene_lux: np.ndarray, w
 def footprint_fast(
     uv: np.ndarray, total_lux: float, scene_lux: np.ndarray, width: int, height: int,
     cfg: LedOpticsConfig, cutoff_log: float | None = None, e_floor_lux: float | None = None,
+    sigma_px: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`footprint` of one LED computed by the numba kernel (:class:`evlc_sim.sim.emission.FootprintImager`)."""
     pix, _, w = FootprintImager(width, height, cfg).footprints(
-        np.asarray(uv, np.float64)[None, :], np.array([float(total_lux)]), scene_lux, cutoff_log, e_floor_lux)
+        np.asarray(uv, np.float64)[None, :], np.array([float(total_lux)]), scene_lux, cutoff_log, e_floor_lux,
+        None if sigma_px is None else np.array([float(sigma_px)]))
     return pix, w
 
 

@@ -107,18 +107,19 @@ def test_streak_pixels_fire_events():
 @given(
     u=st.floats(-1.5, 1280.5), v=st.floats(-1.5, 720.5), log_total=st.floats(2.0, 9.0),
     lux=st.sampled_from([10.0, 600.0, 1200.0, 30000.0]), streaks=st.sampled_from([0, 4, 6]),
-    seed=st.integers(0, 2**31 - 1),
+    seed=st.integers(0, 2**31 - 1), sigma=st.one_of(st.none(), st.floats(0.3, 4.0)),
 )
 @pytest.mark.kernel_reference
-def test_footprint_kernel_equals_numpy_reference(u, v, log_total, lux, streaks, seed):
-    """footprint_fast (numba) gives footprint's pixels and weights (to rounding) on any LED image."""
+def test_footprint_kernel_equals_numpy_reference(u, v, log_total, lux, streaks, seed, sigma):
+    """footprint_fast (numba) gives footprint's pixels and weights (to rounding) on any LED image, in focus
+    (None: the config's core) or defocused (a wider core)."""
 
     cfg = dataclasses.replace(LedOpticsConfig(), streak_count=streaks)
     rng = np.random.default_rng(seed)
     scene = lux * rng.uniform(0.3, 1.0, 1280 * 720)
     uv = np.array([u, v])
-    a = footprint(uv, 10.0 ** log_total, scene, 1280, 720, cfg)
-    b = footprint_fast(uv, 10.0 ** log_total, scene, 1280, 720, cfg)
+    a = footprint(uv, 10.0 ** log_total, scene, 1280, 720, cfg, sigma_px=sigma)
+    b = footprint_fast(uv, 10.0 ** log_total, scene, 1280, 720, cfg, sigma_px=sigma)
     assert np.array_equal(a[0], b[0])
     assert np.allclose(a[1], b[1], rtol=1e-10, atol=0.0)
 
@@ -137,11 +138,12 @@ def test_footprint_imager_many_leds_equals_the_reference_led_by_led(n, seed, str
     uv[rng.uniform(size=n) < 0.2] = np.nan  # not visible
     uv[1:2] = uv[:1] + rng.uniform(-5, 5, 2) if n > 1 else uv[1:2]  # two footprints overlapping
     total = 10.0 ** rng.uniform(2.0, 8.0, n)
+    sigma = rng.uniform(0.5, 3.0, n)  # each LED its own defocus
     imager = FootprintImager(W, H, cfg)
     for _ in range(2):  # the scratch is reused across calls
-        pix, led, w = imager.footprints(uv, total, scene, None, 30.0)
+        pix, led, w = imager.footprints(uv, total, scene, None, 30.0, sigma)
         for j in range(n):
-            ref_pix, ref_w = footprint(uv[j], total[j], scene, W, H, cfg, None, 30.0)
+            ref_pix, ref_w = footprint(uv[j], total[j], scene, W, H, cfg, None, 30.0, sigma[j])
             assert np.array_equal(pix[led == j], ref_pix)
             assert np.allclose(w[led == j], ref_w, rtol=1e-10, atol=0.0)
         assert np.all(np.diff(led) >= 0)
@@ -184,14 +186,62 @@ def test_decodable_speed_is_the_psf_core_crossed_in_the_given_time():
     cfg = LedOpticsConfig()
     bg, core, time_ms = 600.0, 1.07, 16.8
     share = 1.0 - cfg.halo_fraction - cfg.streak_fraction
-    x = np.arange(-10.0, 10.0, 0.01)
+    x = np.arange(-20.0, 20.0, 0.01)
     speeds = []
-    for d in (2.0, 3.6, 10.0, 15.0):
+    for d, sigma in ((2.0, 1.4), (3.6, 1.0), (10.0, 0.8), (15.0, 0.8)):
         total = cfg.luminous_intensity_cd / d ** 2 * math.pi * 1646.0 ** 2
-        e = share * total / (2 * math.pi * cfg.psf_sigma_px ** 2) * np.exp(-x ** 2 / (2 * cfg.psf_sigma_px ** 2))
+        e = share * total / (2 * math.pi * sigma ** 2) * np.exp(-x ** 2 / (2 * sigma ** 2))
         width = np.ptp(x[np.log1p(e / bg) >= core])
-        v = float(decodable_speed_px_ms(total, bg, cfg, core, time_ms))
+        v = float(decodable_speed_px_ms(total, sigma, bg, cfg, core, time_ms))
         assert abs(v * time_ms - width) < 0.03
         speeds.append(v)
     assert np.all(np.diff(speeds) < 0)  # farther, dimmer: slower
-    assert float(decodable_speed_px_ms(1.0, bg, cfg, core, time_ms)) == 0.0
+    assert float(decodable_speed_px_ms(1.0, 0.8, bg, cfg, core, time_ms)) == 0.0
+
+
+def _thin_lens_disk_px(s_m, focus_m, f_m, n, pitch_m):
+    """The blur disk by the thin-lens equation itself: image distances ``v = f s / (s - f)``, the sensor at the
+    focused image, the cone of the aperture ``D = f / N`` cut there: ``D |v - v_f| / v``."""
+    v = f_m * s_m / (s_m - f_m)
+    v_f = f_m if math.isinf(focus_m) else f_m * focus_m / (focus_m - f_m)
+    return f_m / n * abs(v - v_f) / v / pitch_m
+
+
+@pytest.mark.parametrize("lens, width", [("8mm", 1280), ("16mm", 1280), ("8mm", 320)])
+@pytest.mark.parametrize("n, focus_m", [(1.4, math.inf), (2.0, 3.0), (2.8, 1.5)])
+def test_defocus_sigma_is_the_thin_lens_blur_disk(lens, width, n, focus_m):
+    """:func:`led_sigma_px` against the thin-lens equation solved directly: the disk's ``b / 4`` in quadrature
+    with the core, zero defocus at the focus distance, none for a pinhole; a binned readout has the same
+    blur in coarser pixels (the lens is the same)."""
+    from evlc_sim.calibration import CalibrationConfig, default_calibration
+    from evlc_sim.sim.emission import led_sigma_px
+
+    cam = default_calibration(CalibrationConfig(event_lens=lens), (width, width * 9 // 16)).event
+    f_m = {"8mm": 8e-3, "16mm": 16e-3}[lens]
+    pitch = 4.86e-6 * 1280 / width
+    cfg = LedOpticsConfig(f_number=n, focus_distance_m=focus_m)
+    depth = np.array([0.5, 1.0, 2.0, 3.0, 6.0, 14.0])
+    got = led_sigma_px(depth, cam, cfg)
+    want = np.sqrt(cfg.psf_sigma_px ** 2 + (np.array([_thin_lens_disk_px(s, focus_m, f_m, n, pitch)
+                                                      for s in depth]) / 4) ** 2)
+    assert np.allclose(got, want, rtol=1e-9)
+    if not math.isinf(focus_m):
+        assert float(led_sigma_px(np.array([focus_m]), cam, cfg)[0]) == pytest.approx(cfg.psf_sigma_px)
+    pinhole = dataclasses.replace(cfg, f_number=math.inf)
+    assert np.all(led_sigma_px(depth, cam, pinhole) == cfg.psf_sigma_px)
+
+
+def test_defocus_spreads_the_flux_it_keeps():
+    """A defocused LED lights more pixels with the same flux: the footprint's weights add up to the same total
+    (to the share its cut-off drops), its peak falls as 1 / sigma^2, and its box grows."""
+    cfg = LedOpticsConfig(streak_count=0)
+    scene = np.full(W * H, 600.0)
+    total = 3e6
+    p1, w1 = footprint(UV, total, scene, W, H, cfg, 1e-6, sigma_px=0.8)
+    p2, w2 = footprint(UV, total, scene, W, H, cfg, 1e-6, sigma_px=1.6)
+    assert w2.sum() == pytest.approx(w1.sum(), rel=1e-3)
+    core = 1.0 - cfg.halo_fraction
+    assert w2.max() < 0.4 * w1.max() and w2.max() > 0.2 * core * total / (2 * math.pi * 1.6 ** 2)
+    b1 = footprint_box(footprint(UV, total, scene, W, H, cfg, cfg.box_cutoff_log, sigma_px=0.8)[0], W)
+    b2 = footprint_box(footprint(UV, total, scene, W, H, cfg, cfg.box_cutoff_log, sigma_px=1.6)[0], W)
+    assert _width(b2)[0] > _width(b1)[0]

@@ -412,8 +412,8 @@ def _walk_led_speeds(seed: int, overrides: tuple[str, ...] = ()):
     trajectory's last angle term, the tremor of the stabilised gaze) and the LEDs in view per sample."""
     from evlc_sim import SequenceGenerator, resolve_config
     from evlc_sim.scene.trajectory import HandHeldTrajectory
-    from evlc_sim.sim.emission import decodable_speed_px_ms, image_leds
-    from evlc_sim.synth.leds import DECODE_BACKGROUND_LUX, decode_cross_ms
+    from evlc_sim.sim.emission import image_leds
+    from evlc_sim.synth.leds import decodable_px_ms
 
     cfg = resolve_config("dynamic", "medium", 1200.0, 2.0, seed,
                          overrides=["frame_camera.enabled=false", *overrides])
@@ -426,7 +426,6 @@ def _walk_led_speeds(seed: int, overrides: tuple[str, ...] = ()):
         assert np.allclose(camera_pose(traj, t, cam.body_from_cam), gen.camera_poses(t))
     still = HandHeldTrajectory(traj.eye, traj.angles.parts[0], cam.body_from_cam, traj.local)
     poses = [camera_pose(tr, tt, cam.body_from_cam) for tr in (traj, still) for tt in (t, t + 1000.0)]
-    word_ms = decode_cross_ms(cfg.protocol)
     speed, limit, tremor, n_view = [], [], [], []
     for a, b, c, d in zip(*poses):
         ia, ib, ic, id_ = (image_leds(pos, nrm, T, cam, cfg.optics) for T in (a, b, c, d))
@@ -435,8 +434,7 @@ def _walk_led_speeds(seed: int, overrides: tuple[str, ...] = ()):
             (np.sum(to_eye * nrm, axis=1) > np.cos(np.radians(45.0)) * np.linalg.norm(to_eye, axis=1))
         speed.append(np.linalg.norm(ib.uv[ok] - ia.uv[ok], axis=1))
         tremor.append(np.linalg.norm((ib.uv[ok] - ia.uv[ok]) - (id_.uv[ok] - ic.uv[ok]), axis=1))
-        limit.append(decodable_speed_px_ms(ia.total_lux[ok], DECODE_BACKGROUND_LUX, cfg.optics,
-                                           cfg.trajectory.look_core_log, word_ms))
+        limit.append(decodable_px_ms(ia, cfg)[ok])
         n_view.append(int(ok.sum()))
     return np.concatenate(speed), np.concatenate(limit), np.concatenate(tremor), np.array(n_view)
 

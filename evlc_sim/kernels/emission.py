@@ -14,18 +14,18 @@ import numpy as np
 
 from ._jit import njit
 
-# Indices into the optics parameter vector built by evlc_sim.sim.emission.optics_params.
-O_SIGMA = 0
-O_HALO_FRAC = 1
-O_HALO_A = 2
-O_STREAK_SHARE = 3
-O_STREAK_S0 = 4
-O_STREAK_FALL = 5
-O_STREAK_SIG = 6
-O_MAX_RADIUS = 7
-O_STREAK_FRACTION = 8
-O_STREAK_MAX_LEN = 9
-N_OPTICS = 10
+# Indices into the optics parameter vector built by evlc_sim.sim.emission.optics_params (the Gaussian
+# core's width is per LED: its defocus depends on the LED's distance).
+O_HALO_FRAC = 0
+O_HALO_A = 1
+O_STREAK_SHARE = 2
+O_STREAK_S0 = 3
+O_STREAK_FALL = 4
+O_STREAK_SIG = 5
+O_MAX_RADIUS = 6
+O_STREAK_FRACTION = 7
+O_STREAK_MAX_LEN = 8
+N_OPTICS = 9
 
 
 @njit
@@ -101,7 +101,7 @@ def _kept(w, scene, cut):
 
 
 @njit
-def footprints_kernel(uv, total, scene, width, height, cut, need_rays, op, cos_a, sin_a, mark, stamp0,
+def footprints_kernel(uv, total, sigma, scene, width, height, cut, need_rays, op, cos_a, sin_a, mark, stamp0,
                       out_pix, out_led, out_w):
     """Footprints of many LEDs on one scene image: the pixels each lights and the illuminance it adds.
 
@@ -112,6 +112,7 @@ def footprints_kernel(uv, total, scene, width, height, cut, need_rays, op, cos_a
 
     Args:
         uv: (N, 2) sub-pixel LED centres (NaN: not visible); total: (N,) total illuminance (lux, 0: off).
+        sigma: (N,) standard deviation of each LED's Gaussian core, pixels (> 0: focus and defocus).
         scene: (H*W,) scene illuminance; width, height: image size.
         cut: smallest kept log change (> 0); need_rays: ``(exp(cut) - 1) * floor`` for the rays (lux).
         op: (N_OPTICS,) optics parameters; cos_a, sin_a: (streak_count,) ray directions (empty: none).
@@ -122,7 +123,6 @@ def footprints_kernel(uv, total, scene, width, height, cut, need_rays, op, cos_a
     Returns:
         Number of entries written (sorted by LED, then pixel), or -1 when the outputs are too short.
     """
-    s = op[O_SIGMA] * math.sqrt(2.0)
     a_h = op[O_HALO_A]
     n_rays = cos_a.shape[0]
     s0 = op[O_STREAK_S0]
@@ -141,6 +141,7 @@ def footprints_kernel(uv, total, scene, width, height, cut, need_rays, op, cos_a
         tot = total[j]
         if not (tot > 0.0 and np.isfinite(u) and np.isfinite(v)):
             continue
+        s = sigma[j] * math.sqrt(2.0)
         cu = int(math.floor(u))
         cv = int(math.floor(v))
         # The darkest scene within the largest radius sizes the square.
@@ -159,7 +160,7 @@ def footprints_kernel(uv, total, scene, width, height, cut, need_rays, op, cos_a
         r_halo = 0.0
         if peak_halo > need_sq:
             r_halo = a_h * math.sqrt(max((peak_halo / need_sq) ** (2.0 / 3.0) - 1.0, 0.0))
-        r = int(min(float(R), max(4.0 * op[O_SIGMA] + 2.0, r_halo + 1.0)))
+        r = int(min(float(R), max(4.0 * sigma[j] + 2.0, r_halo + 1.0)))
         x0 = max(cu - r, 0)
         x1 = min(cu + r + 1, width - 1)
         y0 = max(cv - r, 0)

@@ -38,7 +38,18 @@ class LedOpticsConfig:
     Attributes:
         luminous_intensity_cd: on-axis luminous intensity of one LED (candela).
         beam_half_angle_deg: angle at which the intensity falls to half.
-        psf_sigma_px: standard deviation of the Gaussian PSF core in pixels.
+        psf_sigma_px: standard deviation of the Gaussian PSF core of an LED in focus, pixels.
+        f_number: the event lens's aperture (focal ratio N). With ``focus_distance_m`` it sets the defocus
+            blur of an LED at distance ``s``: the thin-lens blur disk of diameter ``b = (f / N) f |s - s_f| /
+            (s (s_f - f))`` on the sensor (the depth-of-field geometry: Greenleaf, "Photographic Optics",
+            1950, as given at dofmaster.com/equations.html), with ``f`` the lens's focal length from the
+            calibration (``fx`` times the pixel pitch). The disk is added to the core as a Gaussian of the
+            disk's second moment (``sigma = b / 4``) in quadrature (:func:`led_sigma_px`). ``.inf``: a pinhole,
+            every LED in focus. The default f/1.4 is the largest aperture of common 8 mm C-mount lenses (e.g.
+            Computar M0814-MP2), used wide open for the event camera indoors; the paper names no lens setting
+            (an assumption, ``docs/model.md``, "Event lens: focus and defocus").
+        focus_distance_m: distance the event lens is focused at, metres along the optic axis (``.inf``:
+            infinity, as set for LEDs 2-15 m away).
         halo_fraction: share of the LED's flux in the glare halo.
         halo_radius_px: scale of the halo (Moffat alpha, beta = 1.5) in pixels.
         streak_count: number of diffraction-spike rays (0 = none).
@@ -61,6 +72,8 @@ class LedOpticsConfig:
     luminous_intensity_cd: float = 10.0
     beam_half_angle_deg: float = 15.0
     psf_sigma_px: float = 0.8
+    f_number: float = 1.4
+    focus_distance_m: float = math.inf
     halo_fraction: float = 0.01
     halo_radius_px: float = 2.0
     streak_count: int = 6
@@ -89,6 +102,10 @@ class LedOpticsConfig:
                              f"{self.cutoff_log} and {self.box_cutoff_log}")
         if self.box_min_firing_px < 0:
             raise ValueError(f"optics: box_min_firing_px must be >= 0, got {self.box_min_firing_px}")
+        if not (self.psf_sigma_px > 0 and self.f_number > 0 and self.focus_distance_m > 0):
+            raise ValueError(f"optics: psf_sigma_px, f_number and focus_distance_m must be > 0 (.inf: a pinhole, or "
+                             f"focused at infinity), got {self.psf_sigma_px}, {self.f_number} and "
+                             f"{self.focus_distance_m}")
         if self.streak_falloff <= 1 or self.streak_width_px <= 0 or self.streak_scale_px <= 0:
             raise ValueError("optics: need streak_falloff > 1, streak_width_px > 0 and streak_scale_px > 0")
 
@@ -114,17 +131,55 @@ class LedImages:
         visible: (N,) bool: in front, facing the camera, inside the image (with the PSF margin), not
             occluded.
         total_lux: (N,) scene-referred illuminance summed over all pixels when the LED is on.
+        sigma_px: (N,) standard deviation of each LED's Gaussian PSF core, pixels (:func:`led_sigma_px`).
     """
 
     uv: np.ndarray
     depth_m: np.ndarray
     visible: np.ndarray
     total_lux: np.ndarray
+    sigma_px: np.ndarray
 
 
 def emission_exponent(half_angle_deg: float) -> float:
     """Exponent m of the cos^m emission pattern with half intensity at ``half_angle_deg``."""
     return math.log(0.5) / math.log(math.cos(math.radians(half_angle_deg)))
+
+
+def led_sigma_px(depth_m: np.ndarray, cam: CameraCalibration, cfg: LedOpticsConfig) -> np.ndarray:
+    """Standard deviation of the PSF core of LEDs at ``depth_m``: the in-focus core ``cfg.psf_sigma_px`` in
+    quadrature with the defocus disk's ``b / 4`` (:class:`LedOpticsConfig`, ``f_number``).
+
+    ``b`` in pixels is ``fx (f / N) |s - s_f| / (s (s_f - f))``, with the focal length ``f = fx * pitch`` in
+    metres (the IMX636's 4.86 um pitch, scaled for a binned readout: ``f`` is the lens's whatever the
+    readout) and ``s`` the depth (``s_f = inf``: ``fx f / (N s)``). A uniform disk of diameter ``b`` has a
+    standard deviation of ``b / 4`` per axis, so the sum of the two blurs has the second moment of
+    ``sqrt(core^2 + (b / 4)^2)``; its shape stays the core's Gaussian (an approximation: a real disk has a
+    flatter top and a sharper rim).
+
+    Args:
+        depth_m: (...) distance along the optic axis, metres (> 0 where imaged).
+        cam: the event camera (``fx``, ``fy``, ``width``).
+        cfg: the optics.
+
+    Returns:
+        (...) float64 sigma in pixels, ``cfg.psf_sigma_px`` for a pinhole (``f_number`` inf) or at the focus.
+    """
+    from ..calibration import EVENT_PITCH_M, EVENT_WIDTH
+
+    depth = np.asarray(depth_m, np.float64)
+    core = np.full(depth.shape, float(cfg.psf_sigma_px))
+    if math.isinf(cfg.f_number):
+        return core
+    fx = math.sqrt(cam.fx * cam.fy)
+    f_m = fx * EVENT_PITCH_M * EVENT_WIDTH / cam.width
+    s = np.maximum(depth, 1e-9)
+    if math.isinf(cfg.focus_distance_m):
+        b_px = fx * f_m / cfg.f_number / s
+    else:
+        sf = cfg.focus_distance_m
+        b_px = fx * f_m / cfg.f_number * np.abs(s - sf) / (s * max(sf - f_m, 1e-12))
+    return np.sqrt(core * core + (0.25 * b_px) ** 2)
 
 
 def image_leds(
@@ -169,7 +224,8 @@ def image_leds(
     if occluded is not None:
         visible &= ~np.asarray(occluded, dtype=bool)
     uv = np.where(visible[:, None], uv, np.nan)
-    return LedImages(uv=uv, depth_m=depth, visible=visible, total_lux=np.where(visible, total, 0.0))
+    return LedImages(uv=uv, depth_m=depth, visible=visible, total_lux=np.where(visible, total, 0.0),
+                     sigma_px=led_sigma_px(depth, cam, cfg))
 
 
 class FootprintImager:
@@ -194,8 +250,8 @@ class FootprintImager:
         self._out: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def footprints(self, uv: np.ndarray, total_lux: np.ndarray, scene_lux: np.ndarray,
-                   cutoff_log: float | None = None, e_floor_lux: float | None = None
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                   cutoff_log: float | None = None, e_floor_lux: float | None = None,
+                   sigma_px: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Pixels every LED lights.
 
         Args:
@@ -203,6 +259,8 @@ class FootprintImager:
             scene_lux: (H*W,) scene illuminance; cutoff_log: default ``cfg.cutoff_log``.
             e_floor_lux: darkest scene illuminance, which bounds the rays (default: the minimum of
                 ``scene_lux``).
+            sigma_px: (N,) PSF cores (``LedImages.sigma_px``, with their defocus); default: every LED in
+                focus (``cfg.psf_sigma_px``).
 
         Returns:
             ``(pix, led, lux)``: (M,) int64 flat pixels, (M,) int64 LED indices, (M,) float64 added
@@ -215,6 +273,8 @@ class FootprintImager:
             e_floor_lux = scene_floor_lux(scene_lux)
         uv = np.ascontiguousarray(uv, np.float64).reshape(-1, 2)
         total = np.ascontiguousarray(total_lux, np.float64).reshape(-1)
+        sigma = (np.full(len(total), float(self.cfg.psf_sigma_px)) if sigma_px is None
+                 else np.ascontiguousarray(np.broadcast_to(sigma_px, total.shape), np.float64))
         scene = np.asarray(scene_lux, np.float64)
         need = (math.exp(cut) - 1.0) * e_floor_lux
         while True:
@@ -222,8 +282,8 @@ class FootprintImager:
                 self._out = (np.empty(self._cap, np.int64), np.empty(self._cap, np.int64),
                              np.empty(self._cap, np.float64))
             out_pix, out_led, out_w = self._out
-            n = ke.footprints_kernel(uv, total, scene, self.width, self.height, float(cut), float(need), self._op,
-                                     self._cos, self._sin, self._mark, self._stamp, out_pix, out_led, out_w)
+            n = ke.footprints_kernel(uv, total, sigma, scene, self.width, self.height, float(cut), float(need),
+                                     self._op, self._cos, self._sin, self._mark, self._stamp, out_pix, out_led, out_w)
             self._stamp += len(uv)
             if n >= 0:
                 return out_pix[:n].copy(), out_led[:n].copy(), out_w[:n].copy()
@@ -235,7 +295,6 @@ def optics_params(cfg: LedOpticsConfig) -> np.ndarray:
     from ..kernels import emission as ke
 
     p = np.zeros(ke.N_OPTICS)
-    p[ke.O_SIGMA] = cfg.psf_sigma_px
     p[ke.O_HALO_FRAC] = cfg.halo_fraction
     p[ke.O_HALO_A] = cfg.halo_radius_px
     p[ke.O_STREAK_SHARE] = cfg.streak_share
@@ -266,8 +325,8 @@ def footprint_box(pix: np.ndarray, width: int) -> tuple[float, float, float, flo
     return float(x.min()), float(y.min()), float(x.max()) + 1.0, float(y.max()) + 1.0
 
 
-def decodable_speed_px_ms(total_lux: np.ndarray, background_lux: float, cfg: LedOpticsConfig, core_log: float,
-                          time_ms: float) -> np.ndarray:
+def decodable_speed_px_ms(total_lux: np.ndarray, sigma_px: np.ndarray, background_lux: float, cfg: LedOpticsConfig,
+                          core_log: float, time_ms: float) -> np.ndarray:
     """Fastest image speed (px/ms) at which a pixel stays inside an LED's blob for ``time_ms``: the diameter of
     the blob's core, where the LED's ON edge changes the log intensity by at least ``core_log`` over a
     background of ``background_lux``, over ``time_ms``.
@@ -279,12 +338,13 @@ def decodable_speed_px_ms(total_lux: np.ndarray, background_lux: float, cfg: Led
 
     Args:
         total_lux: (...) LED illuminance summed over its pixels (``LedImages.total_lux``: ``I / d^2 pi fx fy``).
+        sigma_px: (...) the LEDs' PSF cores (``LedImages.sigma_px``, :func:`led_sigma_px`), pixels.
         background_lux: scene illuminance around the LED.
-        cfg: the optics (PSF core and its share of the flux).
+        cfg: the optics (the core's share of the flux).
         core_log: log-intensity change that marks the core.
         time_ms: how long a pixel must stay inside the core, ms.
     """
-    s = cfg.psf_sigma_px
+    s = np.asarray(sigma_px, np.float64)
     peak = (1.0 - cfg.halo_fraction - cfg.streak_fraction) * np.asarray(total_lux, np.float64) / (2 * math.pi * s * s)
     ratio = peak / (max(background_lux, 1e-9) * math.expm1(core_log))
     return 2.0 * s * np.sqrt(2.0 * np.log(np.maximum(ratio, 1.0))) / time_ms

@@ -17,11 +17,13 @@ from ..calibration import CameraCalibration
 from ..scene.base import Scene
 from ..sim.emission import (
     FootprintImager,
+    LedImages,
     LedOpticsConfig,
     decodable_speed_px_ms,
     emission_exponent,
     footprint_box,
     image_leds,
+    led_sigma_px,
     scene_floor_lux,
 )
 from ..sim.protocol import ProtocolConfig, Transmitter, TransmitterBank, word_duration_us
@@ -70,6 +72,14 @@ def decode_cross_ms(protocol: ProtocolConfig) -> float:
     return 1.5 * (longest_us + 4 * protocol.base_period_us) / 1000.0
 
 
+def decodable_px_ms(imgs: LedImages, cfg: SequenceConfig) -> np.ndarray:
+    """(N,) each imaged LED's decodable image speed, px/ms (:func:`evlc_sim.sim.emission.decodable_speed_px_ms`
+    of its brightness and PSF core, with the walk's ``trajectory.look_core_log`` over
+    :data:`DECODE_BACKGROUND_LUX`, crossed in :func:`decode_cross_ms`); 0 for an LED not imaged."""
+    return decodable_speed_px_ms(imgs.total_lux, imgs.sigma_px, DECODE_BACKGROUND_LUX, cfg.optics,
+                                 cfg.trajectory.look_core_log, decode_cross_ms(cfg.protocol))
+
+
 def led_decode_rate(cfg: SequenceConfig, positions_m: np.ndarray, normals: np.ndarray,
                     cam: CameraCalibration) -> Callable[[np.ndarray], np.ndarray]:
     """The gaze planner's decodable image rate of every LED (``LedSites.decode_rate``), ``(M, 3) eye points ->
@@ -92,7 +102,9 @@ def led_decode_rate(cfg: SequenceConfig, positions_m: np.ndarray, normals: np.nd
         dist = np.maximum(np.linalg.norm(d, axis=2), 1e-9)
         cos_a = np.clip(np.einsum("mnk,nk->mn", d, nrm) / dist, 0.0, 1.0)
         total = cfg.optics.luminous_intensity_cd * cos_a ** m / dist ** 2 * np.pi * cam.fx * cam.fy
-        px_ms = decodable_speed_px_ms(total, DECODE_BACKGROUND_LUX, cfg.optics, cfg.trajectory.look_core_log, cross_ms)
+        sigma = led_sigma_px(dist, cam, cfg.optics)  # the gaze looks at the LEDs: depth about the distance
+        px_ms = decodable_speed_px_ms(total, sigma, DECODE_BACKGROUND_LUX, cfg.optics, cfg.trajectory.look_core_log,
+                                      cross_ms)
         return px_ms * 1000.0 / cam.fx
 
     return rate
@@ -198,7 +210,7 @@ class LedGeometry:
             if self._floor is None or self._floor[0] is not scene_lux:
                 self._floor = (scene_lux, scene_floor_lux(scene_lux))
             e_floor = self._floor[1]
-        return self._imager.footprints(imgs.uv, imgs.total_lux, scene_lux, cutoff_log, e_floor), imgs
+        return self._imager.footprints(imgs.uv, imgs.total_lux, scene_lux, cutoff_log, e_floor, imgs.sigma_px), imgs
 
     def pixels(self, t_us: float, scene_lux: np.ndarray) -> LedPixels:
         """The lit pixels at ``t_us`` in CSR form (:data:`LedPixels`); made once for a still camera."""
