@@ -88,10 +88,8 @@ def table(rows: list[dict]) -> str:
 
 def _runs(row: dict) -> str:
     """The table's runs column: the run's length, or the windows of a walk (``6 x 0.1 over the leg``)."""
-    s = row.get("sampling") or f"{row['duration_s']:g} s"
-    if " at " in s and " x " in s:
-        return s.split(" at ")[0].removesuffix(" s") + " over the leg"
-    return s.removesuffix(" s")
+    n = int(row.get("windows", 1))
+    return f"{n} x {row['duration_s'] / n:g} over the leg" if n > 1 else f"{row['duration_s']:g}"
 
 
 def fit_report(calibration: str) -> str:

@@ -86,11 +86,12 @@ def test_bright_leds_burst_dim_leds_fire_fewer_and_every_led_decodes():
     # A dim LED: at its centre the log contrast is above theta_on + theta_off (so the pixel keeps firing) but
     # below three ON thresholds, so a rising edge gives at most two ON events; its busiest pixel fires
     # fewer ON events per edge than a bright LED's.
-    # 0.005 cd puts the centre at d_log 0.64 with the model's factory thresholds (0.25 / 0.28); the LED is
-    # dimmed or brightened so that d_log sits in the middle of that window for the thresholds in use (a rate
-    # calibration scales them): d_log = ln(1 + w / E) with w proportional to the intensity.
+    # The LED is dimmed so that d_log sits in the middle of that window for the thresholds in use (a rate
+    # calibration scales them) and the blob in use (the lens's defocus widens it): d_log = ln(1 + w / E) with
+    # w proportional to the intensity, so the bright run's centres give the scale.
     want = 0.5 * (s.theta_on_log + s.theta_off_log + 3 * s.theta_on_log * 0.95)
-    cd = 0.005 * math.expm1(want) / math.expm1(0.64)
+    bright_rel = np.median([math.expm1(_centre_on_per_rising_edge(cfg, ev, fp, edges, j)[1]) for j in range(len(ids))])
+    cd = cfg.optics.luminous_intensity_cd * math.expm1(want) / bright_rel
     cfg_d, ev_d, src_d, fp_d, edges_d, ids_d = _generate([f"optics.luminous_intensity_cd={cd:.6g}"])
     for j in range(len(ids_d)):
         counts, d_log = _centre_on_per_rising_edge(cfg_d, ev_d, fp_d, edges_d, j)

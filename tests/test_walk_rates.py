@@ -125,7 +125,7 @@ def test_cell_rates_is_the_weighted_mean_and_the_fit_and_the_script_use_it(monke
     r = cell_rates(cell, 0.1, 7)
     assert r.total == pytest.approx(want) and r.duration_s == pytest.approx(0.1 * len(wins))
     assert [c[1] for c in calls] == [w.start_s for w in wins]
-    assert r.sampling.startswith(f"{len(wins)} x 0.1 s at ")
+    assert r.sampling.startswith(f"{len(wins)} x 0.1 s at ") and r.windows == len(wins)
     res = fit({cell: paper_rate(cell)}, {}, CalibrateConfig(iterations=0))
     assert res.rates[cell.name].total == pytest.approx(want)
     out = tmp_path / "fit.yaml"
@@ -136,3 +136,5 @@ def test_cell_rates_is_the_weighted_mean_and_the_fit_and_the_script_use_it(monke
     rows = script.measure(0.1, 7, "none")
     row = next(x for x in rows if x["cell"] == cell.name)
     assert row["total"] == pytest.approx(want)
+    assert script._runs(row) == f"{len(wins)} x 0.1 over the leg"
+    assert script._runs(next(x for x in rows if x["motion"] == "static")) == "0.1"

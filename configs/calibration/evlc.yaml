@@ -1,6 +1,6 @@
 # Rate calibration (evlc_sim.synth.calibrated), fitted 2026-12-17 by
-#   evlc-sim calibrate --json /tmp/rates6_fit.json
-# to the E-VLC paper's dataset table (events / duration per row); 0.1 s per cell (rotation 1 s; translation-z 6 runs over its leg, time-weighted), seed 7, 48 runs. Rerun the command after a model change
+#   evlc-sim calibrate --json /tmp/lead/fit.json
+# to the E-VLC paper's dataset table (events / duration per row); 0.1 s per cell (rotation 1 s; translation-z 6 runs over its leg, time-weighted), seed 7, 12 runs. Rerun the command after a model change
 # and commit this file; do not edit it by hand.
 knobs:
   threshold_scale.low: 1.730881
@@ -51,73 +51,73 @@ fit:
   cells:
     static-low-1200:
       target_mev_s: 0.1711
-      synthetic_mev_s: 0.2021
-      ratio: 1.181
+      synthetic_mev_s: 0.3132
+      ratio: 1.83
       fitted: true
       sampling: 0.1 s
     static-medium-1200:
       target_mev_s: 1.1439
-      synthetic_mev_s: 1.5969
-      ratio: 1.396
+      synthetic_mev_s: 2.4419
+      ratio: 2.135
       fitted: true
       sampling: 0.1 s
     static-high-1200:
       target_mev_s: 2.0863
-      synthetic_mev_s: 2.1977
-      ratio: 1.053
+      synthetic_mev_s: 3.4806
+      ratio: 1.668
       fitted: true
       sampling: 0.1 s
     translation-z-low-1200:
       target_mev_s: 0.1084
-      synthetic_mev_s: 0.1427
-      ratio: 1.317
+      synthetic_mev_s: 0.1775
+      ratio: 1.638
       fitted: true
       sampling: 6 x 0.1 s at 0.83, 2.59, 4.35, 6.11, 7.87, 9.63 s
     translation-z-medium-1200:
       target_mev_s: 4.6518
-      synthetic_mev_s: 4.9297
-      ratio: 1.06
+      synthetic_mev_s: 5.2245
+      ratio: 1.123
       fitted: true
       sampling: 6 x 0.1 s at 0.83, 2.59, 4.35, 6.11, 7.87, 9.63 s
     translation-z-high-1200:
       target_mev_s: 8.5033
-      synthetic_mev_s: 7.6068
-      ratio: 0.895
+      synthetic_mev_s: 7.9853
+      ratio: 0.939
       fitted: true
       sampling: 6 x 0.1 s at 0.83, 2.59, 4.35, 6.11, 7.87, 9.63 s
     rotation-low-1200:
       target_mev_s: 0.148
-      synthetic_mev_s: 0.144
-      ratio: 0.973
+      synthetic_mev_s: 0.21
+      ratio: 1.419
       fitted: true
       sampling: 1 s
     rotation-medium-1200:
       target_mev_s: 5.4384
-      synthetic_mev_s: 6.703
-      ratio: 1.233
+      synthetic_mev_s: 7.2451
+      ratio: 1.332
       fitted: true
       sampling: 1 s
     rotation-high-1200:
       target_mev_s: 8.0595
-      synthetic_mev_s: 12.3968
-      ratio: 1.538
+      synthetic_mev_s: 13.1832
+      ratio: 1.636
       fitted: true
       sampling: 1 s
     dynamic-low-1200:
       target_mev_s: 0.1741
-      synthetic_mev_s: 0.1272
-      ratio: 0.731
+      synthetic_mev_s: 0.143
+      ratio: 0.821
       fitted: true
       sampling: 0.1 s
     dynamic-medium-1200:
       target_mev_s: 2.5466
-      synthetic_mev_s: 1.6106
-      ratio: 0.632
+      synthetic_mev_s: 1.7749
+      ratio: 0.697
       fitted: true
       sampling: 0.1 s
     dynamic-high-1200:
       target_mev_s: 4.4253
-      synthetic_mev_s: 2.4856
-      ratio: 0.562
+      synthetic_mev_s: 2.7135
+      ratio: 0.613
       fitted: true
       sampling: 0.1 s

@@ -202,6 +202,7 @@ class CellRates:
             pixels.
         wall_s: wall time of the run.
         sampling: how the rate was sampled (:func:`sampling_text`; one run from the start: its length).
+        windows: number of runs averaged (1: one run from the start; a walk's runs spread over its leg).
     """
 
     cell: str
@@ -212,6 +213,7 @@ class CellRates:
     noise: float
     wall_s: float
     sampling: str = ""
+    windows: int = 1
 
     def to_dict(self) -> dict[str, float | str]:
         return asdict(self)
@@ -246,7 +248,7 @@ def cell_rates(cell: Cell, duration_s: float, seed: int, knobs: Mapping[str, flo
         wall += r.wall_s
         sim += r.duration_s
     return CellRates(cell.name, sim, acc["total"], acc["led"], acc["scene"], acc["noise"], wall,
-                     sampling_text(wins))
+                     sampling_text(wins), len(wins))
 
 
 def paper_rate(cell: Cell) -> float:
