@@ -199,7 +199,7 @@ def test_decodable_speed_is_the_psf_core_crossed_in_the_given_time():
     assert float(decodable_speed_px_ms(1.0, 0.8, bg, cfg, core, time_ms)) == 0.0
 
 
-def _thin_lens_disk_px(s_m, focus_m, f_m, n, pitch_m):
+def _thin_lens_disk_px(s_m, focus_m, f_m, n, pitch_m):  # focus_m inf: at infinity
     """The blur disk by the thin-lens equation itself: image distances ``v = f s / (s - f)``, the sensor at the
     focused image, the cone of the aperture ``D = f / N`` cut there: ``D |v - v_f| / v``."""
     v = f_m * s_m / (s_m - f_m)
@@ -211,15 +211,15 @@ def _thin_lens_disk_px(s_m, focus_m, f_m, n, pitch_m):
 @pytest.mark.parametrize("n, focus_m", [(1.4, math.inf), (2.0, 3.0), (2.8, 1.5)])
 def test_defocus_sigma_is_the_thin_lens_blur_disk(lens, width, n, focus_m):
     """:func:`led_sigma_px` against the thin-lens equation solved directly: the disk's ``b / 4`` in quadrature
-    with the core, zero defocus at the focus distance, none for a pinhole; a binned readout has the same
-    blur in coarser pixels (the lens is the same)."""
+    with the core, zero defocus at the focus distance, none with ``defocus`` off; a binned readout has the
+    same blur in coarser pixels (the lens is the same)."""
     from evlc_sim.calibration import CalibrationConfig, default_calibration
     from evlc_sim.sim.emission import led_sigma_px
 
     cam = default_calibration(CalibrationConfig(event_lens=lens), (width, width * 9 // 16)).event
     f_m = {"8mm": 8e-3, "16mm": 16e-3}[lens]
     pitch = 4.86e-6 * 1280 / width
-    cfg = LedOpticsConfig(f_number=n, focus_distance_m=focus_m)
+    cfg = LedOpticsConfig(f_number=n, focus_dpt=1.0 / focus_m)
     depth = np.array([0.5, 1.0, 2.0, 3.0, 6.0, 14.0])
     got = led_sigma_px(depth, cam, cfg)
     want = np.sqrt(cfg.psf_sigma_px ** 2 + (np.array([_thin_lens_disk_px(s, focus_m, f_m, n, pitch)
@@ -227,8 +227,8 @@ def test_defocus_sigma_is_the_thin_lens_blur_disk(lens, width, n, focus_m):
     assert np.allclose(got, want, rtol=1e-9)
     if not math.isinf(focus_m):
         assert float(led_sigma_px(np.array([focus_m]), cam, cfg)[0]) == pytest.approx(cfg.psf_sigma_px)
-    pinhole = dataclasses.replace(cfg, f_number=math.inf)
-    assert np.all(led_sigma_px(depth, cam, pinhole) == cfg.psf_sigma_px)
+    in_focus = dataclasses.replace(cfg, defocus=False)
+    assert np.all(led_sigma_px(depth, cam, in_focus) == cfg.psf_sigma_px)
 
 
 def test_defocus_spreads_the_flux_it_keeps():
@@ -245,3 +245,13 @@ def test_defocus_spreads_the_flux_it_keeps():
     b1 = footprint_box(footprint(UV, total, scene, W, H, cfg, cfg.box_cutoff_log, sigma_px=0.8)[0], W)
     b2 = footprint_box(footprint(UV, total, scene, W, H, cfg, cfg.box_cutoff_log, sigma_px=1.6)[0], W)
     assert _width(b2)[0] > _width(b1)[0]
+
+
+@pytest.mark.parametrize("over", ["optics.focus_dpt=-0.5", "optics.focus_dpt=25", "optics.f_number=0"])
+def test_impossible_lens_settings_are_user_errors(over):
+    from evlc_sim.errors import EvlcError
+
+    with pytest.raises(EvlcError, match="f_number > 0 and focus_dpt in 0..20"):
+        resolve_config("static", "medium", 1200, 0.01, 7, overrides=[over])
+    cfg = resolve_config("static", "medium", 1200, 0.01, 7, overrides=["optics.focus_dpt=0.5", "optics.f_number=2.8"])
+    assert cfg.optics.focus_dpt == 0.5 and cfg.optics.f_number == 2.8

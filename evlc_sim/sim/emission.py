@@ -39,17 +39,19 @@ class LedOpticsConfig:
         luminous_intensity_cd: on-axis luminous intensity of one LED (candela).
         beam_half_angle_deg: angle at which the intensity falls to half.
         psf_sigma_px: standard deviation of the Gaussian PSF core of an LED in focus, pixels.
-        f_number: the event lens's aperture (focal ratio N). With ``focus_distance_m`` it sets the defocus
-            blur of an LED at distance ``s``: the thin-lens blur disk of diameter ``b = (f / N) f |s - s_f| /
-            (s (s_f - f))`` on the sensor (the depth-of-field geometry: Greenleaf, "Photographic Optics",
-            1950, as given at dofmaster.com/equations.html), with ``f`` the lens's focal length from the
-            calibration (``fx`` times the pixel pitch). The disk is added to the core as a Gaussian of the
-            disk's second moment (``sigma = b / 4``) in quadrature (:func:`led_sigma_px`). ``.inf``: a pinhole,
-            every LED in focus. The default f/1.4 is the largest aperture of common 8 mm C-mount lenses (e.g.
-            Computar M0814-MP2), used wide open for the event camera indoors; the paper names no lens setting
-            (an assumption, ``docs/model.md``, "Event lens: focus and defocus").
-        focus_distance_m: distance the event lens is focused at, metres along the optic axis (``.inf``:
-            infinity, as set for LEDs 2-15 m away).
+        f_number: the event lens's aperture (focal ratio N). With ``focus_dpt`` it sets the defocus blur of an
+            LED at depth ``s``: the thin-lens blur disk of diameter ``b = (f^2 / N) |1 - s F| / (s (1 - f F))``
+            on the sensor, ``F`` the focus in dioptres (1 / the focus distance: ``b = (f / N) f |s - s_f| / (s
+            (s_f - f))``, the depth-of-field geometry of Greenleaf, "Photographic Optics", 1950, as given at
+            dofmaster.com/equations.html), with ``f`` the lens's focal length from the calibration (``fx``
+            times the pixel pitch). The disk is added to the core as a Gaussian of the disk's second moment
+            (``sigma = b / 4``) in quadrature (:func:`led_sigma_px`). The default f/1.4 is the largest
+            aperture of common 8 mm C-mount lenses (e.g. Computar M0814-MP2), used wide open for the event
+            camera indoors; the paper names no lens setting (an assumption, ``docs/model.md``, "Event lens:
+            focus and defocus").
+        focus_dpt: where the event lens is focused, dioptres (1 / metres along the optic axis; 0: at
+            infinity, as set for LEDs 2-15 m away; at most 20, 5 cm).
+        defocus: whether LEDs off the focus are blurred (false: every LED in focus, the core alone).
         halo_fraction: share of the LED's flux in the glare halo.
         halo_radius_px: scale of the halo (Moffat alpha, beta = 1.5) in pixels.
         streak_count: number of diffraction-spike rays (0 = none).
@@ -73,7 +75,8 @@ class LedOpticsConfig:
     beam_half_angle_deg: float = 15.0
     psf_sigma_px: float = 0.8
     f_number: float = 1.4
-    focus_distance_m: float = math.inf
+    focus_dpt: float = 0.0
+    defocus: bool = True
     halo_fraction: float = 0.01
     halo_radius_px: float = 2.0
     streak_count: int = 6
@@ -102,10 +105,9 @@ class LedOpticsConfig:
                              f"{self.cutoff_log} and {self.box_cutoff_log}")
         if self.box_min_firing_px < 0:
             raise ValueError(f"optics: box_min_firing_px must be >= 0, got {self.box_min_firing_px}")
-        if not (self.psf_sigma_px > 0 and self.f_number > 0 and self.focus_distance_m > 0):
-            raise ValueError(f"optics: psf_sigma_px, f_number and focus_distance_m must be > 0 (.inf: a pinhole, or "
-                             f"focused at infinity), got {self.psf_sigma_px}, {self.f_number} and "
-                             f"{self.focus_distance_m}")
+        if not (self.psf_sigma_px > 0 and self.f_number > 0 and 0 <= self.focus_dpt <= 20):
+            raise ValueError(f"optics: need psf_sigma_px > 0, f_number > 0 and focus_dpt in 0..20 dioptres (0: focused "
+                             f"at infinity), got {self.psf_sigma_px}, {self.f_number} and {self.focus_dpt}")
         if self.streak_falloff <= 1 or self.streak_width_px <= 0 or self.streak_scale_px <= 0:
             raise ValueError("optics: need streak_falloff > 1, streak_width_px > 0 and streak_scale_px > 0")
 
@@ -150,12 +152,12 @@ def led_sigma_px(depth_m: np.ndarray, cam: CameraCalibration, cfg: LedOpticsConf
     """Standard deviation of the PSF core of LEDs at ``depth_m``: the in-focus core ``cfg.psf_sigma_px`` in
     quadrature with the defocus disk's ``b / 4`` (:class:`LedOpticsConfig`, ``f_number``).
 
-    ``b`` in pixels is ``fx (f / N) |s - s_f| / (s (s_f - f))``, with the focal length ``f = fx * pitch`` in
+    ``b`` in pixels is ``fx (f / N) |1 - s F| / (s (1 - f F))``, with the focal length ``f = fx * pitch`` in
     metres (the IMX636's 4.86 um pitch, scaled for a binned readout: ``f`` is the lens's whatever the
-    readout) and ``s`` the depth (``s_f = inf``: ``fx f / (N s)``). A uniform disk of diameter ``b`` has a
-    standard deviation of ``b / 4`` per axis, so the sum of the two blurs has the second moment of
-    ``sqrt(core^2 + (b / 4)^2)``; its shape stays the core's Gaussian (an approximation: a real disk has a
-    flatter top and a sharper rim).
+    readout), ``s`` the depth and ``F`` the focus in dioptres (0, at infinity: ``fx f / (N s)``). A uniform
+    disk of diameter ``b`` has a standard deviation of ``b / 4`` per axis, so the sum of the two blurs has the
+    second moment of ``sqrt(core^2 + (b / 4)^2)``; its shape stays the core's Gaussian (an approximation: a
+    real disk has a flatter top and a sharper rim).
 
     Args:
         depth_m: (...) distance along the optic axis, metres (> 0 where imaged).
@@ -163,22 +165,18 @@ def led_sigma_px(depth_m: np.ndarray, cam: CameraCalibration, cfg: LedOpticsConf
         cfg: the optics.
 
     Returns:
-        (...) float64 sigma in pixels, ``cfg.psf_sigma_px`` for a pinhole (``f_number`` inf) or at the focus.
+        (...) float64 sigma in pixels; ``cfg.psf_sigma_px`` at the focus or with ``defocus`` off.
     """
     from ..calibration import EVENT_PITCH_M, EVENT_WIDTH
 
     depth = np.asarray(depth_m, np.float64)
     core = np.full(depth.shape, float(cfg.psf_sigma_px))
-    if math.isinf(cfg.f_number):
+    if not cfg.defocus:
         return core
     fx = math.sqrt(cam.fx * cam.fy)
     f_m = fx * EVENT_PITCH_M * EVENT_WIDTH / cam.width
     s = np.maximum(depth, 1e-9)
-    if math.isinf(cfg.focus_distance_m):
-        b_px = fx * f_m / cfg.f_number / s
-    else:
-        sf = cfg.focus_distance_m
-        b_px = fx * f_m / cfg.f_number * np.abs(s - sf) / (s * max(sf - f_m, 1e-12))
+    b_px = fx * f_m / cfg.f_number * np.abs(1.0 - s * cfg.focus_dpt) / (s * max(1.0 - f_m * cfg.focus_dpt, 1e-12))
     return np.sqrt(core * core + (0.25 * b_px) ** 2)
 
 
