@@ -72,7 +72,9 @@ def test_uneven_windows_give_localize_sequence_frames(static_sequence, rotating_
         frames, hit, loc = _drive_unevenly(seq, cfg, seed=len(which) + len(warp))
     s = ref["summary"]
     assert len(frames) == s["frames"] > 0 and s["annotation_boxes_detected"] > 0
-    assert (s["frames_with_pose"] > 0) == (which == "static" or method == "cmax")
+    # The poses are exercised: on the static sequence and with CMax on the rotating one (the uncompensated
+    # baseline on the rotating one finds a pose in few frames or none: 1 with the defocused LED blobs, 0 in focus).
+    assert s["frames_with_pose"] > 0 or (which == "rotating" and method == "baseline")
     assert [_without_timing(f) for f in frames] == [_without_timing(f) for f in ref["frames"]]
     assert hit == s["annotation_boxes_detected"]
     if method == "cmax":
