@@ -87,9 +87,9 @@ def table(rows: list[dict]) -> str:
 
 
 def _runs(row: dict) -> str:
-    """The table's runs column: the run's length, or the runs of a walk or at several distances
-    (:func:`evlc_sim.evaluation.rates.runs_text`)."""
-    return row.get("runs") or f"{row['duration_s']:g}"
+    """The table's runs column: the run's length, or the windows of a walk (``6 x 0.1 over the leg``)."""
+    n = int(row.get("windows", 1))
+    return f"{n} x {row['duration_s'] / n:g} over the leg" if n > 1 else f"{row['duration_s']:g}"
 
 
 def fit_report(calibration: str) -> str:
@@ -178,8 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     longer = longer_runs(args.duration, least, walks)
     note = (f"{args.duration:g} s of each cell's shipped config ({longer or 'no motion longer'}; "
             "column runs: a walk's runs are centred on equal parts of its leg, started there in its shipped "
-            "trajectory and weighted by the time its shipped sequence spends in each part; a static cell's runs "
-            "stand at the distances of the paper's static sequences, 2-14 m, the shipped config at each), frames off, "
+            "trajectory and weighted by the time its shipped sequence spends in each part), frames off, "
             f"seed {args.seed}, calibration "
             f"`{args.calibration}`; paper = events / duration of the dataset table's row (all its lux levels). "
             "The figure: `bench_results/rates/rates.png`.")

@@ -211,8 +211,7 @@ def test_fit_runs_each_cell_as_long_as_the_rates_script_does(tmp_path):
     out = tmp_path / "fit.yaml"
     write_calibration(res, out, CalibrateConfig(), "test targets", "evlc-sim calibrate --test")
     assert yaml.safe_load(out.read_text())["fit"]["motion_duration_s"] == dict(MOTION_DURATION_S)
-    assert ("0.1 s per cell (rotation 1 s; translation-z 6 runs over its leg, time-weighted; static 5 runs at 2, 5, 8, "
-            "11, 14 m, equally weighted)") in out.read_text()
+    assert "0.1 s per cell (rotation 1 s; translation-z 6 runs over its leg, time-weighted)" in out.read_text()
     assert script.MOTION_DURATION_S is MOTION_DURATION_S  # the script's rotation runs are the fit's
     assert cell_duration(Cell("rotation", "low", 1200.0), 2.0) == 2.0  # never shorter than asked
     assert parse_motion_durations(["rotation=0.5"])["rotation"] == 0.5

@@ -49,29 +49,6 @@ def test_leg_weights_are_the_sequence_time_shares_and_sum_to_one(leg, seq, n):
         leg_weights(leg, seq, 0)
 
 
-def test_static_runs_at_the_papers_distances_equally_weighted(monkeypatch):
-    """A static cell: one run at each distance of the paper's range (2-14 m), weights 1 / 5, and its rate the
-    mean of the runs made with each distance's override."""
-    calls = []
-
-    def fake(cell, duration_s, seed, knobs=None, overrides=(), progress=None, start_s=0.0):
-        calls.append(tuple(overrides))
-        d = float(overrides[0].split("=")[1])
-        return CellRates(cell.name, duration_s, 10.0 / d, 10.0 / d, 0.0, 0.0, 0.0)
-
-    monkeypatch.setattr(rates_mod, "synthetic_rates", fake)
-    cell = Cell("static", "medium", 1200.0)
-    wins = cell_windows(cell, 0.1)
-    assert [w.distance_m for w in wins] == [2.0, 5.0, 8.0, 11.0, 14.0]
-    assert all(w.start_s == 0 and w.duration_s == 0.1 and w.weight == pytest.approx(0.2) for w in wins)
-    r = cell_rates(cell, 0.1, 7)
-    assert calls == [(f"static.distance_m={d:g}",) for d in (2, 5, 8, 11, 14)]
-    assert r.total == pytest.approx(np.mean([10.0 / d for d in (2, 5, 8, 11, 14)]))
-    assert r.sampling == "5 x 0.1 s at 2, 5, 8, 11, 14 m" and r.runs == "5 x 0.1 at 2-14 m"
-    # the override reaches the generator: the distance is the config's
-    assert cell_config(cell, 0.1, 7, overrides=wins[-1].overrides).static.distance_m == 14.0
-
-
 def test_walk_windows_cover_the_leg_and_other_motions_run_once_from_the_start():
     for c in WALKS:
         full = cell_config(c, None, 0)
@@ -86,7 +63,7 @@ def test_walk_windows_cover_the_leg_and_other_motions_run_once_from_the_start():
         assert np.allclose([w.weight for w in wins], leg_weights(leg, full.duration_s, n))
     assert cell_windows(WALKS[0], 0.1, walk_windows={"translation-z": 0})[0].start_s == 0
     (rot,) = cell_windows(Cell("rotation", "high", 1200.0), 0.1)
-    assert rot.start_s == 0 and rot.duration_s >= 1.0 and rot.weight == 1.0 and rot.overrides == ()
+    assert rot.start_s == 0 and rot.duration_s >= 1.0 and rot.weight == 1.0
     with pytest.raises(EvlcError, match="do not fit"):
         cell_windows(WALKS[0], 2.0)
 
@@ -148,7 +125,7 @@ def test_cell_rates_is_the_weighted_mean_and_the_fit_and_the_script_use_it(monke
     r = cell_rates(cell, 0.1, 7)
     assert r.total == pytest.approx(want) and r.duration_s == pytest.approx(0.1 * len(wins))
     assert [c[1] for c in calls] == [w.start_s for w in wins]
-    assert r.sampling.startswith(f"{len(wins)} x 0.1 s at ") and r.runs == f"{len(wins)} x 0.1 over the leg"
+    assert r.sampling.startswith(f"{len(wins)} x 0.1 s at ") and r.windows == len(wins)
     res = fit({cell: paper_rate(cell)}, {}, CalibrateConfig(iterations=0))
     assert res.rates[cell.name].total == pytest.approx(want)
     out = tmp_path / "fit.yaml"
@@ -160,8 +137,4 @@ def test_cell_rates_is_the_weighted_mean_and_the_fit_and_the_script_use_it(monke
     row = next(x for x in rows if x["cell"] == cell.name)
     assert row["total"] == pytest.approx(want)
     assert script._runs(row) == f"{len(wins)} x 0.1 over the leg"
-    assert script._runs(next(x for x in rows if x["motion"] == "rotation")) == "1"
-    static = next(x for x in rows if x["motion"] == "static")
-    assert script._runs(static) == "5 x 0.1 at 2-14 m"
-    # the fake rate grows with the start, not the distance: the static mean is that of five runs from 0 s
-    assert static["total"] == pytest.approx(1.0)
+    assert script._runs(next(x for x in rows if x["motion"] == "static")) == "0.1"

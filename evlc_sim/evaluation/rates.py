@@ -41,15 +41,6 @@ MOTION_DURATION_S: Mapping[str, float] = MappingProxyType({"rotation": 1.0})
 WALK_WINDOWS: Mapping[str, int] = MappingProxyType({"translation-z": 6})
 
 
-#: Distances of the runs of the motions whose paper sequences stand at several places, by the fit and by
-#: ``python -m evaluate.rates`` alike: the paper's static sequences "test different locations with different
-#: distances and angles from the marker against a wall, spanning from 2 m to 14 m" (its Sec. 3), and its
-#: dataset table pools them, while the LEDs' events fall some fourfold from 3 m to 14 m (fewer pixels per
-#: blob). So a static cell's rate is the equally weighted mean of one run at each of these distances
-#: (``static.distance_m``; the paper gives no time per distance: spread evenly over its range).
-DISTANCE_RUNS_M: Mapping[str, tuple[float, ...]] = MappingProxyType({"static": (2.0, 5.0, 8.0, 11.0, 14.0)})
-
-
 @dataclass(frozen=True)
 class Window:
     """One run of a cell's rate estimate: ``duration_s`` of its shipped sequence from ``start_s`` on.
@@ -58,18 +49,11 @@ class Window:
         start_s: time into the shipped trajectory at which the run starts, s.
         duration_s: simulated time, s.
         weight: the run's share of the cell's rate (the windows' weights sum to 1).
-        distance_m: the run's ``static.distance_m`` (:data:`DISTANCE_RUNS_M`); None: the shipped config's.
     """
 
     start_s: float
     duration_s: float
     weight: float
-    distance_m: float | None = None
-
-    @property
-    def overrides(self) -> tuple[str, ...]:
-        """The config overrides of the run."""
-        return () if self.distance_m is None else (f"static.distance_m={self.distance_m:g}",)
 
 
 def leg_weights(leg_s: float, sequence_s: float, n: int) -> list[float]:
@@ -109,9 +93,8 @@ def cell_windows(cell: Cell, duration_s: float, motion_duration_s: Mapping[str, 
     to ``end_distance_m``, :func:`~evlc_sim.scene.trajectory.translation_z_leg_s`) cut into that many equal
     parts, a run of ``duration_s`` centred on each part's middle (started that far into the walk, as the
     shipped sequence is there), weighted by the share of the shipped sequence (its config's ``duration_s``,
-    the paper's mean sequence) spent in that part (:func:`leg_weights`). A motion of :data:`DISTANCE_RUNS_M`
-    (static): one run of :func:`cell_duration` at each of its distances, equally weighted. Any other motion:
-    one run of :func:`cell_duration` from the start.
+    the paper's mean sequence) spent in that part (:func:`leg_weights`). Any other motion: one run of
+    :func:`cell_duration` from the start.
 
     Args:
         cell: the cell.
@@ -122,9 +105,6 @@ def cell_windows(cell: Cell, duration_s: float, motion_duration_s: Mapping[str, 
     """
     n = int((WALK_WINDOWS if walk_windows is None else walk_windows).get(cell.motion, 0))
     d = cell_duration(cell, duration_s, motion_duration_s)
-    dists = DISTANCE_RUNS_M.get(cell.motion, ())
-    if dists:
-        return tuple(Window(0.0, d, 1.0 / len(dists), float(x)) for x in dists)
     if n < 1:
         return (Window(0.0, d, 1.0),)
     if cell.motion != "translation-z":
@@ -140,23 +120,10 @@ def cell_windows(cell: Cell, duration_s: float, motion_duration_s: Mapping[str, 
 
 
 def sampling_text(windows: Sequence[Window]) -> str:
-    """How a cell's rate was sampled, in words (``"0.1 s"``, ``"6 x 0.1 s at 0.83, ..., 9.63 s"``, ``"5 x 0.1 s
-    at 2, 5, 8, 11, 14 m"``)."""
-    n, d = len(windows), windows[0].duration_s
-    if windows[0].distance_m is not None:
-        return f"{n} x {d:g} s at {', '.join(f'{w.distance_m:g}' for w in windows)} m"
-    if n == 1 and windows[0].start_s == 0:
-        return f"{d:g} s"
-    return f"{n} x {d:g} s at {', '.join(f'{w.start_s:.2f}' for w in windows)} s"
-
-
-def runs_text(windows: Sequence[Window]) -> str:
-    """The rate tables' short column of a cell's runs: ``"0.1"``, ``"6 x 0.1 over the leg"``, ``"5 x 0.1 at 2-14
-    m"``."""
-    n, d = len(windows), windows[0].duration_s
-    if windows[0].distance_m is not None:
-        return f"{n} x {d:g} at {windows[0].distance_m:g}-{windows[-1].distance_m:g} m"
-    return f"{d:g}" if n == 1 and windows[0].start_s == 0 else f"{n} x {d:g} over the leg"
+    """How a cell's rate was sampled, in words (``"0.1 s"``, ``"6 x 0.1 s at 0.83, ..., 9.63 s"``)."""
+    if len(windows) == 1 and windows[0].start_s == 0:
+        return f"{windows[0].duration_s:g} s"
+    return f"{len(windows)} x {windows[0].duration_s:g} s at {', '.join(f'{w.start_s:.2f}' for w in windows)} s"
 
 
 def cell_duration(cell: Cell, duration_s: float, motion_duration_s: Mapping[str, float] | None = None) -> float:
@@ -174,7 +141,7 @@ def cell_duration(cell: Cell, duration_s: float, motion_duration_s: Mapping[str,
 def longer_runs(duration_s: float, motion_duration_s: Mapping[str, float] | None = None,
                 walk_windows: Mapping[str, int] | None = None) -> str:
     """The motions whose cells are not one run of ``duration_s``, in words (``"rotation 1 s; translation-z 6 runs
-    over its leg, time-weighted; static 5 runs at 2, 5, 8, 11, 14 m, equally weighted"``).
+    over its leg, time-weighted"``; empty if none).
 
     Args:
         duration_s: the requested time per cell, s.
@@ -184,9 +151,7 @@ def longer_runs(duration_s: float, motion_duration_s: Mapping[str, float] | None
     least = MOTION_DURATION_S if motion_duration_s is None else motion_duration_s
     walks = WALK_WINDOWS if walk_windows is None else walk_windows
     parts = (", ".join(f"{m} {d:g} s" for m, d in least.items() if d > duration_s),
-             ", ".join(f"{m} {n} runs over its leg, time-weighted" for m, n in walks.items() if n > 0),
-             ", ".join(f"{m} {len(x)} runs at {', '.join(f'{v:g}' for v in x)} m, equally weighted"
-                       for m, x in DISTANCE_RUNS_M.items()))
+             ", ".join(f"{m} {n} runs over its leg, time-weighted" for m, n in walks.items() if n > 0))
     return "; ".join(p for p in parts if p)
 
 
@@ -237,7 +202,7 @@ class CellRates:
             pixels.
         wall_s: wall time of the run.
         sampling: how the rate was sampled (:func:`sampling_text`; one run from the start: its length).
-        runs: the rate tables' short text of the runs (:func:`runs_text`; empty: one run of ``duration_s``).
+        windows: number of runs averaged (1: one run from the start; a walk's runs spread over its leg).
     """
 
     cell: str
@@ -248,7 +213,7 @@ class CellRates:
     noise: float
     wall_s: float
     sampling: str = ""
-    runs: str = ""
+    windows: int = 1
 
     def to_dict(self) -> dict[str, float | str]:
         return asdict(self)
@@ -260,8 +225,7 @@ def cell_rates(cell: Cell, duration_s: float, seed: int, knobs: Mapping[str, flo
     """A cell's rate as the fit and ``python -m evaluate.rates`` compare it with the paper's.
 
     The weighted mean of :func:`synthetic_rates` over :func:`cell_windows` (one run from the start for most
-    motions; translation-z: runs spread over its leg, time-weighted as the shipped sequence spends its time;
-    static: one run at each of the paper's distances).
+    motions; translation-z: runs spread over its leg, time-weighted as the shipped sequence spends its time).
 
     Args:
         cell, duration_s, seed, knobs: as :func:`synthetic_rates`.
@@ -272,19 +236,19 @@ def cell_rates(cell: Cell, duration_s: float, seed: int, knobs: Mapping[str, flo
         The rates; ``duration_s`` is the simulated time of all runs, ``wall_s`` their wall time.
     """
     wins = cell_windows(cell, duration_s, motion_duration_s, walk_windows)
-    if len(wins) == 1 and wins[0].start_s == 0 and not wins[0].overrides:
+    if len(wins) == 1 and wins[0].start_s == 0:
         return synthetic_rates(cell, wins[0].duration_s, seed, knobs, progress=progress)
     acc = {"total": 0.0, "led": 0.0, "scene": 0.0, "noise": 0.0}
     wall = sim = 0.0
     for i, w in enumerate(wins):
         frac = (lambda f, i=i: progress((i + f) / len(wins))) if progress is not None else None
-        r = synthetic_rates(cell, w.duration_s, seed, knobs, w.overrides, start_s=w.start_s, progress=frac)
+        r = synthetic_rates(cell, w.duration_s, seed, knobs, start_s=w.start_s, progress=frac)
         for k in acc:
             acc[k] += w.weight * getattr(r, k)
         wall += r.wall_s
         sim += r.duration_s
     return CellRates(cell.name, sim, acc["total"], acc["led"], acc["scene"], acc["noise"], wall,
-                     sampling_text(wins), runs_text(wins))
+                     sampling_text(wins), len(wins))
 
 
 def paper_rate(cell: Cell) -> float:
