@@ -133,7 +133,8 @@ class LedImages:
         visible: (N,) bool: in front, facing the camera, inside the image (with the PSF margin), not
             occluded.
         total_lux: (N,) scene-referred illuminance summed over all pixels when the LED is on.
-        sigma_px: (N,) standard deviation of each LED's Gaussian PSF core, pixels (:func:`led_sigma_px`).
+        sigma_px: (N,) standard deviation of each LED's Gaussian PSF core, pixels (:func:`led_sigma_px`; the
+            in-focus core where not visible).
     """
 
     uv: np.ndarray
@@ -223,7 +224,7 @@ def image_leds(
         visible &= ~np.asarray(occluded, dtype=bool)
     uv = np.where(visible[:, None], uv, np.nan)
     return LedImages(uv=uv, depth_m=depth, visible=visible, total_lux=np.where(visible, total, 0.0),
-                     sigma_px=led_sigma_px(depth, cam, cfg))
+                     sigma_px=np.where(visible, led_sigma_px(depth, cam, cfg), cfg.psf_sigma_px))
 
 
 class FootprintImager:
