@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..calibration import CameraCalibration
+from ..calibration import EVENT_PITCH_M, EVENT_WIDTH, CameraCalibration
 from ..geometry import invert, transform_points
 
 
@@ -168,8 +168,6 @@ def led_sigma_px(depth_m: np.ndarray, cam: CameraCalibration, cfg: LedOpticsConf
     Returns:
         (...) float64 sigma in pixels; ``cfg.psf_sigma_px`` at the focus or with ``defocus`` off.
     """
-    from ..calibration import EVENT_PITCH_M, EVENT_WIDTH
-
     depth = np.asarray(depth_m, np.float64)
     core = np.full(depth.shape, float(cfg.psf_sigma_px))
     if not cfg.defocus:
@@ -179,6 +177,21 @@ def led_sigma_px(depth_m: np.ndarray, cam: CameraCalibration, cfg: LedOpticsConf
     s = np.maximum(depth, 1e-9)
     b_px = fx * f_m / cfg.f_number * np.abs(1.0 - s * cfg.focus_dpt) / (s * max(1.0 - f_m * cfg.focus_dpt, 1e-12))
     return np.sqrt(core * core + (0.25 * b_px) ** 2)
+
+
+def led_total_lux(cos_a: np.ndarray, dist_m: np.ndarray, cam: CameraCalibration, cfg: LedOpticsConfig) -> np.ndarray:
+    """Scene-referred illuminance an LED adds over all its pixels when on: ``I0 cos^m(angle) / d^2 pi fx fy``
+    (module docstring).
+
+    Args:
+        cos_a: (...) cosine of the angle between the LED's axis and the direction to the camera (clipped to
+            0..1: an LED facing away adds nothing).
+        dist_m: (...) distance from the LED to the camera centre, metres.
+        cam: the event camera (``fx``, ``fy``).
+        cfg: the optics (intensity and beam).
+    """
+    intensity = cfg.luminous_intensity_cd * np.clip(cos_a, 0.0, 1.0) ** emission_exponent(cfg.beam_half_angle_deg)
+    return intensity / np.maximum(dist_m, 1e-9) ** 2 * math.pi * cam.fx * cam.fy
 
 
 def image_leds(
@@ -211,9 +224,7 @@ def image_leds(
     to_cam = T_world_cam[:3, 3][None, :] - positions_w
     to_cam /= np.maximum(np.linalg.norm(to_cam, axis=1, keepdims=True), 1e-12)
     cos_a = np.sum(to_cam * normals_w, axis=1)
-    m = emission_exponent(cfg.beam_half_angle_deg)
-    intensity = cfg.luminous_intensity_cd * np.clip(cos_a, 0.0, 1.0) ** m
-    total = intensity / np.maximum(dist, 1e-9) ** 2 * math.pi * cam.fx * cam.fy
+    total = led_total_lux(cos_a, dist, cam, cfg)
     margin = 2.0
     visible = (
         (depth > cfg.near_m) & (cos_a > 0) & np.isfinite(uv).all(axis=1)

@@ -20,10 +20,10 @@ from ..sim.emission import (
     LedImages,
     LedOpticsConfig,
     decodable_speed_px_ms,
-    emission_exponent,
     footprint_box,
     image_leds,
     led_sigma_px,
+    led_total_lux,
     scene_floor_lux,
 )
 from ..sim.protocol import ProtocolConfig, Transmitter, TransmitterBank, word_duration_us
@@ -76,8 +76,13 @@ def decodable_px_ms(imgs: LedImages, cfg: SequenceConfig) -> np.ndarray:
     """(N,) each imaged LED's decodable image speed, px/ms (:func:`evlc_sim.sim.emission.decodable_speed_px_ms`
     of its brightness and PSF core, with the walk's ``trajectory.look_core_log`` over
     :data:`DECODE_BACKGROUND_LUX`, crossed in :func:`decode_cross_ms`); 0 for an LED not imaged."""
-    return decodable_speed_px_ms(imgs.total_lux, imgs.sigma_px, DECODE_BACKGROUND_LUX, cfg.optics,
-                                 cfg.trajectory.look_core_log, decode_cross_ms(cfg.protocol))
+    return _decodable(imgs.total_lux, imgs.sigma_px, cfg)
+
+
+def _decodable(total_lux: np.ndarray, sigma_px: np.ndarray, cfg: SequenceConfig) -> np.ndarray:
+    """:func:`decodable_px_ms` of LED brightnesses and cores of any shape (the planner's, per eye point)."""
+    return decodable_speed_px_ms(total_lux, sigma_px, DECODE_BACKGROUND_LUX, cfg.optics, cfg.trajectory.look_core_log,
+                                 decode_cross_ms(cfg.protocol))
 
 
 def led_decode_rate(cfg: SequenceConfig, positions_m: np.ndarray, normals: np.ndarray,
@@ -94,18 +99,13 @@ def led_decode_rate(cfg: SequenceConfig, positions_m: np.ndarray, normals: np.nd
         cam: the event camera.
     """
     pos, nrm = np.asarray(positions_m, np.float64), np.asarray(normals, np.float64)
-    m = emission_exponent(cfg.optics.beam_half_angle_deg)
-    cross_ms = decode_cross_ms(cfg.protocol)
 
     def rate(eye: np.ndarray) -> np.ndarray:
         d = np.asarray(eye, np.float64)[:, None] - pos[None]  # (M, N, 3) from the LEDs to the eye
         dist = np.maximum(np.linalg.norm(d, axis=2), 1e-9)
-        cos_a = np.clip(np.einsum("mnk,nk->mn", d, nrm) / dist, 0.0, 1.0)
-        total = cfg.optics.luminous_intensity_cd * cos_a ** m / dist ** 2 * np.pi * cam.fx * cam.fy
+        total = led_total_lux(np.einsum("mnk,nk->mn", d, nrm) / dist, dist, cam, cfg.optics)
         sigma = led_sigma_px(dist, cam, cfg.optics)  # the gaze looks at the LEDs: depth about the distance
-        px_ms = decodable_speed_px_ms(total, sigma, DECODE_BACKGROUND_LUX, cfg.optics, cfg.trajectory.look_core_log,
-                                      cross_ms)
-        return px_ms * 1000.0 / cam.fx
+        return _decodable(total, sigma, cfg) * 1000.0 / cam.fx
 
     return rate
 
