@@ -123,6 +123,28 @@ def test_aruco_against_lux_and_distance_follows_the_paper(wall):
     assert far[1200.0] == 0 and far[30000.0] >= 4
 
 
+def test_aruco_pose_from_a_dim_still_frame_is_accurate(wall):
+    """The shipped 1200 lx indoor frame (white paper about 20-30 DN, shot and read noise, f/16) at 3 m: the
+    board's corners reproject to well under a pixel and the camera is placed to within a centimetre. With
+    OpenCV's default refinement window (0.3 of a marker module) the same frame left about 2 px RMS and
+    1.5-2 cm (docs/results.md, "ArUco corners")."""
+    from evlc_sim.geometry import invert
+    from evlc_sim.pipeline.aruco import ArucoBoardLocalizer
+
+    s, r = wall
+    cam = _camera(wall, 1200.0, moving=False)
+    T_world_grid = np.asarray(s.boards()["aruco_board"]["T_world_gridboard"])
+    c = s.site_pose("aruco_center")[:3, 3]
+    T0 = look_at(c + np.array([-1.0, 0.2 / 3, 0.1 / 3]) * 3.0, c)
+    errs = []
+    for k in range(3):
+        res = ArucoBoardLocalizer(default_calibration().frame).estimate(cam.frame(k, 1000.0 + k * 25000))
+        assert res.ok and res.n_markers >= 30
+        assert res.reproj_error_px < 1.0
+        errs.append(np.abs((T_world_grid @ invert(res.T_cam_board))[:3, 3] - T0[:3, 3]).sum())
+    assert np.mean(errs) < 0.01
+
+
 def test_aruco_fails_in_dim_moving_frames(wall):
     cam = _camera(wall, 10.0, moving=True)
     frame = cam.frame(0, 1000.0)

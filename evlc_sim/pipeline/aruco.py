@@ -31,6 +31,10 @@ A1_DICTIONARY = "DICT_6X6_250"
 A1_GRID = (6, 6)
 A1_MARKER_M = 0.080
 A1_GAP_M = 0.016
+#: Corner refinement window, in marker modules (bits), and its cap in pixels (OpenCV
+#: ``relativeCornerRefinmentWinSize`` and ``cornerRefinementWinSize``).
+ARUCO_REFINE_MODULES = 1.0
+ARUCO_REFINE_MAX_PX = 20
 
 
 def a1_board() -> Any:
@@ -80,6 +84,11 @@ class ArucoBoardLocalizer:
         self.board = a1_board() if board is None else board
         params = cv2.aruco.DetectorParameters()
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+        # A refinement window of one marker module (OpenCV's default is 0.3 of one, at most 5 px): on the
+        # dim indoor frames (white paper about 20-30 DN) the default left 2.0-2.3 px RMS reprojection error
+        # on the rendered rotation frames, one module gives 0.7-0.8 px (docs/results.md, "ArUco corners").
+        params.relativeCornerRefinmentWinSize = ARUCO_REFINE_MODULES
+        params.cornerRefinementWinSize = ARUCO_REFINE_MAX_PX
         self.detector = cv2.aruco.ArucoDetector(self.board.getDictionary(), params)
         self.min_markers = min_markers
 

@@ -20,7 +20,7 @@ coordinates. Steps:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -93,6 +93,62 @@ def _clusters(px: np.ndarray, py: np.ndarray, link: float) -> np.ndarray:
     return out
 
 
+def refine_centres(obs: list[LedObservation], counts: np.ndarray, cfg: DetectionConfig = DetectionConfig(),
+                   min_events: int = 20) -> list[LedObservation]:
+    """LED centres from the image of events: each observation's centre moved by mean shift (flat kernel of
+    radius ``core_px``, event-count weighted) over ``counts``, started at its decode centre.
+
+    The decodes of a moving blob are not centred on it, even on a motion-compensated canvas: a pixel on
+    the blob's leading side sees its mean brightness rise while the blob comes on, which adds ON events
+    between the LED's edges and breaks its words, so fewer pixels decode there and the decode centre
+    trails the LED. The ON events themselves are centred (``docs/results.md``, "LED centres on the
+    canvas"). An observation with fewer than ``min_events`` events inside the kernel keeps its centre.
+
+    Args:
+        obs: observations (:func:`detect_leds`) in the coordinates of ``counts``.
+        counts: (H, W) ON-event counts per pixel over the observations' window (sensor or canvas grid).
+        cfg: detection parameters (``core_px``, ``mean_shift_iters``).
+        min_events: fewest events inside the kernel for a refined centre.
+
+    Returns:
+        The observations with their refined centres, in the same order.
+    """
+    H, W = counts.shape
+    r = int(np.ceil(cfg.core_px)) + 1
+    out = []
+    for o in obs:
+        cx, cy = int(np.floor(o.u + 0.5)), int(np.floor(o.v + 0.5))
+        x0, x1 = max(cx - 2 * r, 0), min(cx + 2 * r + 1, W)
+        y0, y1 = max(cy - 2 * r, 0), min(cy + 2 * r + 1, H)
+        if x0 >= x1 or y0 >= y1:
+            out.append(o)
+            continue
+        patch = counts[y0:y1, x0:x1]
+        py, px = np.nonzero(patch)
+        w = patch[py, px].astype(np.float64)
+        px, py = (px + x0).astype(np.float64), (py + y0).astype(np.float64)
+        u, v = _mean_shift(px, py, w, o.u, o.v, cfg)
+        inside = (px - u) ** 2 + (py - v) ** 2 <= cfg.core_px**2
+        out.append(replace(o, u=u, v=v) if w[inside].sum() >= min_events else o)
+    return out
+
+
+def _mean_shift(x: np.ndarray, y: np.ndarray, w: np.ndarray, u: float, v: float,
+                cfg: DetectionConfig) -> tuple[float, float]:
+    """Mean shift of ``(u, v)`` over weighted points with a flat kernel of radius ``core_px``."""
+    for _ in range(cfg.mean_shift_iters):
+        core = (x - u) ** 2 + (y - v) ** 2 <= cfg.core_px**2
+        if not np.any(core) or w[core].sum() <= 0:
+            break
+        nu = float(np.average(x[core], weights=w[core]))
+        nv = float(np.average(y[core], weights=w[core]))
+        done = abs(nu - u) + abs(nv - v) < 1e-3
+        u, v = nu, nv
+        if done:
+            break
+    return u, v
+
+
 def _weighted_median(v: np.ndarray, w: np.ndarray) -> float:
     o = np.argsort(v, kind="stable")
     c = np.cumsum(w[o])
@@ -137,17 +193,7 @@ def detect_leds(x: np.ndarray, y: np.ndarray, ids: np.ndarray, *, known_ids: set
         mx, my, mc = qx[m], qy[m], qc[m]
         if mc.sum() < min_dec:
             continue
-        u, v = _weighted_median(mx, mc), _weighted_median(my, mc)
-        for _ in range(cfg.mean_shift_iters):  # mean shift with a flat kernel of radius core_px
-            core = (mx - u) ** 2 + (my - v) ** 2 <= cfg.core_px**2
-            if not np.any(core):
-                break
-            nu = float(np.average(mx[core], weights=mc[core]))
-            nv = float(np.average(my[core], weights=mc[core]))
-            done = abs(nu - u) + abs(nv - v) < 1e-3
-            u, v = nu, nv
-            if done:
-                break
+        u, v = _mean_shift(mx, my, mc, _weighted_median(mx, mc), _weighted_median(my, mc), cfg)
         core = (mx - u) ** 2 + (my - v) ** 2 <= cfg.core_px**2
         conf = float(mc[core].sum() / total_by_id[led])
         cands.append(LedObservation(int(led), u, v, int(m.sum()), int(mc.sum()), conf, len(labels)))

@@ -38,7 +38,7 @@ from ..events import EVENT_DTYPE
 from .cmax import WARPS, CMaxConfig, CMaxResult
 from .compensation import make_compensation
 from .decoder import DecoderConfig, TimeMapDecoder, detect_num_bits
-from .detection import DetectionConfig, LedObservation, detect_leds
+from .detection import DetectionConfig, LedObservation, detect_leds, refine_centres
 from .metrics import box_hits
 from .pose_tracker import PoseTracker, PoseTrackerConfig
 
@@ -69,6 +69,10 @@ class LocalizeConfig:
         cmax: Contrast Maximization parameters (its ``warp`` is set from ``warp``).
         detection: LED detection parameters.
         lookback_us: decodes older than this before an evaluation time are not used.
+        centres: where CMax's LED centres come from: "events" (the default: mean shift over the window's
+            motion-compensated ON events, started at the decode centre, :func:`~evlc_sim.pipeline.detection.
+            refine_centres`; the decodes of a moving blob trail it) or "decodes" (the decode centres). The
+            baseline always uses its decodes (the paper's Baseline).
         tracking: the pose over frames (:class:`~evlc_sim.pipeline.pose_tracker.PoseTracker`): candidate
             poses are carried until they can be told apart, "ambiguous" (no pose) until then.
         ransac: RANSAC before SQPnP when at least ``ransac_min_leds`` LEDs are seen.
@@ -83,6 +87,7 @@ class LocalizeConfig:
     cmax: CMaxConfig = field(default_factory=CMaxConfig)
     detection: DetectionConfig = field(default_factory=DetectionConfig)
     lookback_us: int = 25000
+    centres: Literal["events", "decodes"] = "events"
     tracking: PoseTrackerConfig = field(default_factory=PoseTrackerConfig)
     ransac: bool = False
     ransac_min_leds: int = 6
@@ -96,6 +101,8 @@ class LocalizeConfig:
             raise EvlcError(f"unknown warp {self.warp!r}; choose one of {', '.join(WARP_CHOICES)}")
         if self.lookback_us <= 0:
             raise EvlcError(f"lookback_us must be positive, got {self.lookback_us}")
+        if self.centres not in ("events", "decodes"):
+            raise EvlcError(f"unknown centres {self.centres!r}; choose events or decodes")
 
 
 def choose_warp(seq: Sequence, requested: str = "auto") -> tuple[str, str]:
@@ -462,6 +469,8 @@ class Localizer:
         b, cfg = self._buf, self.cfg
         obs = detect_leds(np.floor(b.u + 0.5).astype(np.int64), np.floor(b.v + 0.5).astype(np.int64), b.id,
                           known_ids=self._known, cfg=cfg.detection)
+        if obs and cfg.method == "cmax" and cfg.centres == "events":
+            obs = refine_centres(obs, self._event_counts(), cfg.detection)
         obs = self._comp.observations_to_sensor(obs, t_us)
         up = self._tracker.update(t_us, obs)
         res = up.result
@@ -471,6 +480,15 @@ class Localizer:
                                     (time.perf_counter() - tic) * 1e3, up.n_hypotheses)
 
     # -- internals -----------------------------------------------------------------------------------
+    def _event_counts(self) -> np.ndarray:
+        """(H, W) ON-event counts of the current window's events decoded so far (the decoder's grid)."""
+        w = self._win
+        ev = w.events[: w.n_decoded]
+        ev = ev[ev["p"] == 1]
+        W, H = self._comp.width, self._comp.height
+        flat = np.bincount(ev["y"].astype(np.int64) * W + ev["x"].astype(np.int64), minlength=W * H)
+        return flat.reshape(H, W)
+
     def _look_back(self, t_us: int) -> None:
         self.advance(t_us)
         self._buf.keep_after(int(t_us) - self.cfg.lookback_us)
