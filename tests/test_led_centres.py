@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from evlc_sim import Localizer, Sequence
 from evlc_sim.geometry import invert
-from evlc_sim.pipeline.detection import DetectionConfig, EventImage, LedObservation, event_image, refine_centres
+from evlc_sim.pipeline.detection import DetectionConfig, LedObservation, refine_centres
 from evlc_sim.pipeline.localize import LocalizeConfig, _intervals, decoder_config_for
 
 
@@ -24,7 +24,7 @@ def _blob(h: int, w: int, u: float, v: float, sigma: float, peak: float) -> np.n
 def test_the_centre_moves_onto_a_symmetric_blob(u, v, sigma, du, dv):
     counts = _blob(40, 40, u, v, sigma, 400.0)
     obs = [LedObservation(7, u + du, v + dv, 10, 50, 1.0)]
-    (out,) = refine_centres(obs, EventImage(counts), DetectionConfig())
+    (out,) = refine_centres(obs, counts, DetectionConfig())
     assert out.led_id == 7 and out.n_decodes == 50
     assert abs(out.u - u) < 0.1 and abs(out.v - v) < 0.1
 
@@ -32,32 +32,10 @@ def test_the_centre_moves_onto_a_symmetric_blob(u, v, sigma, du, dv):
 def test_too_few_events_or_the_image_edge_keep_the_decode_centre():
     counts = _blob(40, 40, 20.0, 20.0, 1.0, 3.0)  # a handful of events
     obs = [LedObservation(1, 21.0, 20.0, 3, 5, 1.0), LedObservation(2, -30.0, 5.0, 3, 5, 1.0)]
-    a, b = refine_centres(obs, EventImage(counts), DetectionConfig(), min_events=1000)
+    a, b = refine_centres(obs, counts, DetectionConfig(), min_events=1000)
     assert (a.u, a.v) == (21.0, 20.0) and (b.u, b.v) == (-30.0, 5.0)
-    edge = refine_centres([LedObservation(3, 0.0, 0.0, 1, 1, 1.0)], EventImage(_blob(40, 40, 1.0, 1.0, 1.0, 400.0)))
+    edge = refine_centres([LedObservation(3, 0.0, 0.0, 1, 1, 1.0)], _blob(40, 40, 1.0, 1.0, 1.0, 400.0))
     assert np.hypot(edge[0].u - 1.0, edge[0].v - 1.0) < 1.0
-
-
-@settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), speed=st.floats(0.0, 0.15), angle=st.floats(0.0, 2 * np.pi))
-def test_a_blob_still_moving_on_the_canvas_is_placed_where_it_is_at_the_evaluation_time(seed, speed, angle):
-    """Events of a blob drifting at up to 0.15 px/ms (3.75 px over a 25 ms window, the LEDs' outward flow
-    at 2 m on the translation-Z walk) that one image flow left on the canvas: the centroid sits at the
-    window's middle, the fit of position against time at its end (the evaluation time). Faster, the blob
-    outgrows the kernel and the fit is cut off at its ends."""
-    vx, vy = speed * np.cos(angle), speed * np.sin(angle)
-    rng = np.random.default_rng(seed)
-    t = np.sort(rng.integers(0, 25_000, 6000))
-    t_eval, u1, v1 = 25_000, 20.3, 19.6
-    age_ms = (t_eval - t) * 1e-3
-    x = np.floor(u1 - vx * age_ms + rng.normal(0, 1.0, len(t)) + 0.5).astype(np.int64)
-    y = np.floor(v1 - vy * age_ms + rng.normal(0, 1.0, len(t)) + 0.5).astype(np.int64)
-    obs = [LedObservation(5, u1 - vx * 12.5, v1 - vy * 12.5, 10, 50, 1.0)]
-    (fit,) = refine_centres(obs, event_image(x, y, t, 40, 40, t_eval), DetectionConfig())
-    (mean,) = refine_centres(obs, event_image(x, y, t, 40, 40), DetectionConfig())
-    assert np.hypot(fit.u - u1, fit.v - v1) < 0.15
-    drift = 12.5 * np.hypot(vx, vy)  # how far the mean lags, px
-    assert abs(np.hypot(mean.u - u1, mean.v - v1) - drift) < 0.15
 
 
 @pytest.fixture(scope="module")

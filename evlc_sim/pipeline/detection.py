@@ -21,7 +21,6 @@ coordinates. Steps:
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import NamedTuple
 
 import numpy as np
 
@@ -94,41 +93,10 @@ def _clusters(px: np.ndarray, py: np.ndarray, link: float) -> np.ndarray:
     return out
 
 
-class EventImage(NamedTuple):
-    """The ON events of a window, per pixel: how many, and the first two moments of their times.
-
-    Attributes:
-        counts: (H, W) events per pixel.
-        dt_ms: (H, W) sum over a pixel's events of ``t - t_eval`` (ms), or None.
-        dt2_ms2: (H, W) sum of ``(t - t_eval)^2`` (ms^2), or None.
-    """
-
-    counts: np.ndarray
-    dt_ms: np.ndarray | None = None
-    dt2_ms2: np.ndarray | None = None
-
-
-def event_image(x: np.ndarray, y: np.ndarray, t_us: np.ndarray, width: int, height: int,
-                t_eval_us: int | None = None) -> EventImage:
-    """:class:`EventImage` of events at integer pixels ``x``, ``y`` (times ``t_us``); without ``t_eval_us``
-    the counts only."""
-    key = np.asarray(y, np.int64) * width + np.asarray(x, np.int64)
-    n = width * height
-    counts = np.bincount(key, minlength=n).reshape(height, width)
-    if t_eval_us is None:
-        return EventImage(counts)
-    dt = (np.asarray(t_us, np.int64) - int(t_eval_us)) * 1e-3
-    return EventImage(counts, np.bincount(key, dt, n).reshape(height, width),
-                      np.bincount(key, dt * dt, n).reshape(height, width))
-
-
-def refine_centres(obs: list[LedObservation], image: EventImage, cfg: DetectionConfig = DetectionConfig(),
+def refine_centres(obs: list[LedObservation], counts: np.ndarray, cfg: DetectionConfig = DetectionConfig(),
                    min_events: int = 20) -> list[LedObservation]:
     """LED centres from the image of events: each observation's centre moved by mean shift (flat kernel of
-    radius ``core_px``, event-count weighted) over ``image.counts``, started at its decode centre; with the
-    event times, then the position at the evaluation time of a straight-line fit of position against time
-    over the events inside the kernel (what motion is left on a motion-compensated canvas, for example the
-    LEDs' outward flow when the camera walks towards them, which one image flow cannot follow).
+    radius ``core_px``, event-count weighted) over ``counts``, started at its decode centre.
 
     The decodes of a moving blob are not centred on it, even on a motion-compensated canvas: a pixel on
     the blob's leading side sees its mean brightness rise while the blob comes on, which adds ON events
@@ -137,15 +105,14 @@ def refine_centres(obs: list[LedObservation], image: EventImage, cfg: DetectionC
     canvas"). An observation with fewer than ``min_events`` events inside the kernel keeps its centre.
 
     Args:
-        obs: observations (:func:`detect_leds`) in the coordinates of ``image``.
-        image: the ON events of the observations' window (:func:`event_image`; sensor or canvas grid).
+        obs: observations (:func:`detect_leds`) in the coordinates of ``counts``.
+        counts: (H, W) ON-event counts per pixel over the observations' window (sensor or canvas grid).
         cfg: detection parameters (``core_px``, ``mean_shift_iters``).
         min_events: fewest events inside the kernel for a refined centre.
 
     Returns:
         The observations with their refined centres, in the same order.
     """
-    counts = image.counts
     H, W = counts.shape
     r = int(np.ceil(cfg.core_px)) + 1
     out = []
@@ -157,35 +124,13 @@ def refine_centres(obs: list[LedObservation], image: EventImage, cfg: DetectionC
             out.append(o)
             continue
         patch = counts[y0:y1, x0:x1]
-        iy, ix = np.nonzero(patch)
-        w = patch[iy, ix].astype(np.float64)
-        px, py = (ix + x0).astype(np.float64), (iy + y0).astype(np.float64)
+        py, px = np.nonzero(patch)
+        w = patch[py, px].astype(np.float64)
+        px, py = (px + x0).astype(np.float64), (py + y0).astype(np.float64)
         u, v = _mean_shift(px, py, w, o.u, o.v, cfg)
         inside = (px - u) ** 2 + (py - v) ** 2 <= cfg.core_px**2
-        n = w[inside].sum()
-        if n < min_events:
-            out.append(o)
-            continue
-        if image.dt_ms is not None and image.dt2_ms2 is not None:
-            st = image.dt_ms[y0:y1, x0:x1][iy, ix][inside]
-            stt = image.dt2_ms2[y0:y1, x0:x1][iy, ix][inside]
-            u = _position_at_zero(px[inside], w[inside], st, stt, u)
-            v = _position_at_zero(py[inside], w[inside], st, stt, v)
-        out.append(replace(o, u=u, v=v))
+        out.append(replace(o, u=u, v=v) if w[inside].sum() >= min_events else o)
     return out
-
-
-def _position_at_zero(x: np.ndarray, n: np.ndarray, st: np.ndarray, stt: np.ndarray, mean: float) -> float:
-    """The value at time 0 of the least-squares line ``x = a + b t`` through events at pixel positions ``x``
-    (``n`` events each, their times summing to ``st`` and their squares to ``stt``); ``mean`` when the
-    times do not spread."""
-    N, T1, T2 = n.sum(), st.sum(), stt.sum()
-    den = N * T2 - T1 * T1
-    if not den > 1e-9 * N * N:
-        return mean
-    X1, XT = (x * n).sum(), (x * st).sum()
-    b = (N * XT - X1 * T1) / den
-    return float((X1 - b * T1) / N)
 
 
 def _mean_shift(x: np.ndarray, y: np.ndarray, w: np.ndarray, u: float, v: float,

@@ -38,7 +38,7 @@ from ..events import EVENT_DTYPE
 from .cmax import WARPS, CMaxConfig, CMaxResult
 from .compensation import make_compensation
 from .decoder import DecoderConfig, TimeMapDecoder, detect_num_bits
-from .detection import DetectionConfig, EventImage, LedObservation, detect_leds, event_image, refine_centres
+from .detection import DetectionConfig, LedObservation, detect_leds, refine_centres
 from .metrics import box_hits
 from .pose_tracker import PoseTracker, PoseTrackerConfig
 
@@ -470,7 +470,7 @@ class Localizer:
         obs = detect_leds(np.floor(b.u + 0.5).astype(np.int64), np.floor(b.v + 0.5).astype(np.int64), b.id,
                           known_ids=self._known, cfg=cfg.detection)
         if obs and cfg.method == "cmax" and cfg.centres == "events":
-            obs = refine_centres(obs, self._event_image(t_us), cfg.detection)
+            obs = refine_centres(obs, self._event_counts(), cfg.detection)
         obs = self._comp.observations_to_sensor(obs, t_us)
         up = self._tracker.update(t_us, obs)
         res = up.result
@@ -480,13 +480,14 @@ class Localizer:
                                     (time.perf_counter() - tic) * 1e3, up.n_hypotheses)
 
     # -- internals -----------------------------------------------------------------------------------
-    def _event_image(self, t_us: int) -> EventImage:
-        """The ON events of the current window decoded so far, per pixel of the decoder's grid, with their
-        times about ``t_us`` (:func:`~evlc_sim.pipeline.detection.event_image`)."""
+    def _event_counts(self) -> np.ndarray:
+        """(H, W) ON-event counts of the current window's events decoded so far (the decoder's grid)."""
         w = self._win
         ev = w.events[: w.n_decoded]
         ev = ev[ev["p"] == 1]
-        return event_image(ev["x"], ev["y"], ev["t"], self._comp.width, self._comp.height, t_us)
+        W, H = self._comp.width, self._comp.height
+        flat = np.bincount(ev["y"].astype(np.int64) * W + ev["x"].astype(np.int64), minlength=W * H)
+        return flat.reshape(H, W)
 
     def _look_back(self, t_us: int) -> None:
         self.advance(t_us)
