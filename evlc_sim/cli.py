@@ -169,6 +169,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="word length (default: from the sequence, else detected on the data)")
     p.add_argument("--lookback-us", type=int, default=25000, help="decodes used per evaluation (default 25000)")
     p.add_argument("--ransac", action="store_true", help="RANSAC before SQPnP when >= 6 LEDs are seen")
+    p.add_argument("--centres", choices=["events", "decodes"], default="events",
+                   help="CMax's LED centres: on the motion-compensated events (default) or the decodes")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
     p = sub.add_parser("view", help="render event frames with GT boxes and the trajectory to a PNG or MP4")
@@ -350,7 +352,8 @@ def _localize(path: str, args: argparse.Namespace | None = None, out: str | None
     with Sequence.open(path) as seq:
         if args is not None:
             cfg = localize_config(seq, method=args.method, warp=args.warp, gate=args.gate, tolerance=args.tolerance,
-                                  num_bits=args.num_bits, lookback_us=args.lookback_us, ransac=args.ransac)
+                                  num_bits=args.num_bits, lookback_us=args.lookback_us, ransac=args.ransac,
+                                  centres=args.centres)
         else:
             cfg = localize_config(seq)
         res = localize_sequence(seq, cfg, progress=progress)

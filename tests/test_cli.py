@@ -76,6 +76,13 @@ def test_localize_cmax_writes_json_and_bad_options_fail_in_one_line(static_seque
                  "--quiet"]) == 0
     res = json.loads(out.read_text())
     assert res["summary"]["method"] == "cmax" and res["summary"]["warp"] == "flow"
+    assert res["config"]["centres"] == "events"
+    out2 = tmp_path / "loc_decodes.json"
+    assert main(["localize", str(static_sequence), "--method", "cmax", "--warp", "flow", "--centres", "decodes",
+                 "--out", str(out2), "--quiet"]) == 0
+    res2 = json.loads(out2.read_text())
+    assert res2["config"]["centres"] == "decodes"
+    assert [f["centres_px"] for f in res2["frames"]] != [f["centres_px"] for f in res["frames"]]
     assert "motion compensation: CMax flow warp" in capsys.readouterr().out
     assert main(["localize", str(static_sequence), "--num-bits", "40", "--quiet"]) == 1
     err = capsys.readouterr().err.strip().splitlines()

@@ -95,12 +95,12 @@ def _intervals(seq: Sequence, loc: Localizer, block: int) -> Iterator[tuple[int,
 
 def localize_config(seq: Sequence, *, method: str = "baseline", warp: str = "auto", gate: str = "paper",
                     tolerance: float = 0.1, num_bits: int | None = None, lookback_us: int = 25000,
-                    ransac: bool = False) -> LocalizeConfig:
+                    ransac: bool = False, centres: str = "events") -> LocalizeConfig:
     """The pipeline parameters of ``evlc-sim localize``'s options on a sequence (the decoder's word length
     and base period from the sequence, see :func:`decoder_config_for`)."""
     dec = decoder_config_for(seq, tolerance, gate, num_bits)
     return LocalizeConfig(decoder=dec, method=method, warp=warp, lookback_us=lookback_us,  # type: ignore[arg-type]
-                          ransac=ransac)
+                          ransac=ransac, centres=centres)  # type: ignore[arg-type]
 
 
 def frame_record(est: LocalizationEstimate, gt_position_m: np.ndarray | None = None) -> dict[str, Any]:
