@@ -76,7 +76,7 @@ def _centre_errors(seq: Sequence, centres: str) -> tuple[np.ndarray, np.ndarray]
 def test_event_centres_do_not_trail_a_moving_led(turning_sequence):
     with Sequence.open(turning_sequence) as seq:
         e_dec, v = _centre_errors(seq, "decodes")
-        e_ev, v2 = _centre_errors(seq, "events")
+        e_ev, _ = _centre_errors(seq, "events")
     assert len(e_dec) >= 12 and len(e_ev) == len(e_dec)
     speed = np.linalg.norm(v, axis=1)
     moving = speed > 0.1  # px/ms
