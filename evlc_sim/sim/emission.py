@@ -65,8 +65,8 @@ class LedOpticsConfig:
         cutoff_log: smallest log-intensity change that keeps a pixel in the footprint.
         box_cutoff_log: smallest log-intensity change a pixel needs to be inside the annotation box.
         box_min_firing_px: an LED is annotated only when at least this many of its pixels are expected to
-            fire at an ON edge (the sensor's ON threshold and its spread; ``docs/format.md``,
-            ``annotation.yaml``): what an annotator sees as a blinking blob in the events.
+            fire at an ON edge (:class:`evlc_sim.synth.leds.BlobRule`; ``docs/format.md``, ``annotation.yaml``):
+            what an annotator sees as a blinking blob in the events.
         max_radius_px: largest footprint radius in pixels.
         near_m: LEDs closer than this to the camera centre are not imaged.
     """

@@ -181,6 +181,21 @@ class SensorConfig:
         m = self.mapping
         return m.tau_min_us_at_zero * math.exp(-self.biases.bias_fo / m.fo_code_scale)
 
+    def tau_us(self, e_lux: np.ndarray) -> np.ndarray:
+        """Photoreceptor time constant at a constant pixel illuminance, as the kernel has it
+        (:func:`evlc_sim.kernels.pixel.k1_of`).
+
+        Args:
+            e_lux: (...) float64 scene-referred pixel illuminance (lux), the dark current not included.
+
+        Returns:
+            (...) float64 ``tau_at_ref_us * (e_ref_lux / (e_lux + e_dark_lux)) ** tau_exponent``, clipped to
+            ``[tau_min_us, tau_max_us]`` (us).
+        """
+        e = np.asarray(e_lux, np.float64) + self.e_dark_lux
+        tau = self.tau_at_ref_us * (self.e_ref_lux / e) ** self.tau_exponent
+        return np.clip(tau, self.tau_min_us, self.tau_max_us)
+
     def params(self) -> np.ndarray:
         """The kernel's parameter vector (:mod:`evlc_sim.kernels.pixel` indices)."""
         p = np.zeros(kp.N_PARAMS)

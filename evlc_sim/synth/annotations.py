@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..io.cvat import Annotations
-from .leds import LedGeometry
+from .leds import BlobRule, LedGeometry
 
 
 class TriggerAnnotator:
@@ -17,16 +17,13 @@ class TriggerAnnotator:
         on_triggers_us: (K,) int64 ON-trigger times; box frame numbers are indices into it (kept as an
             attribute).
         static: the camera never moves (the boxes are made once).
-        fire_log: the sensor's mean ON threshold (log intensity).
-        fire_sigma_log: its spread over pixels and crossings (log intensity, 1 sigma).
-        min_firing_px: an LED gets a box only when at least this many of its pixels are expected to fire at
-            an ON edge (:meth:`LedGeometry.boxes`): an annotator sees a blob, not a stray pixel.
+        rule: which LEDs show as a blinking blob in the events and get a box (:class:`BlobRule`).
     """
 
     def __init__(self, geometry: LedGeometry, on_triggers_us: np.ndarray, static: bool,
-                 fire_log: float = 0.0, fire_sigma_log: float = 0.0, min_firing_px: float = 1.0) -> None:
+                 rule: BlobRule | None = None) -> None:
         self._geometry = geometry
-        self._rule = (float(fire_log), float(fire_sigma_log), float(min_firing_px))
+        self._rule = BlobRule() if rule is None else rule
         self.on_triggers_us = on_triggers_us
         self._static = static
         self._next = 0
@@ -45,7 +42,7 @@ class TriggerAnnotator:
                 continue
             found = self._static_boxes
             if found is None or not self._static:
-                found = self._geometry.boxes(float(on[k]), scene_lux, *self._rule)
+                found = self._geometry.boxes(float(on[k]), scene_lux, self._rule)
                 self._static_boxes = found
             for led_id, box in found:
                 self._ids.append(led_id)

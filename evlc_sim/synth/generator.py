@@ -34,7 +34,7 @@ from .annotations import TriggerAnnotator
 from .budget import MotionCapture, draw_errors
 from .config import SequenceConfig
 from .flush import GridFlush, joined
-from .leds import KeyframeOcclusion, LedDriver, LedGeometry, LedPixels, led_decode_rate
+from .leds import BlobRule, KeyframeOcclusion, LedDriver, LedGeometry, LedPixels, led_decode_rate
 from .rig import CameraRig
 from .schedule import SceneSchedule
 
@@ -153,11 +153,8 @@ class SequenceGenerator:
         # The open keyframe interval: the LED pixels of each of its sample intervals and the sensor's pass.
         self._pair: tuple[list[LedPixels], ScenePairPass] | None = None
         trig_t, trig_k = trigger_edges(cfg.trigger_rate_hz, cfg.trigger_offset_us, self.t_end_us)
-        th = cfg.sensor.theta_on_log
-        self.annotator = TriggerAnnotator(self.geometry, trig_t[trig_k == 1], self.rig.is_static, th,
-                                          th * np.hypot(cfg.sensor.threshold_mismatch_frac,
-                                                        cfg.sensor.threshold_noise_frac),
-                                          cfg.optics.box_min_firing_px)
+        rule = BlobRule.of_sensor(cfg.sensor, cfg.optics.box_min_firing_px, cfg.protocol.base_period_us)
+        self.annotator = TriggerAnnotator(self.geometry, trig_t[trig_k == 1], self.rig.is_static, rule)
         self.frame_cam: FrameWorker | None = None
         if frame_thread is not None:
             fcam = FrameCamera(frame_thread, cfg.lux, self.rig.frame_camera_pose, self.rig.frame_twist,

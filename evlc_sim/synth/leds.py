@@ -8,6 +8,7 @@ pixels each LED lights and the illuminance it adds) and annotation boxes.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -30,6 +31,7 @@ from ..sim.protocol import ProtocolConfig, Transmitter, TransmitterBank, word_du
 from .rig import CameraRig
 
 if TYPE_CHECKING:
+    from ..sim.sensor_config import SensorConfig
     from .config import SequenceConfig
 
 #: ``(pix, cptr, led, w)``: (P,) int64 lit pixels (sorted), (P+1,) int64 CSR offsets into the
@@ -55,6 +57,101 @@ def expected_firing_pixels(contrast_log: np.ndarray, theta_log: float, sigma_log
     if sigma_log <= 0:
         return float(np.count_nonzero(c >= theta_log))
     return float(ndtr((c - theta_log) / sigma_log).sum())
+
+
+def blink_swing_log(e_led_lux: np.ndarray, e_scene_lux: np.ndarray, tau_us: Callable[[np.ndarray], np.ndarray],
+                    on_us: float, off_us: float) -> np.ndarray:
+    """Log swing of a first-order photoreceptor that follows a blinking LED in its periodic steady state.
+
+    The pixel sees ``L_off = ln(E_s + E_d)`` and ``L_on = ln(E_s + E_l + E_d)`` in turn, for ``on_us`` and
+    ``off_us``, and its photoreceptor relaxes towards each with the time constant of that input
+    (:meth:`evlc_sim.sim.sensor_config.SensorConfig.tau_us`: fast on the LED, slow on a dark scene). With
+    ``a = exp(-on_us / tau_on)`` and ``b = exp(-off_us / tau_off)`` the steady state swings by
+    ``(L_on - L_off) (1 - a) (1 - b) / (1 - a b)``: the step ``L_on - L_off`` where both settle within their
+    phase, much less in the dark, where the photoreceptor has no time to fall back between two pulses.
+
+    Args:
+        e_led_lux: (P,) float64 illuminance the LED adds to each pixel (lux).
+        e_scene_lux: (P,) float64 the pixels' scene illuminance (lux).
+        tau_us: the photoreceptor time constant (us) of a pixel illuminance (lux, dark current not included).
+        on_us: ON time of the blink (us).
+        off_us: OFF time of the blink (us).
+
+    Returns:
+        (P,) float64 the peak-to-peak swing of the photoreceptor (log intensity).
+    """
+    e_s = np.maximum(np.asarray(e_scene_lux, np.float64), 1e-12)
+    e_l = np.asarray(e_led_lux, np.float64)
+    step = np.log1p(e_l / e_s)
+    a = np.exp(-on_us / tau_us(e_s + e_l))
+    b = np.exp(-off_us / tau_us(e_s))
+    return step * (1.0 - a) * (1.0 - b) / (1.0 - a * b)
+
+
+@dataclass(frozen=True)
+class BlobRule:
+    """When an LED shows as a blinking blob in the events, and so gets an annotation box: at least
+    ``min_firing_px`` of its footprint's pixels are expected to fire at each of its ON edges
+    (:func:`expected_firing_pixels`).
+
+    A pixel fires at an ON edge when its photoreceptor rises ``theta_on_log`` above the change detector's
+    reference. In the steady state of the blink the photoreceptor swings by ``S`` (:func:`blink_swing_log`,
+    the shortest blink of the protocol, ``period_us`` on and off), and the reference does not come all the way
+    down with it. The OFF events move it in steps of ``theta_off_log``, so it stays above the bottom by what is
+    left of the last step, half a step on average; the high-pass pulls it towards the photoreceptor, leaving
+    ``S exp(-k2 p)`` after the OFF time. The ON edge then brings ``S - min(theta_off / 2, S exp(-k2 p))`` above
+    the reference, and that is compared with the ON threshold: a swing of about ``theta_on + theta_off / 2``
+    where the OFF events move the reference (Medium, High), ``theta_on / (1 - exp(-k2 p))`` where the high-pass
+    does (Low, whose OFF threshold is out of reach). On a static wall at 10 and 1200 lux this tells the pixels
+    the sensor model makes fire at most edges from the others for 95-100 % of the footprint pixels at every
+    preset, where the whole step against the threshold does for 42-93 % (``tests/test_annotation_rule.py``).
+
+    Args:
+        theta_on_log: the sensor's mean ON threshold (log intensity).
+        sigma_log: its spread over pixels and crossings (log intensity, 1 sigma).
+        min_firing_px: the blob's smallest size (pixels): an annotator sees a blob, not a stray pixel.
+        theta_off_log: the mean OFF threshold (log intensity); ``inf`` with ``k2_per_us`` 0: the reference
+            comes down with the photoreceptor, and the whole swing counts.
+        k2_per_us: the high-pass filter's rate ``2 pi f_hpf`` (1/us).
+        tau_us: the photoreceptor's time constant (us) of a pixel illuminance (lux); without it the photoreceptor
+            follows the blink at once and swings by the whole step ``log(1 + E_led / E_scene)``.
+        period_us: the protocol's base period (us).
+
+    The default (one pixel at threshold 0, no spread, no bandwidth) keeps every LED with a lit pixel.
+    """
+
+    theta_on_log: float = 0.0
+    sigma_log: float = 0.0
+    min_firing_px: float = 1.0
+    theta_off_log: float = float("inf")
+    k2_per_us: float = 0.0
+    tau_us: Callable[[np.ndarray], np.ndarray] | None = None
+    period_us: float = 200.0
+
+    @classmethod
+    def of_sensor(cls, sensor: SensorConfig, min_firing_px: float, period_us: float) -> BlobRule:
+        """The rule of a sensor configuration (its thresholds and their spread, high-pass and photoreceptor)."""
+        th = sensor.theta_on_log
+        return cls(th, th * float(np.hypot(sensor.threshold_mismatch_frac, sensor.threshold_noise_frac)),
+                   float(min_firing_px), sensor.theta_off_log, 2 * np.pi * sensor.hpf_hz * 1e-6, sensor.tau_us,
+                   float(period_us))
+
+    def change_log(self, e_led_lux: np.ndarray, e_scene_lux: np.ndarray) -> np.ndarray:
+        """(P,) float64 the rise an ON edge brings above the reference at each pixel (log intensity)."""
+        e_l = np.asarray(e_led_lux, np.float64)
+        e_s = np.maximum(np.asarray(e_scene_lux, np.float64), 1e-12)
+        if self.tau_us is None:
+            swing = np.log1p(e_l / e_s)
+        else:
+            swing = blink_swing_log(e_l, e_s, self.tau_us, self.period_us, self.period_us)
+        if self.k2_per_us == 0 and self.theta_off_log == float("inf"):
+            return swing
+        return swing - np.minimum(0.5 * self.theta_off_log, swing * np.exp(-self.k2_per_us * self.period_us))
+
+    def shows(self, e_led_lux: np.ndarray, e_scene_lux: np.ndarray) -> bool:
+        """Whether a footprint (its pixels' LED and scene illuminance, lux) shows as a blinking blob."""
+        change = self.change_log(e_led_lux, e_scene_lux)
+        return expected_firing_pixels(change, self.theta_on_log, self.sigma_log) >= self.min_firing_px
 
 
 #: Background of :func:`led_decode_rate`'s blob core, lux: a mid-grey surface (albedo 0.5) at 1200 lux, the
@@ -226,14 +323,12 @@ class LedGeometry:
             self._static_pixels = out
         return out
 
-    def boxes(self, t_us: float, scene_lux: np.ndarray, fire_log: float = 0.0, fire_sigma_log: float = 0.0,
-              min_firing_px: float = 1.0) -> list[tuple[int, np.ndarray]]:
+    def boxes(self, t_us: float, scene_lux: np.ndarray, rule: BlobRule | None = None) -> list[tuple[int, np.ndarray]]:
         """``(led_id, box)`` of every visible LED at ``t_us`` that shows as a blinking blob in the events: the
         box around the pixels it changes by ``optics.box_cutoff_log`` (CVAT pixel-edge coordinates), for the
-        LEDs whose footprint has at least ``min_firing_px`` pixels expected to fire at an ON edge
-        (:func:`expected_firing_pixels` with the sensor's mean ON threshold ``fire_log`` and its pixel-to-pixel
-        and per-crossing spread ``fire_sigma_log``). The defaults (one pixel at the threshold, no spread) keep
-        every LED whose brightest pixel reaches ``fire_log``."""
+        LEDs whose footprint ``rule`` accepts (:class:`BlobRule`; the default keeps every LED with a lit
+        pixel)."""
+        rule = BlobRule() if rule is None else rule
         (pix, led, w), imgs = self.footprints(t_us, scene_lux, self._optics.box_cutoff_log)
         found = []
         cuts = np.searchsorted(led, np.arange(len(self.led_ids) + 1))
@@ -243,7 +338,6 @@ class LedGeometry:
             box = footprint_box(pix[a:b], self._cam.width)
             if box is None or not imgs.visible[j]:
                 continue
-            contrast = np.log1p(w[a:b] / np.maximum(scene[pix[a:b]].astype(np.float64), 1e-12))
-            if expected_firing_pixels(contrast, fire_log, fire_sigma_log) >= min_firing_px:
+            if rule.shows(w[a:b], scene[pix[a:b]].astype(np.float64)):
                 found.append((led_id, box))
         return found
