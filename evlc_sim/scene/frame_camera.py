@@ -102,7 +102,10 @@ class FrameCameraConfig:
         render_scale: the frame is rendered at this fraction of the camera's resolution and upsampled by
             the lens remap (:class:`evlc_sim.scene.mujoco.CameraRenderer`); 1 renders every pixel.
         video_quality: encoder quality 0..100 (OpenCV ``VIDEOWRITER_PROP_QUALITY``, where the encoder
-            supports it; the MPEG-4 encoder smooths the noise, about 4 DN mean absolute error).
+            supports it). The MPEG-4 part 2 encoder the video is written with ignores it: on the dim indoor
+            frames it leaves a mean absolute error of about 1 DN, and ArUco's corners reproject to 0.7-1.4 px
+            where the frames as made give 0.3 px (docs/results.md, "Which LEDs get a box ...; the frame
+            video").
         diffraction_psf: blur the image-plane illuminance with the lens's diffraction PSF, the Airy core as
             its Gaussian fit (sigma = 0.42 lambda N at 555 nm: :attr:`diffraction_sigma_px`; 0.39 px at f/8,
             0.77 px at f/16, the shipped aperture). False leaves the render's own resampling blur only.
