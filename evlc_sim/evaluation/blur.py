@@ -80,7 +80,7 @@ def aruco_against_blur(cfg, blur_px: Seq[float], n_poses: int = 6, seed: int = 0
                     speeds.append(w * calib.fx)
                 with tempfile.TemporaryDirectory() as tmp:
                     path = Path(tmp) / "frames.mp4"
-                    wr = FrameVideoWriter(path, calib.width, calib.height, 40.0, fc.video_quality)
+                    wr = FrameVideoWriter(path, calib.width, calib.height, 40.0, fc.video_quality, fc.video_codec)
                     for f in frames:
                         wr.write(f)
                     wr.close()

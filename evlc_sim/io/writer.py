@@ -148,7 +148,7 @@ class _WindowStore:
             fr = gen.calibration.frame
             self.video = FrameVideoWriter(tmp / layout.FRAMES_MP4, fr.width, fr.height,
                                           cfg.trigger_rate_hz / cfg.frame_every_n_triggers,
-                                          cfg.frame_camera.video_quality)
+                                          cfg.frame_camera.video_quality, cfg.frame_camera.video_codec)
         self.events_on = 0
         self.by_source: dict[int, int] = {}
         self.edge_events = EdgeEventCounter(gen.transmitters, cfg.protocol, cam.width, cfg.sensor.latency_us,

@@ -64,6 +64,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -74,6 +75,10 @@ from .mujoco import CameraRenderer
 PHOTONS_PER_LUX_S_UM2 = 1.0 / 683.0 / (6.62607015e-34 * 299792458.0 / 555e-9) * 1e-12
 #: The wavelength of the photometry (um), also that of the diffraction PSF.
 WAVELENGTH_UM = 0.555
+
+
+#: Encoders of ``basler0/frames.mp4`` (:attr:`FrameCameraConfig.video_codec`).
+VIDEO_CODECS = ("mp4v", "h264")
 
 
 @dataclass(frozen=True)
@@ -101,11 +106,15 @@ class FrameCameraConfig:
         max_blur_taps: most taps per frame.
         render_scale: the frame is rendered at this fraction of the camera's resolution and upsampled by
             the lens remap (:class:`evlc_sim.scene.mujoco.CameraRenderer`); 1 renders every pixel.
-        video_quality: encoder quality 0..100 (OpenCV ``VIDEOWRITER_PROP_QUALITY``, where the encoder
-            supports it). The MPEG-4 part 2 encoder the video is written with ignores it: on the dim indoor
-            frames it leaves a mean absolute error of about 1 DN, and ArUco's corners reproject to 0.7-1.4 px
-            where the frames as made give 0.3 px (docs/results.md, "Which LEDs get a box ...; the frame
-            video").
+        video_codec: how ``basler0/frames.mp4`` is encoded. ``"mp4v"``: MPEG-4 part 2 by OpenCV's FFmpeg
+            writer, which ignores ``video_quality``; on the dim indoor frames it leaves a mean absolute error
+            of about 1 DN, and ArUco's corners reproject to 0.7-1.4 px where the frames as made give 0.3 px
+            (docs/results.md, "Which LEDs get a box ...; the frame video"). ``"h264"``: H.264 by libx264
+            through PyAV (``pip install av``, the ``video`` extra), full-range 4:2:0, at the constant rate
+            factor ``round(0.51 (100 - video_quality))``: quality 100 is CRF 0, lossless for these grey
+            frames.
+        video_quality: encoder quality 0..100: the H.264 rate factor; for ``mp4v`` OpenCV's
+            ``VIDEOWRITER_PROP_QUALITY``, which that encoder ignores.
         diffraction_psf: blur the image-plane illuminance with the lens's diffraction PSF, the Airy core as
             its Gaussian fit (sigma = 0.42 lambda N at 555 nm: :attr:`diffraction_sigma_px`; 0.39 px at f/8,
             0.77 px at f/16, the shipped aperture). False leaves the render's own resampling blur only.
@@ -126,6 +135,7 @@ class FrameCameraConfig:
     black_level_dn: float = 2.0
     blur_px_per_tap: float = 2.0
     max_blur_taps: int = 8
+    video_codec: Literal["mp4v", "h264"] = "mp4v"
     video_quality: int = 100
     render_scale: float = 1.0
     diffraction_psf: bool = True
@@ -144,6 +154,11 @@ class FrameCameraConfig:
             raise ValueError(f"frame_camera.render_scale must be in (0, 1], got {self.render_scale}")
         if self.max_blur_taps < 1:
             raise ValueError("max_blur_taps must be >= 1")
+        if self.video_codec not in VIDEO_CODECS:
+            raise ValueError(f"frame_camera.video_codec must be one of {', '.join(VIDEO_CODECS)}, got "
+                             f"{self.video_codec!r}")
+        if not 0 <= self.video_quality <= 100:
+            raise ValueError(f"frame_camera.video_quality must be in 0..100, got {self.video_quality}")
 
     @property
     def electrons_per_lux_s(self) -> float:
@@ -368,28 +383,81 @@ class FrameWorker:
 
 
 class FrameVideoWriter:
-    """Streams 8-bit monochrome frames into ``basler0/frames.mp4`` (MPEG-4, OpenCV/FFmpeg)."""
+    """Streams 8-bit monochrome frames into ``basler0/frames.mp4``.
 
-    def __init__(self, path: Path, width: int, height: int, fps: float, quality: int = 100) -> None:
-        import cv2
+    Args:
+        path: the video file to write.
+        width, height: frame size (pixels).
+        fps: frame rate written into the file.
+        quality: encoder quality 0..100 (:attr:`FrameCameraConfig.video_quality`).
+        codec: ``"mp4v"`` (MPEG-4 part 2, OpenCV/FFmpeg) or ``"h264"`` (libx264 through PyAV, full-range
+            4:2:0, CRF ``round(0.51 (100 - quality))``; :attr:`FrameCameraConfig.video_codec`).
 
+    Raises:
+        EvlcError: if the writer cannot be opened, or ``"h264"`` is asked for without PyAV.
+    """
+
+    def __init__(self, path: Path, width: int, height: int, fps: float, quality: int = 100,
+                 codec: str = "mp4v") -> None:
         self.path = Path(path)
         self.size = (width, height)
-        self._w = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), float(fps), self.size,
-                                  params=[cv2.VIDEOWRITER_PROP_IS_COLOR, 0])
-        if not self._w.isOpened():
-            raise EvlcError(f"cannot open a video writer for {self.path} (OpenCV built without FFmpeg?)")
-        # Honoured by some FFmpeg encoders only (MPEG-4 part 2 keeps its default rate control).
-        self._w.set(cv2.VIDEOWRITER_PROP_QUALITY, int(quality))
         self.n = 0
+        self._w = None
+        self._av = None
+        if codec == "h264":
+            self._open_h264(fps, quality)
+        elif codec == "mp4v":
+            import cv2
+
+            self._w = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), float(fps), self.size,
+                                      params=[cv2.VIDEOWRITER_PROP_IS_COLOR, 0])
+            if not self._w.isOpened():
+                raise EvlcError(f"cannot open a video writer for {self.path} (OpenCV built without FFmpeg?)")
+            # Honoured by some FFmpeg encoders only (MPEG-4 part 2 keeps its default rate control).
+            self._w.set(cv2.VIDEOWRITER_PROP_QUALITY, int(quality))
+        else:
+            raise EvlcError(f"video codec {codec!r}: use one of {', '.join(VIDEO_CODECS)}")
+
+    def _open_h264(self, fps: float, quality: int) -> None:
+        try:
+            import av
+        except ImportError:
+            raise EvlcError("frame_camera.video_codec: h264 needs PyAV; install it with `pip install av` (or the "
+                            "package's `video` extra), or use video_codec: mp4v") from None
+        from fractions import Fraction
+
+        try:
+            container = av.open(str(self.path), "w")
+            stream = container.add_stream("libx264", rate=Fraction(fps).limit_denominator(1000))
+        except (av.FFmpegError, ValueError, OSError) as exc:
+            raise EvlcError(f"cannot open an H.264 writer for {self.path} ({exc}); PyAV needs libx264, which its "
+                            "PyPI wheels include, or use video_codec: mp4v") from None
+        stream.width, stream.height = self.size
+        stream.pix_fmt = "yuv420p"
+        stream.codec_context.color_range = av.video.reformatter.ColorRange.JPEG
+        stream.options = {"crf": str(round(0.51 * (100 - int(quality))))}
+        self._av = (av, container, stream)
 
     def write(self, frame: np.ndarray) -> None:
         if frame.shape != (self.size[1], self.size[0]) or frame.dtype != np.uint8:
             raise ValueError(f"frame must be uint8 {self.size[1]}x{self.size[0]}, got {frame.dtype} {frame.shape}")
-        self._w.write(frame)
+        if self._av is not None:
+            av, container, stream = self._av
+            vf = av.VideoFrame.from_ndarray(frame, format="gray")
+            vf.color_range = av.video.reformatter.ColorRange.JPEG
+            for packet in stream.encode(vf):
+                container.mux(packet)
+        else:
+            self._w.write(frame)
         self.n += 1
 
     def close(self) -> None:
+        if self._av is not None:
+            _, container, stream = self._av
+            self._av = None
+            for packet in stream.encode():
+                container.mux(packet)
+            container.close()
         if self._w is not None:
             self._w.release()
             self._w = None
