@@ -93,6 +93,21 @@ def _rk4_swing(e_led: np.ndarray, e_scene: np.ndarray, tau_us, on_us: float, off
     return high - low
 
 
+def test_tau_us_is_the_kernels_time_constant():
+    """``SensorConfig.tau_us`` (numpy, for the box rule) against the pixel kernel's ``k1_of`` it restates, at
+    every preset from 0.01 lux to 1 Mlux (the clip at ``tau_min`` included; the dark current keeps every preset
+    under ``tau_max``)."""
+    from evlc_sim.kernels.pixel import k1_of
+
+    e = np.geomspace(1e-2, 1e6, 200)
+    for sens in ("low", "medium", "high"):
+        s = resolve_config("static", sens, 1200.0, 0.05, 0).sensor
+        p = s.params()
+        want = np.array([1.0 / k1_of(np.log(x + s.e_dark_lux), p) for x in e])
+        np.testing.assert_allclose(s.tau_us(e), want, rtol=1e-12)
+        assert s.tau_us(e).min() == s.tau_min_us
+
+
 def test_blink_swing_matches_a_brute_force_photoreceptor():
     """The steady-state swing of a photoreceptor whose time constant follows its input (fast on the LED, slow on a
     dark scene) against a numerical integration, for the three presets' time constants and 0.5 lux to 100 klux."""
@@ -127,7 +142,7 @@ def _on_per_edge(cfg) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, n
         ann = gen.annotations()
     ev = np.concatenate(events)
     ev = ev[(ev["t"] >= 10_000) & (ev["p"] == 1)]
-    on = np.bincount(ev["y"].astype(np.int64) * cfg.sensor.width + ev["x"], minlength=cfg.sensor.width * 720)
+    on = np.bincount(ev["y"].astype(np.int64) * cfg.sensor.width + ev["x"], minlength=cfg.sensor.width * cfg.sensor.height)
     span_us = cfg.duration_s * 1e6 - 10_000
     edges = np.array([span_us * (len(word_edges(int(i), cfg.protocol)[0]) // 2) / word_edges(int(i), cfg.protocol)[1]
                       for i in ids])
@@ -141,8 +156,8 @@ def test_the_rule_tells_the_pixels_that_fire_at_the_edges(sens):
     93 % of them at every preset; the whole step against the threshold does worse (and much worse in the dark)."""
     from evlc_sim.synth.leds import BlobRule
 
-    new, old = [], []
     for lux, cds in ((10.0, (0.001, 0.003, 0.01)), (1200.0, (0.03, 0.1, 0.3, 1.0))):
+        new, old = [], []
         for cd in cds:
             cfg = _wall(sens, lux, cd, 0.06)
             rule = BlobRule.of_sensor(cfg.sensor, 3, cfg.protocol.base_period_us)
@@ -153,7 +168,6 @@ def test_the_rule_tells_the_pixels_that_fire_at_the_edges(sens):
         agree_new, agree_old = np.concatenate(new).mean(), np.concatenate(old).mean()
         assert agree_new >= 0.93, (lux, agree_new)
         assert agree_new > agree_old, (lux, agree_new, agree_old)
-        new, old = [], []
 
 
 def test_in_the_dark_a_box_needs_pixels_that_follow_the_blink():

@@ -63,8 +63,10 @@ def blink_swing_log(e_led_lux: np.ndarray, e_scene_lux: np.ndarray, tau_us: Call
                     on_us: float, off_us: float) -> np.ndarray:
     """Log swing of a first-order photoreceptor that follows a blinking LED in its periodic steady state.
 
-    The pixel sees ``L_off = ln(E_s + E_d)`` and ``L_on = ln(E_s + E_l + E_d)`` in turn, for ``on_us`` and
-    ``off_us``, and its photoreceptor relaxes towards each with the time constant of that input
+    The pixel sees ``L_off = ln(E_s)`` and ``L_on = ln(E_s + E_l)`` in turn, for ``on_us`` and ``off_us`` (the
+    kernel adds the dark current ``e_dark_lux``, 0.05 lux, to both; left out here, it makes the step at most a
+    few per cent larger on the dimmest scenes), and its photoreceptor relaxes towards each with the time
+    constant of that input
     (:meth:`evlc_sim.sim.sensor_config.SensorConfig.tau_us`: fast on the LED, slow on a dark scene). With
     ``a = exp(-on_us / tau_on)`` and ``b = exp(-off_us / tau_off)`` the steady state swings by
     ``(L_on - L_off) (1 - a) (1 - b) / (1 - a b)``: the step ``L_on - L_off`` where both settle within their
